@@ -1,0 +1,180 @@
+"""Code generation: one C file per kernel (value, sparse Jacobian, Lagrangian Hessian), a header, and the
+problem file that loops each kernel over its nodes and exposes CasADi-convention entry points.
+
+Output is deterministic: kernels in sorted order, inputs in block order, CSE temporaries numbered in order.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import jinja2
+
+from .. import __version__
+from .printer import cse_block
+
+TEMPLATES = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "templates")
+
+
+def _cjoin(values) -> str:
+    """Comma-separated, wrapped every 20 values, so tables stay readable and diffs small."""
+    items = [str(int(v)) if float(v).is_integer() and not isinstance(v, float) else repr(float(v)) for v in values]
+    lines = [", ".join(items[k:k + 20]) for k in range(0, len(items), 20)]
+    return ",\n  ".join(lines)
+
+
+def _env() -> jinja2.Environment:
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), keep_trailing_newline=True,
+                             trim_blocks=False, lstrip_blocks=False, undefined=jinja2.StrictUndefined)
+    env.filters["cjoin"] = _cjoin
+    return env
+
+
+@dataclass
+class CFunction:
+    suffix: str
+    signature: str
+    comment: str
+    loads: list
+    temps: list
+    body: list
+    unused: list
+    n_w: int
+
+
+def _function(suffix, comment, exprs, targets, kernel, extra_names=None, accumulate=False) -> CFunction:
+    syms = kernel.input_symbols
+    names = {s: f"v{j}" for j, s in enumerate(syms)}
+    names.update({s: f"p[{k}]" for k, s in enumerate(kernel.params)})
+    names.update(extra_names or {})
+    temps, printed, n_w = cse_block(exprs, names)
+    text = "\n".join(temps + printed)
+    used = [j for j, s in enumerate(syms) if _mentions(text, f"v{j}")]
+    loads = [f"const double v{j} = x[ix[{j}]]; /* {syms[j]} */" for j in used]
+    op = "+=" if accumulate else "="
+    body = [f"{t} {op} {e};" for t, e in zip(targets, printed)]
+    sig = {"eval": "const double *x, const hc_int *ix, const double *p, double *out, double *w",
+           "jac": "const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w",
+           "hess": "const double *x, const hc_int *ix, const double *p, const double *lam, double *out, "
+                   "const hc_int *m, double *w"}[suffix]
+    unused = []
+    if not used:
+        unused += ["x", "ix"]
+    if not any(_mentions(text, f"p[{k}]") for k in range(len(kernel.params))):
+        unused.append("p")
+    if n_w == 0:
+        unused.append("w")
+    if suffix == "hess" and "lam[" not in text:
+        unused.append("lam")
+    if not body:
+        unused.append("out")
+        if suffix != "eval":
+            unused.append("m")
+    return CFunction(suffix, sig, comment, loads, [t for t in temps], body, unused, n_w)
+
+
+def _mentions(text: str, token: str) -> bool:
+    import re
+    return re.search(r"(?<![A-Za-z0-9_\[])" + re.escape(token) + r"(?![0-9])", text) is not None
+
+
+def kernel_source(dk, spec_name: str, description: str = "") -> tuple:
+    """C source of one kernel and the size of the work array it needs."""
+    k = dk.kernel
+    fns = [
+        _function("eval", "constraint or cost values", k.outputs, [f"out[{i}]" for i in range(len(k.outputs))], k),
+        _function("jac", "Jacobian non-zeros (output, input): " + _pairs([(a, b) for a, b, _ in dk.jac]),
+                  [e for _, _, e in dk.jac], [f"out[m[{i}]]" for i in range(len(dk.jac))], k),
+        _function("hess", "upper Hessian of sum_k lam[k] out[k]: " + _pairs([(a, b) for a, b, _ in dk.hess]),
+                  [e for _, _, e in dk.hess], [f"out[m[{i}]]" for i in range(len(dk.hess))], k,
+                  extra_names={s: f"lam[{i}]" for i, s in enumerate(dk.multipliers)}, accumulate=True),
+    ]
+    blocks = ", ".join(f"{n}[{len(s)}]" for n, s in k.inputs)
+    src = _env().get_template("kernel.c.j2").render(
+        name=k.name, description=description or k.name, version=__version__, spec_name=spec_name,
+        n_in=len(k.input_symbols), n_out=len(k.outputs), blocks=blocks, jac_nnz=len(dk.jac),
+        hess_nnz=len(dk.hess), functions=fns)
+    return src, max(f.n_w for f in fns)
+
+
+def _pairs(pairs) -> str:
+    if len(pairs) > 12:
+        return f"{len(pairs)} entries"
+    return " ".join(f"({a},{b})" for a, b in pairs) or "none"
+
+
+DESCRIPTIONS = {
+    "collocation": "Hermite-Simpson defects zeta, delta at an interior node (eqs. 30-31)",
+    "dynamics": "constrained dynamics on the PHZD F_v = 0 (eq. 26, 32)",
+    "admissibility": "domain admissibility A_v >= 0 (eqs. 5-8, 33)",
+    "initial": "initial conditions at the first node (eqs. 34h-k)",
+    "terminal": "guard at the last node (eqs. 34e-f)",
+    "reset": "reset map with plastic impact and relabelling (eqs. 37-38)",
+    "tie": "per-node copies of T, alpha, theta tied together (eqs. 44-45)",
+    "average_velocity": "average velocity over the cycle",
+    "cost": "Simpson quadrature share of the running cost (eqs. 35-36)",
+}
+
+
+def generate(problem, derived: dict, spec_name: str) -> dict:
+    """All generated files: {relative path: text}."""
+    files = {}
+    sz_w = 0
+    kinfo = []
+    for use in problem.kernels:
+        dk = use.derived
+        k = dk.kernel
+        desc = DESCRIPTIONS.get(k.name.split("_")[0], k.name)
+        if k.name.startswith("average_velocity"):
+            desc = DESCRIPTIONS["average_velocity"]
+        src, n_w = kernel_source(dk, spec_name, desc)
+        files[f"kernels/{k.name}.c"] = src
+        sz_w = max(sz_w, n_w)
+        inst = use.instances
+        info = dict(name=k.name, n_inst=len(inst), n_in=len(k.input_symbols), n_p=len(k.params),
+                    objective=k.objective, jac_nnz=len(dk.jac), hess_nnz=len(dk.hess),
+                    ix=[int(v) for i in inst for v in i.inputs],
+                    p=[float(v) for i in inst for v in i.params],
+                    row=[int(i.row) for i in inst],
+                    jmap=[int(v) for i in inst for v in (i.jac_map if i.jac_map is not None else [])],
+                    jcol=[int(j) for _, j, _ in dk.jac],
+                    hmap=[int(v) for i in inst for v in i.hess_map])
+        kinfo.append(info)
+    grad_buf = max([i["jac_nnz"] for i in kinfo if i["objective"]] + [1])
+    sz_w += grad_buf
+    jac_sp = _csc(problem.jac_rows, problem.jac_cols, problem.n_x)
+    hess_sp = _csc(problem.hess_rows, problem.hess_cols, problem.n_x)
+    entry = [
+        dict(name="nlp_f", comment="objective f(x)", inputs=[("x", "sp_x"), ("p", "sp_p")],
+             outputs=[("f", "sp_scalar")], body="if (res[0]) res[0][0] = eval_f(arg[0], w);"),
+        dict(name="nlp_g", comment="constraints g(x)", inputs=[("x", "sp_x"), ("p", "sp_p")],
+             outputs=[("g", "sp_g")], body="if (res[0]) eval_g(arg[0], res[0], w);"),
+        dict(name="nlp_grad_f", comment="objective and its gradient", inputs=[("x", "sp_x"), ("p", "sp_p")],
+             outputs=[("f", "sp_scalar"), ("grad_f_x", "sp_x")],
+             body="if (res[0]) res[0][0] = eval_f(arg[0], w);\n  if (res[1]) eval_grad_f(arg[0], res[1], w);"),
+        dict(name="nlp_jac_g", comment="constraints and their sparse Jacobian (CSC)",
+             inputs=[("x", "sp_x"), ("p", "sp_p")], outputs=[("g", "sp_g"), ("jac_g_x", "sp_jac")],
+             body="if (res[0]) eval_g(arg[0], res[0], w);\n  if (res[1]) eval_jac_g(arg[0], res[1], w);"),
+        dict(name="nlp_hess_l", comment="upper triangle of the Hessian of the Lagrangian (CSC)",
+             inputs=[("x", "sp_x"), ("p", "sp_p"), ("lam_f", "sp_scalar"), ("lam_g", "sp_g")],
+             outputs=[("triu_hess_gamma_x_x", "sp_hess")],
+             body="if (res[0]) eval_hess(arg[0], arg[2] ? arg[2][0] : 0.0, arg[3] ? arg[3] : zeros_g, res[0], w);"),
+    ]
+    env = _env()
+    files["problem.c"] = env.get_template("problem.c.j2").render(
+        spec_name=spec_name, version=__version__, n_x=problem.n_x, n_g=problem.n_g,
+        jac_nnz=problem.jacobian_nnz, hess_nnz=len(problem.hess_rows), sz_w=sz_w, kernels=kinfo,
+        grad_buf=grad_buf, jac_sp=jac_sp, hess_sp=hess_sp, entry_points=entry)
+    guard = "".join(ch if ch.isalnum() else "_" for ch in spec_name.upper())
+    files["hybridc.h"] = env.get_template("hybridc.h.j2").render(
+        spec_name=spec_name, version=__version__, guard=guard, kernels=[i["name"] for i in kinfo])
+    return files
+
+
+def _csc(rows, cols, ncol) -> list:
+    """colind (ncol + 1) followed by the row indices of a CSC matrix whose entries are in CSC order."""
+    import numpy as np
+    colind = np.zeros(ncol + 1, dtype=np.int64)
+    np.add.at(colind, np.asarray(cols, dtype=np.int64) + 1, 1)
+    colind = np.cumsum(colind)
+    return [int(v) for v in colind] + [int(r) for r in rows]

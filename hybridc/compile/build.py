@@ -1,0 +1,93 @@
+"""Compile generated C into a shared library: files in parallel, objects cached by a hash of their source.
+
+An unchanged spec regenerates identical sources, so every object and the library itself are found in the
+cache and the rebuild does not call gcc at all. Files are written to a temporary name and renamed, so an
+interrupted build never leaves a half-written object that a later build would trust.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+
+from ..errors import BuildError
+
+CFLAGS = ["-O1", "-fPIC", "-std=c99", "-Wall", "-Wextra", "-fno-math-errno"]
+
+
+def compiler() -> str:
+    cc = os.environ.get("CC", "gcc")
+    if shutil.which(cc) is None:
+        raise BuildError(f"C compiler '{cc}' not found on PATH; install gcc or set CC to a C compiler")
+    return cc
+
+
+def atomic_write(path: str, data, mode: str = "w") -> None:
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path) or ".", prefix=".tmp-")
+    try:
+        with os.fdopen(fd, mode) as fh:
+            fh.write(data)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _digest(*parts) -> str:
+    h = hashlib.sha256()
+    for p in parts:
+        h.update(p.encode() if isinstance(p, str) else p)
+        h.update(b"\0")
+    return h.hexdigest()[:20]
+
+
+def _run(cmd, what: str) -> None:
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        lines = [ln for ln in (proc.stderr or proc.stdout).splitlines() if "error" in ln] or \
+            (proc.stderr or proc.stdout).splitlines() or ["(no output)"]
+        raise BuildError(f"{cmd[0]} failed on {what}: {lines[0].strip()}")
+
+
+def build_library(files: dict, build_dir: str, jobs: int | None = None) -> tuple:
+    """Compile {relative path: source} into a shared library; returns (path, number of files compiled)."""
+    cc = compiler()
+    header = files.get("hybridc.h", "")
+    src_dir = os.path.join(build_dir, "src")
+    obj_dir = os.path.join(build_dir, "obj")
+    os.makedirs(obj_dir, exist_ok=True)
+    flags_key = " ".join(CFLAGS)
+    sources = sorted(p for p in files if p.endswith(".c"))
+    objects, todo = [], []
+    for rel in sources:
+        key = _digest(cc, flags_key, header, files[rel])
+        obj = os.path.join(obj_dir, f"{os.path.basename(rel)[:-2]}-{key}.o")
+        objects.append(obj)
+        if not os.path.exists(obj):
+            todo.append((rel, obj))
+    lib_key = _digest(*[os.path.basename(o) for o in objects])
+    lib = os.path.join(build_dir, f"libhybridc-{lib_key}.so")
+    if os.path.exists(lib):
+        return lib, 0
+    if todo:
+        for rel in files:  # sources and header, for the compiler and for a person debugging
+            atomic_write(os.path.join(src_dir, rel), files[rel])
+
+    def compile_one(item):
+        rel, obj = item
+        tmp = f"{obj}.tmp{os.getpid()}"
+        _run([cc, *CFLAGS, "-I", src_dir, "-c", os.path.join(src_dir, rel), "-o", tmp], rel)
+        os.replace(tmp, obj)
+
+    with ThreadPoolExecutor(max_workers=jobs or os.cpu_count() or 2) as pool:
+        list(pool.map(compile_one, todo))
+    tmp = f"{lib}.tmp{os.getpid()}"
+    _run([cc, "-shared", "-o", tmp, *objects, "-lm"], "linking")
+    os.replace(tmp, lib)
+    return lib, len(todo)

@@ -1,0 +1,170 @@
+"""The robot as a kinematic tree of 1-DOF joints, read from the URDF by pinocchio.
+
+pinocchio parses the URDF (we never read the XML ourselves) and serves as the numerical oracle. The project's
+own tree expands the base into 1-DOF joints (eq. 2): planar base = PX, PZ, RY; floating base = PX, PY, PZ and
+Z-Y-X Euler angles RZ, RY, RX, smooth over a walking gait because the torso never pitches to ±90°. Every
+generalized coordinate is then one revolute or prismatic joint, q and dq have the same size, and q is laid out
+exactly as pinocchio's q for the same model (continuous joints, which pinocchio stores as cos/sin, are mapped
+by `to_pinocchio_q`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import SpecError
+
+BASE_COORDINATES = {
+    "fixed": [],
+    "planar": [("BasePosX", "prismatic", (1, 0, 0)), ("BasePosZ", "prismatic", (0, 0, 1)),
+               ("BaseRotY", "revolute", (0, 1, 0))],
+    "floating": [("BasePosX", "prismatic", (1, 0, 0)), ("BasePosY", "prismatic", (0, 1, 0)),
+                 ("BasePosZ", "prismatic", (0, 0, 1)), ("BaseRotZ", "revolute", (0, 0, 1)),
+                 ("BaseRotY", "revolute", (0, 1, 0)), ("BaseRotX", "revolute", (1, 0, 0))],
+}
+
+_PIN_BASE_PARTS = {
+    ("prismatic", (1, 0, 0)): pin.JointModelPX, ("prismatic", (0, 1, 0)): pin.JointModelPY,
+    ("prismatic", (0, 0, 1)): pin.JointModelPZ, ("revolute", (1, 0, 0)): pin.JointModelRX,
+    ("revolute", (0, 1, 0)): pin.JointModelRY, ("revolute", (0, 0, 1)): pin.JointModelRZ,
+}
+
+
+@dataclass
+class Joint:
+    """One generalized coordinate: the joint between body `parent` (-1 = world) and its own body."""
+
+    name: str
+    kind: str  # 'revolute' | 'prismatic'
+    axis: np.ndarray  # unit axis in the joint frame
+    parent: int
+    rotation: np.ndarray  # placement of the joint frame in the parent body frame
+    translation: np.ndarray
+    mass: float  # inertia of the body that moves with this joint
+    com: np.ndarray  # in the body frame
+    inertia: np.ndarray  # 3x3 about the COM, body frame
+    pin_joint: int  # pinocchio joint id this coordinate belongs to
+    pin_idx_q: int  # index into pinocchio's q (continuous joints use two entries)
+    continuous: bool = False
+    lower: float = -np.inf
+    upper: float = np.inf
+
+
+@dataclass
+class Link:
+    """A URDF link: rigidly attached to the body of `joint` (-1 = world) at a fixed placement."""
+
+    name: str
+    joint: int
+    rotation: np.ndarray
+    translation: np.ndarray
+
+
+@dataclass
+class Multibody:
+    name: str
+    base: str
+    joints: list  # [Joint], index = coordinate index
+    links: dict  # name -> Link
+    pin_model: object = field(repr=False)
+    actuable: list = field(default_factory=list)  # URDF joint names (non-base coordinates)
+
+    @property
+    def coordinates(self) -> list:
+        return [j.name for j in self.joints]
+
+    @property
+    def n(self) -> int:
+        return len(self.joints)
+
+    @property
+    def total_mass(self) -> float:
+        return float(sum(j.mass for j in self.joints))
+
+    def index(self, name: str) -> int:
+        return self.coordinates.index(name)
+
+    def to_pinocchio_q(self, q) -> np.ndarray:
+        """Our q (one angle per joint) as pinocchio's q (cos/sin for continuous joints)."""
+        out = np.zeros(self.pin_model.nq)
+        for i, j in enumerate(self.joints):
+            if j.continuous:
+                out[j.pin_idx_q], out[j.pin_idx_q + 1] = np.cos(q[i]), np.sin(q[i])
+            else:
+                out[j.pin_idx_q] = q[i]
+        return out
+
+
+def _base_joint(base: str):
+    if base == "fixed":
+        return None
+    comp = pin.JointModelComposite()
+    for _, kind, axis in BASE_COORDINATES[base]:
+        comp.addJoint(_PIN_BASE_PARTS[(kind, axis)]())
+    return comp
+
+
+def _joint_axis(jm) -> tuple:
+    short = jm.shortname()
+    for letter, axis in (("X", (1.0, 0, 0)), ("Y", (0, 1.0, 0)), ("Z", (0, 0, 1.0))):
+        if short in (f"JointModelR{letter}", f"JointModelP{letter}", f"JointModelRUB{letter}"):
+            return ("prismatic" if short.startswith("JointModelP") else "revolute"), np.array(axis)
+    if short in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
+        return "revolute", np.array(jm.extract().axis, dtype=float)
+    if short == "JointModelPrismaticUnaligned":
+        return "prismatic", np.array(jm.extract().axis, dtype=float)
+    return None, None
+
+
+def load_multibody(urdf_path: str, base: str, loc=None) -> Multibody:
+    """Build the tree from a URDF; a URDF that pinocchio cannot read is the user's error at `loc`."""
+    root = _base_joint(base)
+    try:
+        model = pin.buildModelFromUrdf(urdf_path, root) if root is not None else pin.buildModelFromUrdf(urdf_path)
+    except (RuntimeError, ValueError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise SpecError(loc, f"cannot read URDF '{urdf_path}': {first}")
+
+    joints: list[Joint] = []
+    pin_to_body: dict[int, int] = {0: -1}  # pinocchio joint id -> index of our body carrying its inertia
+    actuable: list[str] = []
+    for jid in range(1, model.njoints):
+        jm = model.joints[jid]
+        parent = pin_to_body[model.parents[jid]]
+        placement = model.jointPlacements[jid]
+        inertia = model.inertias[jid]
+        mass, com, icom = float(inertia.mass), np.array(inertia.lever), np.array(inertia.inertia)
+        if jm.shortname() == "JointModelComposite":
+            parts = BASE_COORDINATES[base]
+            for k, (name, kind, axis) in enumerate(parts):
+                last = k == len(parts) - 1
+                joints.append(Joint(
+                    name=name, kind=kind, axis=np.array(axis, dtype=float), parent=parent,
+                    rotation=placement.rotation.copy() if k == 0 else np.eye(3),
+                    translation=placement.translation.copy() if k == 0 else np.zeros(3),
+                    mass=mass if last else 0.0, com=com if last else np.zeros(3),
+                    inertia=icom if last else np.zeros((3, 3)), pin_joint=jid, pin_idx_q=jm.idx_q + k))
+                parent = len(joints) - 1
+            pin_to_body[jid] = parent
+            continue
+        kind, axis = _joint_axis(jm)
+        if kind is None or jm.nv != 1:
+            raise SpecError(loc, f"joint '{model.names[jid]}' of '{urdf_path}' has type {jm.shortname()}, "
+                                 "which hybridc does not support", "use revolute, continuous or prismatic joints")
+        joints.append(Joint(
+            name=model.names[jid], kind=kind, axis=axis, parent=parent, rotation=placement.rotation.copy(),
+            translation=placement.translation.copy(), mass=mass, com=com, inertia=icom, pin_joint=jid,
+            pin_idx_q=jm.idx_q, continuous=jm.nq == 2,
+            lower=float(model.lowerPositionLimit[jm.idx_q]) if jm.nq == 1 else -np.inf,
+            upper=float(model.upperPositionLimit[jm.idx_q]) if jm.nq == 1 else np.inf))
+        actuable.append(model.names[jid])
+        pin_to_body[jid] = len(joints) - 1
+
+    links = {}
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY:
+            links[frame.name] = Link(frame.name, pin_to_body[frame.parentJoint],
+                                     frame.placement.rotation.copy(), frame.placement.translation.copy())
+    return Multibody(name=model.name, base=base, joints=joints, links=links, pin_model=model, actuable=actuable)

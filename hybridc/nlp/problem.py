@@ -1,0 +1,244 @@
+"""Layout of the NLP of eq. (34): variables and constraints grouped by node, bounds, and global sparsity.
+
+Per domain v and node i the variables are (q, dq, ddq, u, λ, P) with P = (T, α, θ+, θ-) copied at every node
+(defect variables, Sec. IV-C); then η̄_v (Remark 8) and, for an impact edge out of v, the impulse δF. Each
+constraint is a kernel instance: the global indices of its inputs, its per-instance constants and its rows.
+Kernels are instanced in node order, so the constraint Jacobian is banded.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..symbolic.derivatives import DerivedKernel
+
+INF = float("inf")
+
+
+@dataclass
+class Instance:
+    inputs: np.ndarray  # global variable index per kernel input
+    params: np.ndarray
+    row: int  # first constraint row (constraints) or -1 (cost terms)
+    label: str  # "domain[node]" for reports
+
+
+@dataclass
+class KernelUse:
+    derived: DerivedKernel
+    instances: list = field(default_factory=list)
+
+
+@dataclass
+class Problem:
+    n_x: int
+    x_names: list
+    x_lb: np.ndarray
+    x_ub: np.ndarray
+    g_lb: np.ndarray
+    g_ub: np.ndarray
+    g_names: list  # "kernel:label:output"
+    kernels: list  # [KernelUse], constraints and costs
+    node_slices: dict  # (domain index, node) -> {block: slice}
+    domain_slices: dict  # domain index -> {'eta_bar': slice, 'impulse': slice or None}
+    jac_rows: np.ndarray = None  # global Jacobian triplets in CSC order
+    jac_cols: np.ndarray = None
+    hess_rows: np.ndarray = None  # upper triangle, CSC order
+    hess_cols: np.ndarray = None
+
+    @property
+    def n_g(self) -> int:
+        return len(self.g_lb)
+
+    @property
+    def jacobian_nnz(self) -> int:
+        return len(self.jac_rows)
+
+
+class _Builder:
+    def __init__(self):
+        self.names, self.lb, self.ub = [], [], []
+
+    def add(self, names, lb, ub) -> slice:
+        start = len(self.names)
+        self.names += list(names)
+        self.lb += list(lb)
+        self.ub += list(ub)
+        return slice(start, len(self.names))
+
+
+def _bound_vector(names, table, default=(-INF, INF)):
+    lo, hi = [], []
+    for name in names:
+        b = table.get(name, table.get("all"))
+        lo.append(b.lower if b is not None else default[0])
+        hi.append(b.upper if b is not None else default[1])
+    return lo, hi
+
+
+def build_problem(system, derived: dict) -> Problem:
+    """`derived` maps kernel name -> DerivedKernel (from symbolic.build_kernels)."""
+    spec = system.spec
+    mb = system.model
+    n = mb.n
+    coords = mb.coordinates
+    bld = _Builder()
+    node_slices, domain_slices = {}, {}
+    free_x = {i for e in system.edges for i in e.free}
+
+    q_lo, q_hi = _bound_vector(coords, spec.bounds.coordinates)
+    dq_lo, dq_hi = _bound_vector(coords, spec.bounds.velocities)
+    for dom in system.domains:
+        act = [coords[i] for i in dom.actuated]
+        u_lo, u_hi = _bound_vector(act, spec.bounds.torque)
+        dur = spec.bounds.duration.get(dom.name, spec.bounds.duration.get("all"))
+        t_lo, t_hi = (dur.lower, dur.upper) if dur is not None else (1e-3, INF)
+        p_names = ["T"] + [f"alpha[{o}][{k}]" for o, _ in dom.outputs for k in range(dom.bezier_order + 1)]
+        p_names += ["theta_plus", "theta_minus"]
+        p_lo = [t_lo] + [-INF] * (len(p_names) - 1)
+        p_hi = [t_hi] + [INF] * (len(p_names) - 1)
+        for i in range(dom.nodes):
+            tag = f"{dom.name}[{i}]"
+            ql, qh = list(q_lo), list(q_hi)
+            if dom.index == 0 and i == 0:
+                for k in free_x:  # translation invariance: the cycle starts at coordinate 0
+                    ql[k] = qh[k] = 0.0
+            node_slices[(dom.index, i)] = {
+                "q": bld.add([f"{tag}.q[{c}]" for c in coords], ql, qh),
+                "dq": bld.add([f"{tag}.dq[{c}]" for c in coords], dq_lo, dq_hi),
+                "ddq": bld.add([f"{tag}.ddq[{c}]" for c in coords], [-INF] * n, [INF] * n),
+                "u": bld.add([f"{tag}.u[{a}]" for a in act], u_lo, u_hi),
+                "lambda": bld.add([f"{tag}.{x}" for x in dom.lambda_names], [-INF] * dom.n_eta, [INF] * dom.n_eta),
+                "P": bld.add([f"{tag}.{x}" for x in p_names], p_lo, p_hi),
+            }
+        eta = bld.add([f"{dom.name}.eta_bar[{e}]" for e in dom.eta_names], [-INF] * dom.n_eta, [INF] * dom.n_eta)
+        edge = system.edge_from(dom.index)
+        target = system.domains[edge.target]
+        imp = None
+        if edge.impact:
+            imp = bld.add([f"{edge.name}.impulse[{e}]" for e in target.eta_names], [-INF] * target.n_eta,
+                          [INF] * target.n_eta)
+        domain_slices[dom.index] = {"eta_bar": eta, "impulse": imp}
+
+    uses = {name: KernelUse(dk) for name, dk in derived.items()}
+    g_lb, g_ub, g_names = [], [], []
+
+    def rng(s: slice) -> list:
+        return list(range(s.start, s.stop))
+
+    def place(kname, inputs, label, params=()):
+        use = uses[kname]
+        k = use.derived.kernel
+        row = -1
+        if not k.objective:
+            row = len(g_lb)
+            g_lb.extend(k.lower)
+            g_ub.extend(k.upper)
+            g_names.extend(f"{kname}:{label}:{o}" for o in k.output_names)
+        idx = np.array(inputs, dtype=np.int64)
+        assert len(idx) == len(k.input_symbols), kname
+        assert len(set(idx.tolist())) == len(idx), f"{kname} uses a variable twice"
+        use.instances.append(Instance(idx, np.array(params, dtype=float), row, label))
+
+    cost_weights = {c.type: c.weight for c in spec.cost}
+    for dom in system.domains:
+        N = dom.intervals
+        d = dom.index
+        edge = system.edge_from(d)
+        for i in range(dom.nodes):
+            s = node_slices[(d, i)]
+            label = f"{dom.name}[{i}]"
+            if i == 0:
+                place(f"initial_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["P"])
+                      + rng(domain_slices[d]["eta_bar"]), label)
+            place(f"dynamics_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["ddq"]) + rng(s["u"])
+                  + rng(s["lambda"]) + rng(s["P"]), label)
+            place(f"admissibility_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["lambda"]), label)
+            if i % 2 == 1:
+                a, b = node_slices[(d, i - 1)], node_slices[(d, i + 1)]
+                ins = []
+                for blk in (a, s, b):
+                    ins += rng(blk["q"]) + rng(blk["dq"]) + rng(blk["ddq"])
+                ins.append(s["P"].start)  # T of the interior node
+                place("collocation", ins, label, params=[2.0 / N])
+            if i > 0:
+                place(f"tie_{dom.name}", rng(node_slices[(d, i - 1)]["P"]) + rng(s["P"]), label)
+            if "torque_squared" in cost_weights and len(dom.actuated):
+                place(f"cost_torque_{dom.name}", rng(s["u"]) + [s["P"].start], label,
+                      params=[_simpson_weight(i, N)])
+            if i == N:
+                place(f"terminal_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["P"]), label)
+        # reset into the next domain
+        last = node_slices[(d, N)]
+        first = node_slices[(edge.target, 0)]
+        ins = rng(last["q"]) + rng(last["dq"]) + rng(first["q"]) + rng(first["dq"])
+        if edge.impact:
+            ins += rng(domain_slices[d]["impulse"])
+        place(f"reset_{edge.name}", ins, edge.name)
+
+    last_dom = system.domains[-1]
+    for c in spec.constraints:
+        kname = f"average_velocity_{c.point}_{c.axis}"
+        ins = rng(node_slices[(0, 0)]["q"]) + rng(node_slices[(last_dom.index, last_dom.intervals)]["q"])
+        ins += [node_slices[(dm.index, 0)]["P"].start for dm in system.domains]
+        place(kname, ins, "cycle")
+
+    prob = Problem(
+        n_x=len(bld.names), x_names=bld.names, x_lb=np.array(bld.lb), x_ub=np.array(bld.ub),
+        g_lb=np.array(g_lb, dtype=float), g_ub=np.array(g_ub, dtype=float), g_names=g_names,
+        kernels=[uses[k] for k in sorted(uses)], node_slices=node_slices, domain_slices=domain_slices)
+    _global_sparsity(prob)
+    return prob
+
+
+def _simpson_weight(i: int, N: int) -> float:
+    """Simpson quadrature weight of node i as a fraction of T (h = 2T/N per Simpson interval)."""
+    h = 2.0 / N
+    if i == 0 or i == N:
+        return h / 6.0
+    return 4.0 * h / 6.0 if i % 2 == 1 else 2.0 * h / 6.0
+
+
+def _global_sparsity(prob: Problem) -> None:
+    """Global CSC structures of the constraint Jacobian and the upper-triangular Lagrangian Hessian, and the
+    position of every kernel instance's non-zeros in them (`jac_map`, `hess_map` on each instance)."""
+    jr, jc, hr, hc = [], [], [], []
+    for use in prob.kernels:
+        dk = use.derived
+        krow = np.array([k for k, _, _ in dk.jac], dtype=np.int64)
+        kcol = np.array([j for _, j, _ in dk.jac], dtype=np.int64)
+        hi = np.array([i for i, _, _ in dk.hess], dtype=np.int64)
+        hj = np.array([j for _, j, _ in dk.hess], dtype=np.int64)
+        for inst in use.instances:
+            if inst.row >= 0:
+                jr.append(inst.row + krow)
+                jc.append(inst.inputs[kcol])
+            a, b = inst.inputs[hi], inst.inputs[hj]
+            hr.append(np.minimum(a, b))
+            hc.append(np.maximum(a, b))
+    jr = np.concatenate(jr) if jr else np.zeros(0, np.int64)
+    jc = np.concatenate(jc) if jc else np.zeros(0, np.int64)
+    # CSC order: by column, then row
+    order = np.lexsort((jr, jc))
+    key = jc * (prob.n_g + 1) + jr
+    assert len(np.unique(key)) == len(key), "duplicate Jacobian entries"
+    prob.jac_rows, prob.jac_cols = jr[order], jc[order]
+    pos = np.empty(len(order), dtype=np.int64)
+    pos[order] = np.arange(len(order))
+    hr = np.concatenate(hr) if hr else np.zeros(0, np.int64)
+    hc = np.concatenate(hc) if hc else np.zeros(0, np.int64)
+    hkey = hc * prob.n_x + hr
+    ukeys, hpos = np.unique(hkey, return_inverse=True)  # sorted by column then row = CSC order
+    prob.hess_cols, prob.hess_rows = ukeys // prob.n_x, ukeys % prob.n_x
+    jo = ho = 0
+    for use in prob.kernels:
+        nj, nh = len(use.derived.jac), len(use.derived.hess)
+        for inst in use.instances:
+            if inst.row >= 0:
+                inst.jac_map = pos[jo:jo + nj]
+                jo += nj
+            else:
+                inst.jac_map = None
+            inst.hess_map = hpos[ho:ho + nh]
+            ho += nh

@@ -1,0 +1,73 @@
+"""Runner: hands the compiled NLP to IPOPT (the one CasADi's wheel ships) through casadi.external + nlpsol.
+
+Every derivative comes from the generated library (`grad_f`, `jac_g`, `hess_lag` options), so CasADi does no
+differentiation of its own; it only marshals the calls.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass
+class Solution:
+    x: np.ndarray
+    lam_g: np.ndarray
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    wall_time_s: float
+    function_time_s: float  # wall time inside the generated functions, as CasADi measured it
+    stats: dict = field(default_factory=dict)
+
+
+def _options(solver) -> dict:
+    opts = {
+        "ipopt.max_iter": solver.max_iter,
+        "ipopt.tol": solver.tol,
+        "ipopt.constr_viol_tol": solver.constr_viol_tol,
+        "ipopt.linear_solver": solver.linear_solver,
+        "ipopt.print_level": solver.print_level,
+        "ipopt.sb": "yes",
+        "print_time": False,
+        "calc_lam_p": False,  # would ask CasADi to differentiate the external functions itself
+        "calc_lam_x": False,
+        "no_nlp_grad": True,
+    }
+    if solver.hessian == "limited-memory":
+        opts["ipopt.hessian_approximation"] = "limited-memory"
+    for key, value in solver.options.items():
+        opts[key if "." in key else f"ipopt.{key}"] = value
+    return opts
+
+
+def solve(problem, library: str, solver, x0: np.ndarray) -> Solution:
+    f = ca.external("nlp_f", library)
+    g = ca.external("nlp_g", library)
+    grad_f = ca.external("nlp_grad_f", library)
+    jac_g = ca.external("nlp_jac_g", library)
+    opts = _options(solver)
+    opts["grad_f"] = grad_f
+    opts["jac_g"] = jac_g
+    if solver.hessian == "exact":
+        opts["hess_lag"] = ca.external("nlp_hess_l", library)
+    x = ca.MX.sym("x", problem.n_x)
+    nlp = {"x": x, "f": f(x, ca.DM.zeros(0, 1)), "g": g(x, ca.DM.zeros(0, 1))}
+    s = ca.nlpsol("hybridc", "ipopt", nlp, opts)
+    lbx = np.where(np.isfinite(problem.x_lb), problem.x_lb, -np.inf)
+    ubx = np.where(np.isfinite(problem.x_ub), problem.x_ub, np.inf)
+    x0 = np.clip(x0, lbx, ubx)
+    t0 = time.perf_counter()
+    res = s(x0=x0, lbx=lbx, ubx=ubx, lbg=problem.g_lb, ubg=problem.g_ub)
+    wall = time.perf_counter() - t0
+    st = s.stats()
+    ftime = sum(v for k, v in st.items() if k.startswith("t_wall_nlp_"))
+    return Solution(
+        x=np.array(res["x"]).ravel(), lam_g=np.array(res["lam_g"]).ravel(), status=st["return_status"],
+        success=bool(st["success"]), iterations=int(st["iter_count"]), objective=float(res["f"]),
+        wall_time_s=wall, function_time_s=ftime,
+        stats={k: v for k, v in st.items() if isinstance(v, (int, float, str, bool))})
