@@ -79,7 +79,7 @@ def _mentions(text: str, token: str) -> bool:
 
 
 def kernel_source(dk, spec_name: str, description: str = "") -> tuple:
-    """C source of one kernel and the size of the work array it needs."""
+    """C sources of one kernel ({'eval', 'jac', 'hess'} -> text) and the size of the work array it needs."""
     k = dk.kernel
     fns = [
         _function("eval", "constraint or cost values", k.outputs, [f"out[{i}]" for i in range(len(k.outputs))], k),
@@ -90,11 +90,14 @@ def kernel_source(dk, spec_name: str, description: str = "") -> tuple:
                   extra_names={s: f"lam[{i}]" for i, s in enumerate(dk.multipliers)}, accumulate=True),
     ]
     blocks = ", ".join(f"{n}[{len(s)}]" for n, s in k.inputs)
-    src = _env().get_template("kernel.c.j2").render(
-        name=k.name, description=description or k.name, version=__version__, spec_name=spec_name,
-        n_in=len(k.input_symbols), n_out=len(k.outputs), blocks=blocks, jac_nnz=len(dk.jac),
-        hess_nnz=len(dk.hess), functions=fns)
-    return src, max(f.n_w for f in fns)
+    env = _env()
+    sources = {}
+    for fn in fns:  # one file per function: gcc works on them in parallel and caches each
+        sources[fn.suffix] = env.get_template("kernel.c.j2").render(
+            name=k.name, description=description or k.name, version=__version__, spec_name=spec_name,
+            n_in=len(k.input_symbols), n_out=len(k.outputs), blocks=blocks, jac_nnz=len(dk.jac),
+            hess_nnz=len(dk.hess), functions=[fn])
+    return sources, max(f.n_w for f in fns)
 
 
 def _pairs(pairs) -> str:
@@ -127,8 +130,9 @@ def generate(problem, derived: dict, spec_name: str) -> dict:
         desc = DESCRIPTIONS.get(k.name.split("_")[0], k.name)
         if k.name.startswith("average_velocity"):
             desc = DESCRIPTIONS["average_velocity"]
-        src, n_w = kernel_source(dk, spec_name, desc)
-        files[f"kernels/{k.name}.c"] = src
+        srcs, n_w = kernel_source(dk, spec_name, desc)
+        for suffix, src in srcs.items():
+            files[f"kernels/{k.name}_{suffix}.c"] = src
         sz_w = max(sz_w, n_w)
         inst = use.instances
         info = dict(name=k.name, n_inst=len(inst), n_in=len(k.input_symbols), n_p=len(k.params),

@@ -15,7 +15,17 @@ from concurrent.futures import ThreadPoolExecutor
 
 from ..errors import BuildError
 
-CFLAGS = ["-O1", "-fPIC", "-std=c99", "-Wall", "-Wextra", "-fno-math-errno"]
+CFLAGS = ["-fPIC", "-std=c99", "-Wall", "-Wextra", "-fno-math-errno"]
+# gcc's optimisers are superlinear in the length of a straight-line function: a 140 kB Hessian kernel takes
+# 3.8 s at -O1 and 0.7 s at -O0, while kernel evaluation is a few per cent of a solve. 'auto' optimises the
+# files below this size and compiles the long ones without optimisation.
+AUTO_O1_LIMIT = 30_000
+
+
+def optimisation_flag(source: str, level: str = "auto") -> str:
+    if level == "auto":
+        return "-O1" if len(source) < AUTO_O1_LIMIT else "-O0"
+    return f"-O{level}"
 
 
 def compiler() -> str:
@@ -55,22 +65,24 @@ def _run(cmd, what: str) -> None:
         raise BuildError(f"{cmd[0]} failed on {what}: {lines[0].strip()}")
 
 
-def build_library(files: dict, build_dir: str, jobs: int | None = None) -> tuple:
+def build_library(files: dict, build_dir: str, jobs: int | None = None, optimise: str = "auto") -> tuple:
     """Compile {relative path: source} into a shared library; returns (path, number of files compiled)."""
     cc = compiler()
     header = files.get("hybridc.h", "")
     src_dir = os.path.join(build_dir, "src")
     obj_dir = os.path.join(build_dir, "obj")
     os.makedirs(obj_dir, exist_ok=True)
-    flags_key = " ".join(CFLAGS)
     sources = sorted(p for p in files if p.endswith(".c"))
     objects, todo = [], []
     for rel in sources:
-        key = _digest(cc, flags_key, header, files[rel])
+        flags = [optimisation_flag(files[rel], optimise), *CFLAGS]
+        key = _digest(cc, " ".join(flags), header, files[rel])
         obj = os.path.join(obj_dir, f"{os.path.basename(rel)[:-2]}-{key}.o")
         objects.append(obj)
         if not os.path.exists(obj):
-            todo.append((rel, obj))
+            todo.append((rel, obj, flags))
+    # biggest first, so the long files do not end up last on one core
+    todo.sort(key=lambda item: -len(files[item[0]]))
     lib_key = _digest(*[os.path.basename(o) for o in objects])
     lib = os.path.join(build_dir, f"libhybridc-{lib_key}.so")
     if os.path.exists(lib):
@@ -80,9 +92,9 @@ def build_library(files: dict, build_dir: str, jobs: int | None = None) -> tuple
             atomic_write(os.path.join(src_dir, rel), files[rel])
 
     def compile_one(item):
-        rel, obj = item
+        rel, obj, flags = item
         tmp = f"{obj}.tmp{os.getpid()}"
-        _run([cc, *CFLAGS, "-I", src_dir, "-c", os.path.join(src_dir, rel), "-o", tmp], rel)
+        _run([cc, *flags, "-I", src_dir, "-c", os.path.join(src_dir, rel), "-o", tmp], rel)
         os.replace(tmp, obj)
 
     with ThreadPoolExecutor(max_workers=jobs or os.cpu_count() or 2) as pool:

@@ -70,6 +70,15 @@ def bezier(alpha_row, tau):
     return sum((alpha_row[k] * comb(m, k) * tau ** k * (1 - tau) ** (m - k) for k in range(m + 1)), se.Integer(0))
 
 
+def bezier_derivatives(alpha_row, tau) -> tuple:
+    """B(τ), dB/dτ, d²B/dτ² from the forward differences of the coefficients."""
+    m = len(alpha_row) - 1
+    d1 = [m * (alpha_row[k + 1] - alpha_row[k]) for k in range(m)]
+    d2 = [(m - 1) * (d1[k + 1] - d1[k]) for k in range(m - 1)]
+    zero = se.Integer(0)
+    return bezier(alpha_row, tau), (bezier(d1, tau) if d1 else zero), (bezier(d2, tau) if d2 else zero)
+
+
 def holonomic_expressions(system, dom, q, poses) -> list:
     """η_v(q): contact point positions along held axes, then held coordinates."""
     eta = []
@@ -90,15 +99,21 @@ def domain_symbols(system, dom) -> DomainSymbols:
     eta_dot = M.time_derivative(eta, q, dq)
     eta_ddot = M.time_derivative(eta_dot, q, dq, ddq)
     theta = sum((M._num(c) * q[i] for i, c in enumerate(dom.phase) if c != 0), se.Integer(0))
-    tau = (theta - tp) / (tm - tp)
+    theta_dot = sum((M._num(c) * dq[i] for i, c in enumerate(dom.phase) if c != 0), se.Integer(0))
+    theta_ddot = sum((M._num(c) * ddq[i] for i, c in enumerate(dom.phase) if c != 0), se.Integer(0))
+    span = tm - tp
+    tau, tau_dot, tau_ddot = (theta - tp) / span, theta_dot / span, theta_ddot / span
     order = dom.bezier_order
-    y2 = []
+    y2, y2_dot, y2_ddot = [], [], []
     for k, (_, coeff) in enumerate(dom.outputs):
         actual = sum((M._num(c) * q[i] for i, c in enumerate(coeff) if c != 0), se.Integer(0))
-        desired = bezier(alpha[k * (order + 1):(k + 1) * (order + 1)], tau)
-        y2.append(actual - desired)
-    y2_dot = M.time_derivative(y2, q, dq)
-    y2_ddot = M.time_derivative(y2_dot, q, dq, ddq)
+        a_dot = M.time_derivative([actual], q, dq)[0]
+        a_ddot = M.time_derivative([a_dot], q, dq, ddq)[0]
+        b, b1, b2 = bezier_derivatives(alpha[k * (order + 1):(k + 1) * (order + 1)], tau)
+        # chain rule through τ(q) written out, which keeps the expressions (and the C) small
+        y2.append(actual - b)
+        y2_dot.append(a_dot - b1 * tau_dot)
+        y2_ddot.append(a_ddot - b2 * tau_dot ** 2 - b1 * tau_ddot)
     return DomainSymbols(q, dq, ddq, alpha, tp, tm, eta, eta_dot, eta_ddot, y2, y2_dot, y2_ddot, theta)
 
 

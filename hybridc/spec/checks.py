@@ -1,0 +1,158 @@
+"""Checks on a loaded Spec that go beyond the schema.
+
+`check_cycle(spec)`: the edges form one directed cycle over all domains (Def. 1 of Hereid et al. 2018).
+`check_names(spec, coordinates, joints, links)`: every name the spec uses refers to something that exists in the
+robot model (generalized coordinates, actuable joints, links) or in the spec itself (points, domains).
+
+Both raise a one-line `SpecError` at the Loc of the offending entry. Names read by the loader are `Name`s that
+carry their own Loc; for names built by hand the Loc of the enclosing node is used.
+"""
+from __future__ import annotations
+
+from hybridc.errors import SpecError, did_you_mean
+from hybridc.spec.types import Spec, loc_of
+
+
+def _where(thing) -> str:
+    return thing.loc.path if thing.loc is not None else "?"
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The directed cycle
+
+
+def check_cycle(spec: Spec) -> None:
+    """sor and tar are one-to-one and onto (each domain is the source of exactly one edge and the target of
+    exactly one edge), and following the edges from the first domain visits every domain once."""
+    domains = spec.domains
+    for edge in spec.edges:
+        for end in (edge.source, edge.target):
+            if end not in domains:
+                raise SpecError(loc_of(end, edge.loc), f"unknown domain '{end}'", did_you_mean(end, domains))
+    for role in ("source", "target"):
+        for name in domains:
+            edges = [e for e in spec.edges if getattr(e, role) == name]
+            if len(edges) > 1:
+                listed = ", ".join(_where(e) for e in edges)
+                raise SpecError(edges[1].loc, f"domain '{name}' is the {role} of {len(edges)} edges ({listed}); "
+                                              "a directed cycle needs exactly one")
+    for name, domain in domains.items():
+        for role in ("source", "target"):
+            if not any(getattr(e, role) == name for e in spec.edges):
+                raise SpecError(domain.loc, f"domain '{name}' is the {role} of no edge; "
+                                            "a directed cycle needs exactly one")
+    # Now sor and tar are bijections: the edges are a permutation of the domains, a union of disjoint cycles.
+    out_edge = {e.source: e for e in spec.edges}
+    cycles, seen = [], set()
+    for start in domains:  # file order
+        if start in seen:
+            continue
+        cycle, name = [], start
+        while name not in seen:
+            seen.add(name)
+            cycle.append(out_edge[name])
+            name = out_edge[name].target
+        cycles.append(cycle)
+    if len(cycles) > 1:
+        text = ", ".join(" -> ".join([c[0].source] + [e.target for e in c]) for c in cycles)
+        raise SpecError(cycles[1][0].loc, f"the edges form {len(cycles)} disjoint cycles ({text}); "
+                                          "a hybrid system needs a single directed cycle through all domains")
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Names
+
+
+class _Names:
+    """Known names of one kind; `check` raises `unknown <kind> 'x'; did you mean 'y'?` at the name's Loc."""
+
+    def __init__(self, kind: str, names, extra=(), near=(), near_message: str = ""):
+        self.kind = kind
+        self.names = set(names)
+        self.allowed = self.names | set(extra)
+        self.near = set(near)  # names a user may confuse with these, answered with near_message
+        self.near_message = near_message
+
+    def check(self, name, parent_loc) -> None:
+        if name in self.allowed:
+            return
+        loc = loc_of(name, parent_loc)
+        if name in self.near:
+            raise SpecError(loc, self.near_message.format(name=name))
+        raise SpecError(loc, f"unknown {self.kind} '{name}'", did_you_mean(name, self.names))
+
+
+def _no_repeats(names, parent_loc, what: str) -> None:
+    """`what` is e.g. 'actuated' in: joint 'x' is already actuated at <path>."""
+    first = {}
+    for name in names:
+        if name in first:
+            where = loc_of(first[name], parent_loc)
+            raise SpecError(loc_of(name, parent_loc), f"'{name}' is already {what} at {where.path}")
+        first[name] = name
+
+
+def check_names(spec: Spec, coordinates, joints, links) -> None:
+    """coordinates: generalized coordinate names (BasePosX ... and the joints); joints: actuable joints; links."""
+    coordinate = _Names("coordinate", coordinates)
+    coordinate_or_all = _Names("coordinate", coordinates, extra=("all",))
+    not_actuable = "'{name}' is a coordinate but not an actuable joint"
+    joint = _Names("joint", joints, near=coordinates, near_message=not_actuable)
+    joint_or_all = _Names("joint", joints, extra=("all",), near=coordinates, near_message=not_actuable)
+    link = _Names("link", links)
+    point = _Names("point", spec.robot.points)
+    domain = _Names("domain", spec.domains, extra=("all",))
+
+    robot = spec.robot
+    for p in robot.points.values():
+        link.check(p.link, p.loc)
+    for s in robot.springs:
+        coordinate.check(s.joint, s.loc)
+    _no_repeats([s.joint for s in robot.springs], robot.loc, "given a spring")
+
+    for d in spec.domains.values():
+        for name in d.actuated:
+            joint.check(name, d.loc)
+        _no_repeats(d.actuated, d.loc, "actuated")
+        for c in d.contacts:
+            point.check(c.point, c.loc)
+        for h in d.holonomic:
+            coordinate.check(h.coordinate, h.loc)
+        _no_repeats([h.coordinate for h in d.holonomic], d.loc, "held by a holonomic constraint")
+        for u in d.unilateral:
+            point.check(u.point, u.loc)
+        for name in d.phase_variable.linear:
+            coordinate.check(name, d.phase_variable.loc)
+        for o in d.outputs.position:
+            for name in o.linear:
+                coordinate.check(name, o.loc)
+
+    for e in spec.edges:
+        point.check(e.guard.point, e.guard.loc)
+        relabel = e.reset.relabel
+        for a, b in relabel.swap:
+            coordinate.check(a, relabel.loc)
+            coordinate.check(b, relabel.loc)
+            if a == b:
+                raise SpecError(loc_of(b, relabel.loc), f"'{b}' is swapped with itself; a swap pair names two "
+                                                        "different coordinates")
+        _no_repeats([name for pair in relabel.swap for name in pair], relabel.loc, "swapped")
+        for name in relabel.negate:
+            coordinate.check(name, relabel.loc)
+        _no_repeats(relabel.negate, relabel.loc, "negated")
+        for name in e.reset.free:
+            coordinate.check(name, e.reset.loc)
+        _no_repeats(e.reset.free, e.reset.loc, "free")
+
+    for c in spec.constraints:
+        point.check(c.point, c.loc)
+
+    bounds = spec.bounds
+    for name, bound in bounds.torque.items():
+        joint_or_all.check(name, bound.loc)
+    for name, bound in bounds.duration.items():
+        domain.check(name, bound.loc)
+    for name, bound in bounds.coordinates.items():
+        coordinate_or_all.check(name, bound.loc)
+    for name, bound in bounds.velocities.items():
+        coordinate_or_all.check(name, bound.loc)

@@ -1,0 +1,659 @@
+"""`load_spec(path) -> Spec`: read a hybridc spec (language version 1) into the dataclasses of types.py.
+
+The YAML is composed (not constructed) so that every node keeps its line; a small walker then turns nodes into
+values with typed getters (`get_float`, `get_int`, `get_str`, `get_enum`, `get_list`, `get_map`, `get_bound`)
+and one function per dataclass. Every mistake in the spec becomes a one-line `SpecError` at
+`file:line: key.path`. docs/spec.md documents the language key by key.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+
+import yaml
+from yaml.nodes import MappingNode, ScalarNode, SequenceNode
+
+from hybridc.errors import SpecError, did_you_mean
+from hybridc.spec.checks import check_cycle
+from hybridc.spec.types import (
+    AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc, Name,
+    Output, Outputs, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, Spring, Unilateral,
+)
+
+LANGUAGE_VERSION = 1
+TOP = "(top level)"  # Loc.path of the document itself
+
+_STR = "tag:yaml.org,2002:str"
+_INT = "tag:yaml.org,2002:int"
+_FLOAT = "tag:yaml.org,2002:float"
+_BOOL = "tag:yaml.org,2002:bool"
+_NULL = "tag:yaml.org,2002:null"
+_MERGE = "tag:yaml.org,2002:merge"
+_MAP = "tag:yaml.org,2002:map"
+
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+# Enumerations of language version 1.
+BASES = ("fixed", "planar", "floating")
+CONTACT_TYPES = ("point",)
+RESERVED_CONTACT_TYPES = ("line", "planar")
+FRICTION_MODELS = ("pyramid", "cone")
+AXES = ("x", "y", "z")
+GUARD_DIRECTIONS = ("falling", "rising")
+PHASE_DIRECTIONS = ("increasing", "decreasing")
+IMPACTS = ("plastic", "none")
+COST_TYPES = ("torque_squared",)
+CONSTRAINT_TYPES = ("average_velocity",)
+INITIAL_GUESS_TYPES = ("nominal", "random", "file")
+HESSIANS = ("exact", "limited-memory")
+LINEAR_SOLVERS = ("mumps", "spral")
+# IPOPT options that have their own solver key; solver.options may not set them a second time.
+_SOLVER_KEY_OF_OPTION = {
+    "max_iter": "max_iter", "tol": "tol", "constr_viol_tol": "constr_viol_tol", "linear_solver": "linear_solver",
+    "hessian_approximation": "hessian", "print_level": "print_level",
+}
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads `1e-8`, `1E5`, `-.5` as floats (YAML 1.2); YAML 1.1 would read them as strings."""
+
+
+_Loader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag != _FLOAT]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver(
+    _FLOAT,
+    re.compile(
+        r"""^(?:[-+]?[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+            |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
+            |[-+]?\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?
+            |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*
+            |[-+]?\.(?:inf|Inf|INF)
+            |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The node walker
+
+
+class _Node:
+    """A YAML node together with where it came from: the file as the user named it, a 1-based line, a key path."""
+
+    __slots__ = ("node", "ctx", "line", "path")
+
+    def __init__(self, ctx: "_Context", node, path: str, line: int | None = None):
+        self.node = node
+        self.ctx = ctx
+        self.path = path
+        self.line = line if line is not None else node.start_mark.line + 1
+
+    @property
+    def loc(self) -> Loc:
+        return Loc(self.ctx.file, self.line, self.path or TOP)
+
+    def error(self, message: str, hint: str | None = None) -> SpecError:
+        return SpecError(self.loc, message, hint)
+
+    def name(self, value: str) -> Name:
+        return Name(value, self.loc)
+
+    def key(self, key: str, value_node, key_line: int) -> "_Node":
+        return _Node(self.ctx, value_node, f"{self.path}.{key}" if self.path else key, key_line)
+
+    def item(self, index: int, value_node) -> "_Node":
+        return _Node(self.ctx, value_node, f"{self.path}[{index}]")
+
+    def empty_child(self, key: str) -> "_Node":
+        """An empty mapping standing for an omitted optional section, so that its defaults apply."""
+        return self.key(key, MappingNode(_MAP, []), self.line)
+
+    def construct(self):
+        return self.ctx.loader.construct_object(self.node)
+
+
+class _Context:
+    def __init__(self, file: str, loader: _Loader):
+        self.file = file  # as the user gave it
+        self.dir = os.path.dirname(os.path.abspath(file))
+        self.loader = loader
+
+    def resolve(self, relative: str) -> str:
+        return os.path.abspath(os.path.join(self.dir, os.path.expanduser(relative)))
+
+
+def _quote(text: str) -> str:
+    text = text.replace("\n", "\\n")
+    return f"'{text[:40]}...'" if len(text) > 40 else f"'{text}'"
+
+
+def _describe(n: _Node) -> str:
+    """What the user wrote, for `expected ..., got <this>`."""
+    node = n.node
+    if isinstance(node, MappingNode):
+        return "a mapping"
+    if isinstance(node, SequenceNode):
+        return f"a list of {len(node.value)}" if node.value else "an empty list"
+    if node.tag == _STR:
+        return _quote(node.value)
+    if node.tag == _NULL:
+        return "nothing" if node.value in ("", "~") else node.value
+    if node.tag == _BOOL:
+        return f"the boolean {node.value}"
+    return node.value
+
+
+def _one_of(choices) -> str:
+    quoted = [f"'{c}'" for c in choices]
+    return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
+
+
+def _is_scalar(n: _Node, *tags) -> bool:
+    return isinstance(n.node, ScalarNode) and n.node.tag in tags
+
+
+def get_float(n: _Node, *, minimum: float | None = None, positive: bool = False, finite: bool = True) -> float:
+    """A number (ints are accepted, booleans are not)."""
+    if not _is_scalar(n, _INT, _FLOAT):
+        raise n.error(f"expected a number, got {_describe(n)}")
+    try:
+        value = float(n.construct())
+    except OverflowError:
+        raise n.error(f"number too large: {n.node.value[:20]}...") from None
+    if math.isnan(value):
+        raise n.error(f"expected a number, got {n.node.value}")
+    if finite and math.isinf(value):
+        raise n.error(f"expected a finite number, got {n.node.value}")
+    if positive and not value > 0:
+        raise n.error(f"expected a number > 0, got {n.node.value}")
+    if minimum is not None and value < minimum:
+        raise n.error(f"expected a number >= {minimum:g}, got {n.node.value}")
+    return value
+
+
+def get_int(n: _Node, *, minimum: int | None = None, maximum: int | None = None) -> int:
+    if not _is_scalar(n, _INT):
+        raise n.error(f"expected an integer, got {_describe(n)}")
+    value = int(n.construct())
+    if minimum is not None and value < minimum:
+        raise n.error(f"expected an integer >= {minimum}, got {n.node.value}")
+    if maximum is not None and value > maximum:
+        raise n.error(f"expected an integer <= {maximum}, got {n.node.value}")
+    return value
+
+
+def get_str(n: _Node) -> Name:
+    """A non-empty string, returned as a `Name` that remembers its Loc."""
+    if not _is_scalar(n, _STR):
+        hint = "quote it" if _is_scalar(n, _BOOL, _NULL, _INT, _FLOAT) and n.node.value else None
+        raise n.error(f"expected a string, got {_describe(n)}", hint)
+    if not n.node.value.strip():
+        raise n.error("expected a non-empty string")
+    return n.name(n.node.value)
+
+
+def _check_identifier(n: _Node, text: str) -> Name:
+    if not _IDENTIFIER.match(text):
+        raise n.error(f"invalid name {_quote(text)}: use letters, digits and '_', not starting with a digit")
+    return n.name(text)
+
+
+def get_name(n: _Node) -> Name:
+    """A name the spec defines (domain, point, contact, output, edge ...): an identifier."""
+    return _check_identifier(n, get_str(n))
+
+
+def get_enum(n: _Node, choices) -> Name:
+    value = get_str(n)
+    if value not in choices:
+        raise n.error(f"expected {_one_of(choices)}, got '{value}'", did_you_mean(value, choices))
+    return value
+
+
+def get_list(n: _Node, *, nonempty: bool = False) -> list:
+    """The entries of a YAML list, as child nodes `path[i]`."""
+    if not isinstance(n.node, SequenceNode):
+        raise n.error(f"expected a list, got {_describe(n)}")
+    if nonempty and not n.node.value:
+        raise n.error("expected at least one entry, got an empty list")
+    return [n.item(i, v) for i, v in enumerate(n.node.value)]
+
+
+def _key_text(n: _Node, key_node) -> str:
+    if not isinstance(key_node, ScalarNode) or key_node.tag != _STR or not key_node.value.strip():
+        where = _Node(n.ctx, key_node, n.path)
+        got = _describe(where)
+        hint = "quote it" if isinstance(key_node, ScalarNode) and key_node.tag != _STR and key_node.value else None
+        raise where.error(f"expected a name as key, got {got}", hint)
+    return key_node.value
+
+
+def _pairs(n: _Node, node, merging: tuple) -> dict:
+    """{key: (key_node, value_node)} of one mapping node: explicit keys (no duplicates) override merged ones
+    (`<<: *anchor` or `<<: [*a, *b]`, earlier merges win), keys in the order they first appear."""
+    explicit = {}
+    merged = {}
+    for key_node, value_node in node.value:
+        if key_node.tag == _MERGE:
+            sources = value_node.value if isinstance(value_node, SequenceNode) else [value_node]
+            for source in sources:
+                if not isinstance(source, MappingNode):
+                    raise _Node(n.ctx, key_node, n.path).error(
+                        f"'<<' merges a mapping or a list of mappings, got {_describe(_Node(n.ctx, source, n.path))}")
+                if source in merging:
+                    raise _Node(n.ctx, key_node, n.path).error("'<<' merges a mapping into itself")
+                for key, pair in _pairs(n, source, merging + (source,)).items():
+                    merged.setdefault(key, pair)
+            continue
+        key = _key_text(n, key_node)
+        if key in explicit:
+            first = explicit[key][0].start_mark.line + 1
+            raise n.key(key, value_node, key_node.start_mark.line + 1).error(
+                f"duplicate key '{key}' (first at line {first})")
+        explicit[key] = (key_node, value_node)
+    out = {key: explicit.get(key, pair) for key, pair in merged.items()}
+    out.update((key, pair) for key, pair in explicit.items() if key not in merged)
+    return out
+
+
+def get_map(n: _Node) -> dict:
+    """{key: child node} of a YAML mapping, in file order; merge keys applied, duplicate keys rejected."""
+    if not isinstance(n.node, MappingNode):
+        raise n.error(f"expected a mapping, got {_describe(n)}")
+    return {key: n.key(key, v, k.start_mark.line + 1) for key, (k, v) in _pairs(n, n.node, (n.node,)).items()}
+
+
+def get_bound(n: _Node) -> Bound:
+    """`[lower, upper]`, lower <= upper; ±.inf allowed."""
+    if not isinstance(n.node, SequenceNode) or len(n.node.value) != 2:
+        raise n.error(f"expected [lower, upper], got {_describe(n)}")
+    lower_n, upper_n = get_list(n)
+    lower, upper = get_float(lower_n, finite=False), get_float(upper_n, finite=False)
+    if lower > upper:
+        raise n.error(f"lower bound {lower_n.node.value} is greater than upper bound {upper_n.node.value}")
+    return Bound(lower=lower, upper=upper, loc=n.loc)
+
+
+def get_vector3(n: _Node) -> tuple:
+    if not isinstance(n.node, SequenceNode) or len(n.node.value) != 3:
+        raise n.error(f"expected a list of 3 numbers [x, y, z], got {_describe(n)}")
+    return tuple(get_float(item) for item in get_list(n))
+
+
+def get_linear(n: _Node) -> dict:
+    """{coordinate: coefficient}, at least one entry; keys are `Name`s."""
+    entries = get_map(n)
+    if not entries:
+        raise n.error("expected at least one {coordinate: coefficient} entry")
+    return {child.name(key): get_float(child) for key, child in entries.items()}
+
+
+def get_names(n: _Node) -> list:
+    """A list of strings (references to joints, coordinates ...)."""
+    return [get_str(item) for item in get_list(n)]
+
+
+class _Fields:
+    """The keys of one mapping checked against a schema. Unknown keys are errors at once; a missing required key
+    is an error when it is asked for, so that errors come roughly in file order."""
+
+    def __init__(self, n: _Node, required: str = "", optional: str = "", entries: dict | None = None):
+        self.n = n
+        self.entries = get_map(n) if entries is None else entries
+        self.required = required.split()
+        allowed = self.required + optional.split()
+        for key, child in self.entries.items():
+            if key not in allowed:
+                where = f"in {n.path}" if n.path else "at the top level"
+                raise child.error(f"unknown key '{key}' {where}", did_you_mean(key, allowed))
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.entries
+
+    def __getitem__(self, key: str) -> _Node:
+        """The child node of a required key."""
+        assert key in self.required, key
+        if key not in self.entries:
+            raise self.n.error(f"missing required key '{key}'")
+        return self.entries[key]
+
+    def get(self, key: str, getter, default=None, **kwargs):
+        """getter(child) if the key is present, else the default."""
+        return getter(self.entries[key], **kwargs) if key in self.entries else default
+
+    def section(self, key: str) -> _Node:
+        """The child mapping, or an empty one at this node's line when the key is omitted (defaults apply)."""
+        return self.entries[key] if key in self.entries else self.n.empty_child(key)
+
+    def items(self, key: str) -> list:
+        """The child list's entries, [] when the key is omitted."""
+        return get_list(self.entries[key]) if key in self.entries else []
+
+
+def _unique_names(things, what: str = "name") -> None:
+    """Names defined in one scope (e.g. a domain's constraints) must differ."""
+    seen = {}
+    for thing in things:
+        if thing.name in seen:
+            raise SpecError(thing.name.loc or thing.loc,
+                            f"duplicate {what} '{thing.name}'; {seen[thing.name].loc.path} already uses it")
+        seen[thing.name] = thing
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# One function per dataclass
+
+
+def _point(name: Name, n: _Node) -> Point:
+    f = _Fields(n, "link offset")
+    return Point(name=name, link=get_str(f["link"]), offset=get_vector3(f["offset"]), loc=n.loc)
+
+
+def _spring(n: _Node) -> Spring:
+    f = _Fields(n, "joint stiffness damping", "rest")
+    return Spring(
+        joint=get_str(f["joint"]),
+        stiffness=get_float(f["stiffness"], minimum=0),
+        damping=get_float(f["damping"], minimum=0),
+        rest=f.get("rest", get_float, 0.0),
+        loc=n.loc,
+    )
+
+
+def _robot(n: _Node) -> Robot:
+    f = _Fields(n, "urdf base", "gravity points springs")
+    urdf_n = f["urdf"]
+    urdf = get_str(urdf_n)
+    resolved = n.ctx.resolve(urdf)
+    if not os.path.isfile(resolved):
+        raise urdf_n.error(f"URDF file '{urdf}' not found (resolved to {resolved})")
+    base = get_enum(f["base"], BASES)
+    gravity = f.get("gravity", get_float, 9.81, minimum=0)
+    points = {}
+    if "points" in f:
+        for key, child in get_map(f.entries["points"]).items():
+            name = _check_identifier(child, key)
+            points[name] = _point(name, child)
+    return Robot(
+        urdf=resolved,
+        base=base,
+        gravity=gravity,
+        points=points,
+        springs=[_spring(item) for item in f.items("springs")],
+        loc=n.loc,
+    )
+
+
+def _contact(n: _Node) -> Contact:
+    f = _Fields(n, "name point type friction", "friction_model")
+    type_n = f["type"]
+    if _is_scalar(type_n, _STR) and type_n.node.value in RESERVED_CONTACT_TYPES:
+        raise type_n.error(f"contact type '{type_n.node.value}' is not supported in language version 1; "
+                           "use 'point'")
+    return Contact(
+        name=get_name(f["name"]),
+        point=get_str(f["point"]),
+        type=get_enum(type_n, CONTACT_TYPES),
+        friction=get_float(f["friction"], minimum=0),
+        friction_model=f.get("friction_model", get_enum, "pyramid", choices=FRICTION_MODELS),
+        loc=n.loc,
+    )
+
+
+def _holonomic(n: _Node) -> Holonomic:
+    f = _Fields(n, "name coordinate")
+    return Holonomic(name=get_name(f["name"]), coordinate=get_str(f["coordinate"]), loc=n.loc)
+
+
+def _unilateral(n: _Node) -> Unilateral:
+    f = _Fields(n, "name point axis", "min")
+    return Unilateral(
+        name=get_name(f["name"]),
+        point=get_str(f["point"]),
+        axis=get_enum(f["axis"], AXES),
+        min=f.get("min", get_float, 0.0),
+        loc=n.loc,
+    )
+
+
+def _phase_variable(n: _Node) -> PhaseVariable:
+    f = _Fields(n, "linear direction")
+    return PhaseVariable(linear=get_linear(f["linear"]), direction=get_enum(f["direction"], PHASE_DIRECTIONS),
+                         loc=n.loc)
+
+
+def _output(n: _Node) -> Output:
+    f = _Fields(n, "name linear")
+    return Output(name=get_name(f["name"]), linear=get_linear(f["linear"]), loc=n.loc)
+
+
+def _outputs(n: _Node) -> Outputs:
+    f = _Fields(n, "epsilon bezier_order position")
+    epsilon = get_float(f["epsilon"], positive=True)
+    bezier_order = get_int(f["bezier_order"], minimum=1)
+    position = [_output(item) for item in get_list(f["position"])]
+    _unique_names(position, "output name")
+    return Outputs(epsilon=epsilon, bezier_order=bezier_order, position=position, loc=n.loc)
+
+
+def _domain(name: Name, n: _Node) -> Domain:
+    f = _Fields(n, "cardinal_nodes actuated phase_variable outputs", "contacts holonomic unilateral")
+    domain = Domain(
+        name=name,
+        cardinal_nodes=get_int(f["cardinal_nodes"], minimum=2),
+        actuated=get_names(f["actuated"]),
+        contacts=[_contact(item) for item in f.items("contacts")],
+        holonomic=[_holonomic(item) for item in f.items("holonomic")],
+        unilateral=[_unilateral(item) for item in f.items("unilateral")],
+        phase_variable=_phase_variable(f["phase_variable"]),
+        outputs=_outputs(f["outputs"]),
+        loc=n.loc,
+    )
+    _unique_names(domain.contacts + domain.holonomic + domain.unilateral, "constraint name")
+    return domain
+
+
+def _guard(n: _Node) -> Guard:
+    f = _Fields(n, "point axis direction", "min_speed")
+    return Guard(
+        point=get_str(f["point"]),
+        axis=get_enum(f["axis"], AXES),
+        direction=get_enum(f["direction"], GUARD_DIRECTIONS),
+        min_speed=f.get("min_speed", get_float, 0.0, minimum=0),
+        loc=n.loc,
+    )
+
+
+def _swap_pair(n: _Node) -> tuple:
+    if not isinstance(n.node, SequenceNode) or len(n.node.value) != 2:
+        raise n.error(f"expected a pair [a, b] of coordinates, got {_describe(n)}")
+    return tuple(get_str(item) for item in get_list(n))
+
+
+def _relabel(n: _Node) -> Relabel:
+    f = _Fields(n, "", "swap negate")
+    return Relabel(swap=[_swap_pair(item) for item in f.items("swap")],
+                   negate=[get_str(item) for item in f.items("negate")], loc=n.loc)
+
+
+def _reset(n: _Node) -> Reset:
+    f = _Fields(n, "impact", "relabel free")
+    return Reset(
+        impact=get_enum(f["impact"], IMPACTS),
+        relabel=_relabel(f.section("relabel")),
+        free=[get_str(item) for item in f.items("free")],
+        loc=n.loc,
+    )
+
+
+def _edge(n: _Node) -> Edge:
+    f = _Fields(n, "source target guard reset", "name")
+    source, target = get_str(f["source"]), get_str(f["target"])
+    name = f.get("name", get_name) or n.name(f"{source}_to_{target}")
+    return Edge(name=name, source=source, target=target, guard=_guard(f["guard"]), reset=_reset(f["reset"]),
+                loc=n.loc)
+
+
+def _cost_term(n: _Node) -> CostTerm:
+    f = _Fields(n, "type weight")
+    return CostTerm(type=get_enum(f["type"], COST_TYPES), weight=get_float(f["weight"], minimum=0), loc=n.loc)
+
+
+def _constraint(n: _Node) -> AverageVelocity:
+    f = _Fields(n, "type point axis value")
+    get_enum(f["type"], CONSTRAINT_TYPES)
+    return AverageVelocity(point=get_str(f["point"]), axis=get_enum(f["axis"], AXES), value=get_float(f["value"]),
+                           loc=n.loc)
+
+
+def _bound_map(n: _Node) -> dict:
+    return {child.name(key): get_bound(child) for key, child in get_map(n).items()}
+
+
+def _bounds(n: _Node) -> Bounds:
+    f = _Fields(n, "", "torque duration coordinates velocities")
+    return Bounds(
+        torque=f.get("torque", _bound_map, {}),
+        duration=f.get("duration", _bound_map, {}),
+        coordinates=f.get("coordinates", _bound_map, {}),
+        velocities=f.get("velocities", _bound_map, {}),
+        loc=n.loc,
+    )
+
+
+def _solver_option(n: _Node):
+    if _is_scalar(n, _STR):
+        return str(n.node.value)
+    if _is_scalar(n, _INT):
+        return get_int(n)
+    if _is_scalar(n, _FLOAT):
+        return get_float(n, finite=False)
+    hint = "IPOPT takes 'yes'/'no' as strings: quote it" if _is_scalar(n, _BOOL) else None
+    raise n.error(f"expected a string or a number, got {_describe(n)}", hint)
+
+
+def _solver(n: _Node) -> Solver:
+    f = _Fields(n, "", "max_iter tol constr_viol_tol linear_solver hessian print_level options")
+    options = {}
+    for key, child in f.get("options", get_map, {}).items():
+        if key in _SOLVER_KEY_OF_OPTION:
+            raise child.error(f"'{key}' has its own solver key; set solver.{_SOLVER_KEY_OF_OPTION[key]} instead")
+        options[key] = _solver_option(child)
+    return Solver(
+        max_iter=f.get("max_iter", get_int, 1000, minimum=0),
+        tol=f.get("tol", get_float, 1e-8, positive=True),
+        constr_viol_tol=f.get("constr_viol_tol", get_float, 1e-9, positive=True),
+        linear_solver=f.get("linear_solver", get_enum, "mumps", choices=LINEAR_SOLVERS),
+        hessian=f.get("hessian", get_enum, "exact", choices=HESSIANS),
+        print_level=f.get("print_level", get_int, 0, minimum=0, maximum=12),
+        options=options,
+        loc=n.loc,
+    )
+
+
+def _initial_guess(n: _Node) -> InitialGuess:
+    f = _Fields(n, "", "type seed path")
+    kind = f.get("type", get_enum, "nominal", choices=INITIAL_GUESS_TYPES)
+    path = None
+    if kind == "file":
+        if "path" not in f:
+            raise n.error("missing required key 'path' (initial_guess type 'file' reads the guess from it)")
+        relative = get_str(f.entries["path"])
+        path = n.ctx.resolve(relative)
+        if not os.path.isfile(path):
+            raise f.entries["path"].error(f"initial guess file '{relative}' not found (resolved to {path})")
+    elif "path" in f:
+        raise f.entries["path"].error(f"'path' is only used with initial_guess type 'file', not '{kind}'")
+    return InitialGuess(type=kind, seed=f.get("seed", get_int, 0, minimum=0), path=path, loc=n.loc)
+
+
+def _spec(root: _Node) -> Spec:
+    entries = get_map(root)
+    if "hybridc" not in entries:
+        raise root.error("missing required key 'hybridc'", "start the spec with 'hybridc: 1' (the language version)")
+    version = get_int(entries["hybridc"])
+    if version != LANGUAGE_VERSION:
+        raise entries["hybridc"].error(
+            f"unsupported language version {version}; this hybridc reads version {LANGUAGE_VERSION}")
+    f = _Fields(root, "hybridc name robot domains edges",
+                "cost constraints bounds solver initial_guess verify_tolerance", entries=entries)
+    name = get_name(f["name"])
+    robot = _robot(f["robot"])
+    domains = {}
+    domain_entries = get_map(f["domains"])
+    if not domain_entries:
+        raise f["domains"].error("expected at least one domain")
+    for key, child in domain_entries.items():
+        domain_name = _check_identifier(child, key)
+        domains[domain_name] = _domain(domain_name, child)
+    edges = [_edge(item) for item in get_list(f["edges"], nonempty=True)]
+    _unique_names(edges, "edge name")
+    return Spec(
+        version=version,
+        name=name,
+        file=os.path.abspath(root.ctx.file),
+        robot=robot,
+        domains=domains,
+        edges=edges,
+        cost=[_cost_term(item) for item in f.items("cost")],
+        constraints=[_constraint(item) for item in f.items("constraints")],
+        bounds=_bounds(f.section("bounds")),
+        solver=_solver(f.section("solver")),
+        initial_guess=_initial_guess(f.section("initial_guess")),
+        verify_tolerance=f.get("verify_tolerance", get_float, 1e-6, positive=True),
+        loc=root.loc,
+    )
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Entry point
+
+
+def _yaml_error(file: str, text: str, exc: yaml.YAMLError) -> SpecError:
+    mark = getattr(exc, "problem_mark", None)
+    if mark is not None:
+        problem = (getattr(exc, "problem", None) or "invalid YAML").strip()
+        context, context_mark = getattr(exc, "context", None), getattr(exc, "context_mark", None)
+        hint = None
+        if context and context_mark is not None and context_mark.line != mark.line:
+            hint = f"{context.strip()} at line {context_mark.line + 1}"
+        elif context:
+            hint = context.strip()
+        return SpecError(Loc(file, mark.line + 1, "YAML syntax error"), problem, hint)
+    if isinstance(exc, yaml.reader.ReaderError):
+        line = text.count("\n", 0, exc.position) + 1
+        return SpecError(Loc(file, line, "YAML syntax error"), f"unacceptable character #x{exc.character:04x}")
+    return SpecError(None, f"{file}: YAML syntax error: {' '.join(str(exc).split())}")
+
+
+def load_spec(path) -> Spec:
+    """Read, validate and type a spec; every mistake is a `SpecError` at file:line: key.path."""
+    file = os.fspath(path)
+    try:
+        with open(file, encoding="utf-8") as stream:
+            text = stream.read()
+    except FileNotFoundError:
+        raise SpecError(None, f"spec file '{file}' not found") from None
+    except UnicodeDecodeError:
+        raise SpecError(None, f"spec file '{file}' is not UTF-8 text") from None
+    except OSError as exc:
+        raise SpecError(None, f"cannot read spec file '{file}': {exc.strerror or exc}") from None
+    try:
+        loader = _Loader(text)
+        try:
+            node = loader.get_single_node()
+        finally:
+            loader.dispose()
+    except yaml.YAMLError as exc:
+        raise _yaml_error(file, text, exc) from None
+    ctx = _Context(file, loader)
+    if node is None:
+        raise SpecError(Loc(file, 1, TOP), "the spec is empty", "start it with 'hybridc: 1'")
+    spec = _spec(_Node(ctx, node, ""))
+    check_cycle(spec)
+    return spec

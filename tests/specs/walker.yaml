@@ -1,0 +1,66 @@
+# Fixture of tests/test_spec.py: RABBIT walking with two domains (right stance, left stance), no relabelling.
+hybridc: 1
+name: walker
+robot:
+  urdf: robots/rabbit.urdf
+  base: planar
+  points:
+    right_foot: {link: right_shin, offset: [0, 0, -0.4]}
+    left_foot: {link: left_shin, offset: [0, 0, -0.4]}
+    hip: {link: torso, offset: [0, 0, 0]}
+domains:
+  right_stance:
+    cardinal_nodes: 9
+    actuated: [right_hip, right_knee, left_hip, left_knee]
+    contacts:
+      - {name: stance_foot, point: right_foot, type: point, friction: 1}
+    unilateral:
+      - {name: swing_height, point: left_foot, axis: z}
+    phase_variable:
+      linear: {BaseRotY: 1.0, right_hip: 1.0, right_knee: 0.5}
+      direction: increasing
+    outputs:
+      epsilon: 10.0
+      bezier_order: 5
+      position:
+        - {name: stance_hip, linear: {right_hip: 1.0}}
+        - {name: stance_knee, linear: {right_knee: 1.0}}
+        - {name: swing_hip, linear: {left_hip: 1.0}}
+        - {name: swing_knee, linear: {left_knee: 1.0}}
+  left_stance:
+    cardinal_nodes: 9
+    actuated: [right_hip, right_knee, left_hip, left_knee]
+    contacts:
+      - {name: stance_foot, point: left_foot, type: point, friction: 0.6, friction_model: cone}
+    unilateral:
+      - {name: swing_height, point: right_foot, axis: z, min: 0.01}
+    phase_variable:
+      linear: {BaseRotY: 1.0, left_hip: 1.0, left_knee: 0.5}
+      direction: increasing
+    outputs:
+      epsilon: 10.0
+      bezier_order: 5
+      position:
+        - {name: stance_hip, linear: {left_hip: 1.0}}
+        - {name: stance_knee, linear: {left_knee: 1.0}}
+        - {name: swing_hip, linear: {right_hip: 1.0}}
+        - {name: swing_knee, linear: {right_knee: 1.0}}
+edges:
+  - name: left_strike
+    source: right_stance
+    target: left_stance
+    guard: {point: left_foot, axis: z, direction: falling}
+    reset: {impact: plastic, free: [BasePosX]}
+  - source: left_stance
+    target: right_stance
+    guard: {point: right_foot, axis: z, direction: falling, min_speed: 0.1}
+    reset: {impact: plastic, free: [BasePosX]}
+cost:
+  - {type: torque_squared, weight: 1.0}
+constraints:
+  - {type: average_velocity, point: hip, axis: x, value: 0.75}
+bounds:
+  torque: {all: [-100, 100]}
+  duration: {right_stance: [0.2, 1.5], left_stance: [0.2, 1.5]}
+  coordinates: {BasePosZ: [0.4, 1.0], right_knee: [0.0, 1.5], left_knee: [0.0, 1.5]}
+  velocities: {all: [-20, 20]}
