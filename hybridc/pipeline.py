@@ -15,6 +15,7 @@ from .spec.checks import check_names
 from .model.multibody import load_multibody
 from .hybrid.system import build_hybrid_system
 from .symbolic.build import build_kernels, derive_kernels
+from .symbolic.model_kernels import model_kernels
 from .nlp.problem import build_problem
 from .codegen.emit import generate
 from .compile.build import build_library
@@ -55,15 +56,17 @@ class Pipeline:
     def problem(self, hessian: bool = True):
         spec, mb = self.front()
         system = build_hybrid_system(spec, mb)
-        derived = self.stage("symbolic", lambda: derive_kernels(build_kernels(system), hessian),
-                             note=lambda d: f"{len(d)} kernels, "
-                                            f"{sum(len(k.jac) for k in d.values())} Jacobian and "
-                                            f"{sum(len(k.hess) for k in d.values())} Hessian expressions")
+        derived, model = self.stage(
+            "symbolic", lambda: (derive_kernels(build_kernels(system), hessian),
+                                 derive_kernels(model_kernels(system), False)),
+            note=lambda d: f"{len(d[0])} NLP and {len(d[1])} model kernels, "
+                           f"{sum(len(k.jac) for k in d[0].values())} Jacobian and "
+                           f"{sum(len(k.hess) for k in d[0].values())} Hessian expressions")
         problem = build_problem(system, derived)
-        return system, derived, problem
+        return system, derived, model, problem
 
-    def generate(self, system, derived, problem):
-        return self.stage("generate", generate, problem, derived, system.name,
+    def generate(self, system, derived, model, problem):
+        return self.stage("generate", generate, problem, derived, system.name, model,
                           note=lambda f: f"{len(f)} files, {sum(len(t) for t in f.values()) / 1e3:.0f} kB of C; "
                                          f"NLP {problem.n_x} variables, {problem.n_g} constraints, "
                                          f"{problem.jacobian_nnz} Jacobian non-zeros")
@@ -72,4 +75,4 @@ class Pipeline:
         build_dir = os.path.join(self.build_root, system.name)
         return self.stage("compile", build_library, files, build_dir,
                           note=lambda r: f"{os.path.basename(r[0])} "
-                                         f"({r[1]} file(s) compiled, {len(files) - 1 - r[1]} cached)")
+                                         f"({r[1]} of {r[2]} translation units compiled, the rest cached)")

@@ -13,7 +13,16 @@ import jinja2
 from .. import __version__
 from .printer import cse_block
 
-TEMPLATES = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "templates")
+def _templates_dir() -> str:
+    """templates/ of a source checkout, or the installed package hybridc.templates."""
+    here = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "templates")
+    if os.path.isdir(here):
+        return here
+    import hybridc.templates
+    return os.path.dirname(hybridc.templates.__file__)
+
+
+TEMPLATES = _templates_dir()
 
 
 def _cjoin(values) -> str:
@@ -78,7 +87,7 @@ def _mentions(text: str, token: str) -> bool:
     return re.search(r"(?<![A-Za-z0-9_\[])" + re.escape(token) + r"(?![0-9])", text) is not None
 
 
-def kernel_source(dk, spec_name: str, description: str = "") -> tuple:
+def kernel_source(dk, spec_name: str, description: str = "", functions=("eval", "jac", "hess")) -> tuple:
     """C sources of one kernel ({'eval', 'jac', 'hess'} -> text) and the size of the work array it needs."""
     k = dk.kernel
     fns = [
@@ -89,6 +98,7 @@ def kernel_source(dk, spec_name: str, description: str = "") -> tuple:
                   [e for _, _, e in dk.hess], [f"out[m[{i}]]" for i in range(len(dk.hess))], k,
                   extra_names={s: f"lam[{i}]" for i, s in enumerate(dk.multipliers)}, accumulate=True),
     ]
+    fns = [f for f in fns if f.suffix in functions]
     blocks = ", ".join(f"{n}[{len(s)}]" for n, s in k.inputs)
     env = _env()
     sources = {}
@@ -119,10 +129,16 @@ DESCRIPTIONS = {
 }
 
 
-def generate(problem, derived: dict, spec_name: str) -> dict:
-    """All generated files: {relative path: text}."""
+def generate(problem, derived: dict, spec_name: str, model: dict | None = None) -> dict:
+    """All generated files: {relative path: text}. `model` holds the derived model kernels (value and
+    Jacobian only, not looped over nodes)."""
     files = {}
     sz_w = 0
+    for name in sorted(model or {}):
+        srcs, n_w = kernel_source(model[name], spec_name, "robot model quantity", functions=("eval", "jac"))
+        sz_w = max(sz_w, n_w)
+        for suffix, src in srcs.items():
+            files[f"model/{name}_{suffix}.c"] = src
     kinfo = []
     for use in problem.kernels:
         dk = use.derived
@@ -171,7 +187,8 @@ def generate(problem, derived: dict, spec_name: str) -> dict:
         grad_buf=grad_buf, jac_sp=jac_sp, hess_sp=hess_sp, entry_points=entry)
     guard = "".join(ch if ch.isalnum() else "_" for ch in spec_name.upper())
     files["hybridc.h"] = env.get_template("hybridc.h.j2").render(
-        spec_name=spec_name, version=__version__, guard=guard, kernels=[i["name"] for i in kinfo])
+        spec_name=spec_name, version=__version__, guard=guard, kernels=[i["name"] for i in kinfo],
+        model_kernels=sorted(model or {}))
     return files
 
 

@@ -10,10 +10,10 @@ import hashlib
 import os
 import shutil
 import subprocess
-import tempfile
 from concurrent.futures import ThreadPoolExecutor
 
 from ..errors import BuildError
+from ..fileio import atomic_write
 
 CFLAGS = ["-fPIC", "-std=c99", "-Wall", "-Wextra", "-fno-math-errno"]
 # gcc's optimisers are superlinear in the length of a straight-line function: a 140 kB Hessian kernel takes
@@ -23,6 +23,8 @@ AUTO_O1_LIMIT = 30_000
 
 
 def optimisation_flag(source: str, level: str = "auto") -> str:
+    if level == "auto" and source.startswith("#include"):
+        return "-O1"  # a bundle of short files
     if level == "auto":
         return "-O1" if len(source) < AUTO_O1_LIMIT else "-O0"
     return f"-O{level}"
@@ -33,20 +35,6 @@ def compiler() -> str:
     if shutil.which(cc) is None:
         raise BuildError(f"C compiler '{cc}' not found on PATH; install gcc or set CC to a C compiler")
     return cc
-
-
-def atomic_write(path: str, data, mode: str = "w") -> None:
-    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path) or ".", prefix=".tmp-")
-    try:
-        with os.fdopen(fd, mode) as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _digest(*parts) -> str:
@@ -65,31 +53,59 @@ def _run(cmd, what: str) -> None:
         raise BuildError(f"{cmd[0]} failed on {what}: {lines[0].strip()}")
 
 
+def _translation_units(files: dict) -> dict:
+    """Long sources compile alone; short ones are bundled (by #include) into units of about
+    AUTO_O1_LIMIT characters, since starting gcc costs more than compiling a small kernel."""
+    units, bundle, size = {}, [], 0
+
+    def flush():
+        nonlocal bundle, size
+        if bundle:
+            name = f"bundle{len([u for u in units if u.startswith('bundle')]):02d}.c"
+            units[name] = "".join(f'#include "{rel}"\n' for rel in bundle) + "".join(
+                f"/* {rel}: {_digest(files[rel])} */\n" for rel in bundle)
+            bundle, size = [], 0
+
+    for rel in sorted(p for p in files if p.endswith(".c")):
+        n = len(files[rel])
+        if n >= AUTO_O1_LIMIT:
+            units[rel] = files[rel]
+            continue
+        if size + n > AUTO_O1_LIMIT:
+            flush()
+        bundle.append(rel)
+        size += n
+    flush()
+    return units
+
+
 def build_library(files: dict, build_dir: str, jobs: int | None = None, optimise: str = "auto") -> tuple:
-    """Compile {relative path: source} into a shared library; returns (path, number of files compiled)."""
+    """Compile {relative path: source} into a shared library.
+
+    Returns (library path, translation units compiled now, translation units in all)."""
     cc = compiler()
     header = files.get("hybridc.h", "")
     src_dir = os.path.join(build_dir, "src")
     obj_dir = os.path.join(build_dir, "obj")
     os.makedirs(obj_dir, exist_ok=True)
-    sources = sorted(p for p in files if p.endswith(".c"))
+    units = _translation_units(files)
     objects, todo = [], []
-    for rel in sources:
-        flags = [optimisation_flag(files[rel], optimise), *CFLAGS]
-        key = _digest(cc, " ".join(flags), header, files[rel])
+    for rel, text in units.items():
+        flags = [optimisation_flag(text, optimise), *CFLAGS]
+        key = _digest(cc, " ".join(flags), header, text)
         obj = os.path.join(obj_dir, f"{os.path.basename(rel)[:-2]}-{key}.o")
         objects.append(obj)
         if not os.path.exists(obj):
             todo.append((rel, obj, flags))
     # biggest first, so the long files do not end up last on one core
-    todo.sort(key=lambda item: -len(files[item[0]]))
+    todo.sort(key=lambda item: -len(units[item[0]]))
     lib_key = _digest(*[os.path.basename(o) for o in objects])
     lib = os.path.join(build_dir, f"libhybridc-{lib_key}.so")
     if os.path.exists(lib):
-        return lib, 0
+        return lib, 0, len(units)
     if todo:
-        for rel in files:  # sources and header, for the compiler and for a person debugging
-            atomic_write(os.path.join(src_dir, rel), files[rel])
+        for rel, text in {**files, **units}.items():  # for the compiler and for a person debugging
+            atomic_write(os.path.join(src_dir, rel), text)
 
     def compile_one(item):
         rel, obj, flags = item
@@ -102,4 +118,4 @@ def build_library(files: dict, build_dir: str, jobs: int | None = None, optimise
     tmp = f"{lib}.tmp{os.getpid()}"
     _run([cc, "-shared", "-o", tmp, *objects, "-lm"], "linking")
     os.replace(tmp, lib)
-    return lib, len(todo)
+    return lib, len(todo), len(units)

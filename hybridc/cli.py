@@ -1,0 +1,130 @@
+"""`hybridc` command line: build (the whole pipeline), check (spec and NLP size only), generate (C only).
+
+Exit codes: 0 success, 1 a failure that is not the user's typo (solver, compiler, verification), 2 a mistake
+in the spec, 130 interrupted.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+from .errors import BuildError, HybridcError
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="hybridc", description="HZD gait optimisation compiler (Hereid et al. 2018).")
+    sub = ap.add_subparsers(dest="command", required=True)
+    b = sub.add_parser("build", help="parse, check, generate, compile, solve and verify; write the gait")
+    b.add_argument("spec")
+    b.add_argument("--out", help="result directory (default: results/<name>)")
+    b.add_argument("--build-dir", default=".hybridc-build", help="where objects and libraries are cached")
+    b.add_argument("--quiet", action="store_true", help="no progress lines")
+    c = sub.add_parser("check", help="run every check of a spec and print the NLP's size; nothing is written")
+    c.add_argument("spec")
+    g = sub.add_parser("generate", help="write the generated C of a spec")
+    g.add_argument("spec")
+    g.add_argument("--out", help="directory to write (default: generated/<name>, the golden copy)")
+    return ap
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return {"build": cmd_build, "check": cmd_check, "generate": cmd_generate}[args.command](args)
+    except HybridcError as exc:
+        print(f"hybridc: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("hybridc: interrupted; earlier results are untouched", file=sys.stderr)
+        return 130
+
+
+def cmd_check(args) -> int:
+    from .pipeline import Pipeline
+
+    p = Pipeline(args.spec)
+    system, _, _, problem = p.problem(hessian=False)
+    print(f"{system.name}: spec OK; NLP {problem.n_x} variables, {problem.n_g} constraints, "
+          f"{problem.jacobian_nnz} Jacobian non-zeros "
+          f"(density {100.0 * problem.jacobian_nnz / max(problem.n_x * problem.n_g, 1):.3f} %)")
+    return 0
+
+
+def cmd_generate(args) -> int:
+    from .fileio import write_tree
+    from .pipeline import Pipeline
+
+    p = Pipeline(args.spec)
+    system, derived, model, problem = p.problem()
+    files = p.generate(system, derived, model, problem)
+    out = args.out or os.path.join("generated", system.name)
+    write_tree(out, files)
+    print(f"wrote {len(files)} files to {out}")
+    return 0
+
+
+def cmd_build(args) -> int:
+    from .gait.results import gait_description, write_results
+    from .gait.verify import verify
+    from .nlp.initial_guess import initial_guess
+    from .pipeline import Pipeline
+    from .solve.ipopt import solve
+
+    t0 = time.perf_counter()
+    p = Pipeline(args.spec, build_root=args.build_dir, quiet=args.quiet)
+    system, derived, model, problem = p.problem()
+    spec_solver = system.spec.solver
+    files = p.generate(system, derived, model, problem)
+    lib, _, _ = p.compile(system, files)
+    x0 = initial_guess(system, problem)
+    sol = p.stage("solve", solve, problem, lib, spec_solver, x0,
+                  note=lambda s: f"{s.status} after {s.iterations} iterations, objective {s.objective:.6g} "
+                                 f"(IPOPT + MUMPS, {'exact Hessian' if spec_solver.hessian == 'exact' else 'L-BFGS'})")
+    tol = system.spec.verify_tolerance
+    report = p.stage("verify", verify, system, problem, sol.x,
+                     note=lambda r: f"largest constraint violation {r.max_violation:.2e} "
+                                    f"({'within' if r.max_violation <= tol else 'EXCEEDS'} {tol:g}), "
+                                    "re-evaluated with pinocchio + numpy")
+    failed = not sol.success or report.max_violation > tol
+    gait = gait_description(system, problem, sol.x)
+    summary = {
+        "spec": system.spec.file,
+        "status": sol.status,
+        "success": not failed,
+        "iterations": sol.iterations,
+        "objective": sol.objective,
+        "wall_time_s": None,
+        "stage_times_s": None,
+        "nlp": {"variables": problem.n_x, "constraints": problem.n_g, "jacobian_nnz": problem.jacobian_nnz,
+                "jacobian_density": problem.jacobian_nnz / max(problem.n_x * problem.n_g, 1),
+                "hessian_nnz": int(len(problem.hess_rows)), "hessian": spec_solver.hessian},
+        "solve": {"wall_time_s": sol.wall_time_s, "function_time_s": sol.function_time_s,
+                  "function_share": sol.function_time_s / sol.wall_time_s if sol.wall_time_s else 0.0},
+        "gait": {"period_s": gait["period_s"], "step_length_m": gait["step_length_m"],
+                 "speed_mps": gait["speed_mps"]},
+        "verification": {"max_constraint_violation": report.max_violation, "tolerance": tol,
+                         **report.to_dict()},
+    }
+    out = args.out or os.path.join("results", system.name)
+
+    def write():
+        summary["stage_times_s"] = dict(p.stage_times)
+        summary["wall_time_s"] = time.perf_counter() - t0
+        return write_results(out, system, problem, sol, summary, failed)
+
+    written = p.stage("write", write, note=lambda d: os.path.relpath(d))
+    if failed:
+        why = (f"IPOPT returned {sol.status}" if not sol.success else
+               f"the verification found a violation of {report.max_violation:.2e} > {tol:g}")
+        worst = "; ".join(f"{d} ({v:.2e})" for v, d in report.worst[:3])
+        raise BuildError(f"no gait: {why}; largest violations: {worst}; last iterate saved in "
+                         f"{os.path.relpath(written)} (earlier results untouched)")
+    print(f"gait: period {gait['period_s']:.3f} s, step {gait['step_length_m']:.3f} m, "
+          f"speed {gait['speed_mps']:.3f} m/s, cost {sol.objective:.4g}; total {time.perf_counter() - t0:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
