@@ -74,10 +74,8 @@ def cmd_build(args) -> int:
 
     t0 = time.perf_counter()
     p = Pipeline(args.spec, build_root=args.build_dir, quiet=args.quiet)
-    system, derived, model, problem = p.problem()
+    system, problem, lib = p.build()
     spec_solver = system.spec.solver
-    files = p.generate(system, derived, model, problem)
-    lib, _, _ = p.compile(system, files)
     x0 = initial_guess(system, problem)
     sol = p.stage("solve", solve, problem, lib, spec_solver, x0,
                   note=lambda s: f"{s.status} after {s.iterations} iterations, objective {s.objective:.6g} "

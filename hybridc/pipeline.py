@@ -5,7 +5,10 @@ a line of progress per stage.
 """
 from __future__ import annotations
 
+import copy
+import hashlib
 import os
+import pickle
 import sys
 import time
 from dataclasses import dataclass, field
@@ -19,6 +22,23 @@ from .symbolic.model_kernels import model_kernels
 from .nlp.problem import build_problem
 from .codegen.emit import generate
 from .compile.build import build_library
+from .fileio import atomic_write
+
+_PACKAGE = os.path.dirname(os.path.abspath(__file__))
+
+
+def _source_digest() -> str:
+    """Hash of hybridc's own code and templates: generated code depends on them as much as on the spec."""
+    from .codegen.emit import TEMPLATES
+    h = hashlib.sha256()
+    for root in (_PACKAGE, TEMPLATES):
+        for base, dirs, names in os.walk(root):
+            dirs.sort()
+            for name in sorted(names):
+                if name.endswith((".py", ".j2")):
+                    with open(os.path.join(base, name), "rb") as fh:
+                        h.update(name.encode() + fh.read())
+    return h.hexdigest()
 
 
 @dataclass
@@ -56,6 +76,9 @@ class Pipeline:
     def problem(self, hessian: bool = True):
         spec, mb = self.front()
         system = build_hybrid_system(spec, mb)
+        return self._symbolic(system, hessian)
+
+    def _symbolic(self, system, hessian: bool):
         derived, model = self.stage(
             "symbolic", lambda: (derive_kernels(build_kernels(system), hessian),
                                  derive_kernels(model_kernels(system), False)),
@@ -70,6 +93,36 @@ class Pipeline:
                           note=lambda f: f"{len(f)} files, {sum(len(t) for t in f.values()) / 1e3:.0f} kB of C; "
                                          f"NLP {problem.n_x} variables, {problem.n_g} constraints, "
                                          f"{problem.jacobian_nnz} Jacobian non-zeros")
+
+    def build(self, hessian: bool | None = None):
+        """Everything up to a compiled library: (system, problem, library path). The NLP layout and the
+        library are cached under a key of the spec, the URDF and hybridc's own code, so an unchanged spec
+        skips the symbolic, generate and compile stages."""
+        spec, mb = self.front()
+        system = build_hybrid_system(spec, mb)
+        if hessian is None:
+            hessian = spec.solver.hessian == "exact"
+        h = hashlib.sha256(_source_digest().encode())
+        for path in (spec.file, spec.robot.urdf):
+            with open(path, "rb") as fh:
+                h.update(fh.read())
+        h.update(b"exact" if hessian else b"lbfgs")
+        key = h.hexdigest()[:20]
+        cache = os.path.join(self.build_root, system.name, f"nlp-{key}.pickle")
+        if os.path.exists(cache):
+            with open(cache, "rb") as fh:
+                entry = pickle.load(fh)
+            if os.path.exists(entry["library"]):
+                for name in ("symbolic", "generate", "compile"):
+                    self.stage(name, lambda: None, note=lambda _: f"unchanged, cached ({key})")
+                return system, entry["problem"], entry["library"]
+        _, derived, model, problem = self._symbolic(system, hessian)
+        files = self.generate(system, derived, model, problem)
+        lib, _, _ = self.compile(system, files)
+        slim = copy.copy(problem)
+        slim.kernels = []  # the layout is all that solving and verifying need
+        atomic_write(cache, pickle.dumps({"problem": slim, "library": os.path.abspath(lib)}), mode="wb")
+        return system, problem, lib
 
     def compile(self, system, files):
         build_dir = os.path.join(self.build_root, system.name)

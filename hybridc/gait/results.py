@@ -65,6 +65,19 @@ def gait_description(system, problem, x) -> dict:
             "speed_mps": step / period if period > 0 else 0.0}
 
 
+def plain(obj):
+    """Plain Python values for YAML/JSON: str subclasses (spec names) to str, numpy scalars to numbers."""
+    if isinstance(obj, dict):
+        return {plain(k): plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [plain(v) for v in obj]
+    if isinstance(obj, str):
+        return str(obj)
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
 def write_results(out_dir: str, system, problem, solution, summary: dict, failed: bool) -> str:
     """Write gait.yaml, trajectories.npz, solution.npz and summary.json; returns the directory written."""
     target = os.path.abspath(out_dir.rstrip("/") + (".failed" if failed else ""))
@@ -75,12 +88,12 @@ def write_results(out_dir: str, system, problem, solution, summary: dict, failed
         gait["cost"] = float(solution.objective)
         gait["spec"] = system.spec.file
         with open(os.path.join(tmp, "gait.yaml"), "w") as fh:
-            yaml.safe_dump(gait, fh, sort_keys=False, default_flow_style=None, width=110)
+            yaml.safe_dump(plain(gait), fh, sort_keys=False, default_flow_style=None, width=110)
         np.savez(os.path.join(tmp, "trajectories.npz"), **trajectories(system, problem, solution.x))
         np.savez(os.path.join(tmp, "solution.npz"), x=solution.x, x_names=np.array(problem.x_names),
                  lam_g=solution.lam_g)
         with open(os.path.join(tmp, "summary.json"), "w") as fh:
-            json.dump(summary, fh, indent=2, sort_keys=False)
+            json.dump(plain(summary), fh, indent=2, sort_keys=False)
             fh.write("\n")
         swap_into_place(tmp, target)
     except BaseException:

@@ -33,11 +33,19 @@ def _options(solver) -> dict:
         "ipopt.linear_solver": solver.linear_solver,
         "ipopt.print_level": solver.print_level,
         "ipopt.sb": "yes",
+        # MUMPS with METIS ordering and without its own scaling: on the banded KKT systems of collocation this
+        # halves the linear-algebra time per iteration (RABBIT: 0.41 s -> 0.21 s over the solve, measured)
+        "ipopt.mumps_pivot_order": 5,
+        "ipopt.mumps_permuting_scaling": 0,
+        "ipopt.mumps_scaling": 0,
         "print_time": False,
         "calc_lam_p": False,  # would ask CasADi to differentiate the external functions itself
         "calc_lam_x": False,
         "no_nlp_grad": True,
     }
+    if solver.linear_solver != "mumps":
+        for key in [k for k in opts if k.startswith("ipopt.mumps_")]:
+            del opts[key]
     if solver.hessian == "limited-memory":
         opts["ipopt.hessian_approximation"] = "limited-memory"
     for key, value in solver.options.items():
