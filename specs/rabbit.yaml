@@ -47,7 +47,8 @@ edges:
   - name: left_strike
     source: right_stance
     target: right_stance
-    guard: {point: left_foot, axis: z, direction: falling, min_speed: 0.0}   # swing foot height = 0, eq. (12)
+    # swing foot height = 0, eq. (12); the strict dH/dt < 0 of the paper as "falling at >= 0.1 m/s"
+    guard: {point: left_foot, axis: z, direction: falling, min_speed: 0.1}
     reset:
       impact: plastic            # eqs. (37)-(38) with the impulse δF as a variable
       relabel:

@@ -74,6 +74,8 @@ class VerificationReport:
     # per NLP constraint row (aligned with problem.g_names): the violation found here, NaN if not re-evaluated
     row_violation: np.ndarray = field(default=None, repr=False)
     unmatched: list = field(default_factory=list)  # rows evaluated here that the NLP does not have
+    # not constraints: how far the discretised gait is from the continuous invariants of Lemma 1 at the nodes
+    drift: dict = field(default_factory=dict)
 
     @property
     def constraint_violation(self) -> float:
@@ -97,6 +99,7 @@ class VerificationReport:
             "n_rows": int(self.n_rows),
             "unverified_rows": self.unverified_rows,
             "unmatched": list(self.unmatched),
+            "drift": {k: float(v) for k, v in self.drift.items()},
         }
 
 
@@ -370,6 +373,22 @@ def variable_bounds(problem, x) -> list:
                   problem.x_ub[idx])]
 
 
+def invariant_drift(system, problem, x) -> dict:
+    """max over nodes of |η(q) - η̄| and |y2(q, α)|: the NLP holds them only at the first node (34h, 34j) and
+    their second derivatives elsewhere, so away from it they drift by the collocation error. A diagnostic."""
+    mech = Mechanics(system)
+    eta_drift = output_error = 0.0
+    for dom in system.domains:
+        eta_bar = x[problem.domain_slices[dom.index]["eta_bar"]]
+        for i in range(dom.nodes):
+            nd = _node(problem, x, dom, i)
+            if dom.n_eta:
+                eta_drift = max(eta_drift, float(np.abs(mech.holonomic(dom, nd.q)[0] - eta_bar).max()))
+            if dom.outputs:
+                output_error = max(output_error, float(np.abs(outputs(dom, nd)[0]).max()))
+    return {"holonomic": eta_drift, "outputs": output_error}
+
+
 # ---------------------------------------------------------------------------------------------------------------
 
 
@@ -427,4 +446,5 @@ def verify(system, problem, x) -> VerificationReport:
     order = np.argsort(-viols, kind="stable")[:N_WORST]
     worst = [(float(viols[k]), descs[k]) for k in order]
     return VerificationReport(max_violation=float(viols.max()) if len(viols) else 0.0, families=families,
-                              worst=worst, n_rows=len(viols), row_violation=row_violation, unmatched=unmatched)
+                              worst=worst, n_rows=len(viols), row_violation=row_violation, unmatched=unmatched,
+                              drift=invariant_drift(system, problem, np.asarray(x, dtype=float)))

@@ -565,6 +565,8 @@ def _initial_guess(n: _Node) -> InitialGuess:
             raise n.error("missing required key 'path' (initial_guess type 'file' reads the guess from it)")
         relative = get_str(f.entries["path"])
         path = n.ctx.resolve(relative)
+        if os.path.isdir(path):  # a result directory of an earlier build
+            path = os.path.join(path, "solution.npz")
         if not os.path.isfile(path):
             raise f.entries["path"].error(f"initial guess file '{relative}' not found (resolved to {path})")
     elif "path" in f:

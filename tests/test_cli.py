@@ -1,0 +1,106 @@
+"""End to end through the command line: RABBIT builds to a verified gait; user mistakes exit 2 with one line
+and write nothing."""
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from hybridc.cli import main
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RABBIT = os.path.join(ROOT, "specs", "rabbit.yaml")
+
+
+def _spec_copy(tmp_path, edit=None, name="spec.yaml"):
+    text = open(RABBIT).read()
+    if edit:
+        old, new = edit
+        assert old in text, old
+        text = text.replace(old, new)
+    os.makedirs(tmp_path / "robots", exist_ok=True)
+    shutil.copy(os.path.join(ROOT, "specs", "robots", "rabbit.urdf"), tmp_path / "robots" / "rabbit.urdf")
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def test_rabbit_builds_to_a_verified_gait(tmp_path, capsys):
+    out, build = tmp_path / "res", tmp_path / "build"
+    rc = main(["build", RABBIT, "--out", str(out), "--build-dir", str(build)])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    for stage in ("parse", "model", "symbolic", "generate", "compile", "solve", "verify"):
+        assert re.search(rf"\[ *{stage}\] +[0-9.]+ s", text), stage
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "Solve_Succeeded"
+    assert summary["verification"]["max_constraint_violation"] <= 1e-6
+    assert summary["nlp"]["variables"] == 1354 and summary["nlp"]["constraints"] == 1467
+    assert set(summary["stage_times_s"]) >= {"parse", "model", "symbolic", "generate", "compile", "solve", "verify"}
+    assert abs(summary["gait"]["speed_mps"] - 0.75) < 1e-6
+    for name in ("gait.yaml", "trajectories.npz", "solution.npz"):
+        assert (out / name).exists()
+
+    # unchanged spec: symbolic, generate and compile come from the cache
+    rc = main(["build", RABBIT, "--out", str(out), "--build-dir", str(build)])
+    text = capsys.readouterr().out
+    assert rc == 0
+    assert re.search(r"\[ *compile\] +[0-9.]+ s  unchanged, cached", text)
+
+
+def test_previous_solution_as_initial_guess(tmp_path, capsys):
+    out, build = tmp_path / "res", tmp_path / "build"
+    assert main(["build", RABBIT, "--out", str(out), "--build-dir", str(build), "--quiet"]) == 0
+    spec = _spec_copy(tmp_path, ("initial_guess: {type: nominal, seed: 0}",
+                                 f"initial_guess: {{type: file, path: {out}}}"))
+    assert main(["build", spec, "--out", str(tmp_path / "res2"), "--build-dir", str(build), "--quiet"]) == 0
+    first = json.loads((out / "summary.json").read_text())
+    summary = json.loads((tmp_path / "res2" / "summary.json").read_text())
+    # from the optimum IPOPT only re-centres (its barrier starts at mu = 0.1): fewer iterations, same gait
+    assert summary["iterations"] < first["iterations"]
+    assert abs(summary["objective"] - first["objective"]) < 1e-6 * first["objective"]
+
+
+def test_spec_error_exits_2_with_one_line_and_writes_nothing(tmp_path):
+    spec = _spec_copy(tmp_path, ("actuated: [right_hip, right_knee, left_hip, left_knee]",
+                                 "actuated: [right_hip, right_kne, left_hip, left_knee]"))
+    out, build = tmp_path / "res", tmp_path / "build"
+    proc = subprocess.run([sys.executable, "-m", "hybridc.cli", "build", spec, "--out", str(out),
+                           "--build-dir", str(build)], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2
+    err = proc.stderr.strip().splitlines()
+    assert len(err) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert re.match(rf"hybridc: error: {re.escape(spec)}:\d+: domains\.right_stance\.actuated\[1\]: "
+                    r"unknown joint 'right_kne'; did you mean 'right_knee'\?", err[0]), err[0]
+    assert not out.exists() and not build.exists()
+
+
+def test_check_prints_the_nlp_size(capsys):
+    assert main(["check", RABBIT]) == 0
+    text = capsys.readouterr().out
+    assert "NLP 1354 variables, 1467 constraints" in text
+
+
+@pytest.mark.parametrize("edit, message", [
+    ("        - {name: swing_knee, linear: {left_knee: 1.0}}\n", "domain 'right_stance' has 3 position outputs but "
+     "eq. (16) requires 4 (m = 4 actuators <= n - n_v = 7 - 2, 0 velocity outputs)"),
+    ("- {name: swing_knee, linear: {left_knee: 1.0}}", "- {name: swing_knee, linear: {left_knee: 2.0, left_hip: 0}}"),
+])
+def test_output_checks(tmp_path, capsys, edit, message):
+    if edit.startswith("- {name: swing_knee"):  # a dependent output: swing_knee = 2 * ... of stance_hip
+        edit = ("- {name: swing_knee, linear: {left_knee: 1.0}}", "- {name: swing_knee, linear: {right_hip: 2.0}}")
+        message = ("output 'swing_knee' depends on the outputs before it: the output Jacobian of domain "
+                   "'right_stance' has rank 3 < 4 (Def. 3); choose independent outputs")
+    else:
+        edit = (edit, "")
+    spec = _spec_copy(tmp_path, edit)
+    assert main(["check", spec]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(message), err
+    assert re.match(rf"hybridc: error: {re.escape(spec)}:\d+: domains\.right_stance\.outputs", err), err
