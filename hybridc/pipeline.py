@@ -22,6 +22,7 @@ from .symbolic.model_kernels import model_kernels
 from .nlp.problem import build_problem
 from .codegen.emit import generate
 from .compile.build import build_library
+from .compile.library import KernelInfo
 from .fileio import atomic_write
 
 _PACKAGE = os.path.dirname(os.path.abspath(__file__))
@@ -48,6 +49,7 @@ class Pipeline:
     quiet: bool = False
     stage_times: dict = field(default_factory=dict)
     out = None
+    kernel_info = None  # name -> KernelInfo of every compiled kernel, set by build()
 
     def stage(self, name: str, fn, *args, note=None):
         t0 = time.perf_counter()
@@ -115,13 +117,16 @@ class Pipeline:
             if os.path.exists(entry["library"]):
                 for name in ("symbolic", "generate", "compile"):
                     self.stage(name, lambda: None, note=lambda _: f"unchanged, cached ({key})")
+                self.kernel_info = entry["kernels"]
                 return system, entry["problem"], entry["library"]
         _, derived, model, problem = self._symbolic(system, hessian)
         files = self.generate(system, derived, model, problem)
         lib, _, _ = self.compile(system, files)
         slim = copy.copy(problem)
         slim.kernels = []  # the layout is all that solving and verifying need
-        atomic_write(cache, pickle.dumps({"problem": slim, "library": os.path.abspath(lib)}), mode="wb")
+        self.kernel_info = {name: KernelInfo.of(dk) for name, dk in {**derived, **model}.items()}
+        atomic_write(cache, pickle.dumps({"problem": slim, "library": os.path.abspath(lib),
+                                          "kernels": self.kernel_info}), mode="wb")
         return system, problem, lib
 
     def compile(self, system, files):

@@ -2,8 +2,44 @@
 from __future__ import annotations
 
 import ctypes
+from dataclasses import dataclass
 
 import numpy as np
+
+
+@dataclass
+class KernelInfo:
+    """What calling a compiled kernel needs to know, without the symbolic expressions (picklable)."""
+
+    name: str
+    inputs: list  # [(block name, size)]
+    output_names: list
+    n_params: int
+    jac: list  # [(output, input)] in the order the generated Jacobian writes them
+    hess: list  # [(input i, input j)], i <= j
+
+    @property
+    def n_in(self) -> int:
+        return sum(size for _, size in self.inputs)
+
+    @property
+    def n_out(self) -> int:
+        return len(self.output_names)
+
+    def block(self, name: str) -> slice:
+        """Where an input block sits in the kernel's input vector."""
+        start = 0
+        for block, size in self.inputs:
+            if block == name:
+                return slice(start, start + size)
+            start += size
+        raise KeyError(name)
+
+    @classmethod
+    def of(cls, dk) -> "KernelInfo":
+        k = dk.kernel
+        return cls(k.name, [(b, len(syms)) for b, syms in k.inputs], list(k.output_names), len(k.params),
+                   [(r, c) for r, c, _ in dk.jac], [(i, j) for i, j, _ in dk.hess])
 
 _D = ctypes.POINTER(ctypes.c_double)
 _I = ctypes.POINTER(ctypes.c_longlong)
@@ -20,49 +56,49 @@ def _ip(a):
 class KernelLibrary:
     """A compiled library and the derived kernels (for their sizes and sparsity) it was generated from."""
 
-    def __init__(self, path: str, derived: dict):
+    def __init__(self, path: str, kernels: dict):
+        """`kernels`: name -> KernelInfo (or DerivedKernel, converted)."""
         self.path = path
         self.lib = ctypes.CDLL(path)
         self.lib.hc_work_size.restype = ctypes.c_longlong
         self.w = np.zeros(max(int(self.lib.hc_work_size()), 1))
-        self.derived = derived
+        self.info = {name: (k if isinstance(k, KernelInfo) else KernelInfo.of(k)) for name, k in kernels.items()}
 
     def _prep(self, name, z, params):
-        dk = self.derived[name]
-        k = dk.kernel
+        info = self.info[name]
         z = np.ascontiguousarray(z, dtype=float)
-        assert z.shape == (len(k.input_symbols),), (name, z.shape)
-        p = np.ascontiguousarray(params if len(k.params) else [0.0], dtype=float)
+        assert z.shape == (info.n_in,), (name, z.shape)
+        p = np.ascontiguousarray(params if info.n_params else [0.0], dtype=float)
         ix = np.arange(len(z), dtype=np.int64)
-        return dk, k, z, p, ix
+        return info, z, p, ix
 
     def eval(self, name: str, z, params=()) -> np.ndarray:
-        dk, k, z, p, ix = self._prep(name, z, params)
-        out = np.zeros(len(k.outputs))
+        info, z, p, ix = self._prep(name, z, params)
+        out = np.zeros(info.n_out)
         getattr(self.lib, f"hc_{name}_eval")(_dp(z), _ip(ix), _dp(p), _dp(out), _dp(self.w))
         return out
 
     def jacobian(self, name: str, z, params=()) -> np.ndarray:
-        dk, k, z, p, ix = self._prep(name, z, params)
-        nnz = len(dk.jac)
+        info, z, p, ix = self._prep(name, z, params)
+        nnz = len(info.jac)
         vals = np.zeros(max(nnz, 1))
         m = np.arange(max(nnz, 1), dtype=np.int64)
         getattr(self.lib, f"hc_{name}_jac")(_dp(z), _ip(ix), _dp(p), _dp(vals), _ip(m), _dp(self.w))
-        jac = np.zeros((len(k.outputs), len(z)))
-        for v, (r, c, _) in zip(vals, dk.jac):
+        jac = np.zeros((info.n_out, len(z)))
+        for v, (r, c) in zip(vals, info.jac):
             jac[r, c] = v
         return jac
 
     def hessian(self, name: str, z, lam, params=()) -> np.ndarray:
         """Σ_k lam_k ∇² out_k as a full symmetric matrix."""
-        dk, k, z, p, ix = self._prep(name, z, params)
+        info, z, p, ix = self._prep(name, z, params)
         lam = np.ascontiguousarray(lam, dtype=float)
-        nnz = len(dk.hess)
+        nnz = len(info.hess)
         vals = np.zeros(max(nnz, 1))
         m = np.arange(max(nnz, 1), dtype=np.int64)
         getattr(self.lib, f"hc_{name}_hess")(_dp(z), _ip(ix), _dp(p), _dp(lam), _dp(vals), _ip(m), _dp(self.w))
         h = np.zeros((len(z), len(z)))
-        for v, (i, j, _) in zip(vals, dk.hess):
+        for v, (i, j) in zip(vals, info.hess):
             h[i, j] += v
             if i != j:
                 h[j, i] += v
