@@ -261,9 +261,10 @@ LOAD_ERRORS = [
      "spec.yaml:19: domains.right_stance.phase_variable: expected a mapping, got a list of 1"),
     ("bad_enum_base", [("base: planar", "base: planer")],
      "spec.yaml:6: robot.base: expected 'fixed', 'planar' or 'floating', got 'planer'; did you mean 'planar'?"),
-    ("contact_type_line", [("type: point, friction: 1}", "type: line, friction: 1}")],
-     "spec.yaml:16: domains.right_stance.contacts[0].type: contact type 'line' is not supported in language "
-     "version 1; use 'point'"),
+    ("contact_zmp_on_point", [("type: point, friction: 1}",
+                               "type: point, friction: 1, zmp: {x: [-0.1, 0.2], y: [-0.1, 0.1]}}")],
+     "spec.yaml:16: domains.right_stance.contacts[0].zmp: 'zmp' applies to planar contacts (a sole), not to a "
+     "point contact"),
     ("bad_enum_friction_model", [("friction_model: cone", "friction_model: cones")],
      "spec.yaml:34: domains.left_stance.contacts[0].friction_model: expected 'pyramid' or 'cone', got 'cones'; "
      "did you mean 'cone'?"),

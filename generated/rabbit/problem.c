@@ -10,7 +10,7 @@
 #define N_G 1467
 #define JAC_NNZ 9271
 #define HESS_NNZ 10074
-#define SZ_W 2712
+#define SZ_W 2719
 
 #ifdef _WIN32
 #define EXPORT __declspec(dllexport)
@@ -1121,16 +1121,16 @@ static const hc_int reset_left_strike_hmap[71] = {9657, 9658, 9659, 9660, 9661, 
 
 
 /* terminal_right_stance: 1 instance(s) */
-static const hc_int terminal_right_stance_ix[41] = {1296, 1297, 1298, 1299, 1300, 1301, 1302, 1303, 1304, 1305, 1306, 1307, 1308, 1309, 1323, 1324, 1325, 1326, 1327, 1328,
-  1329, 1330, 1331, 1332, 1333, 1334, 1335, 1336, 1337, 1338, 1339, 1340, 1341, 1342, 1343, 1344, 1345, 1346, 1347, 1348,
-  1349};
+static const hc_int terminal_right_stance_ix[43] = {1296, 1297, 1298, 1299, 1300, 1301, 1302, 1303, 1304, 1305, 1306, 1307, 1308, 1309, 1321, 1322, 1323, 1324, 1325, 1326,
+  1327, 1328, 1329, 1330, 1331, 1332, 1333, 1334, 1335, 1336, 1337, 1338, 1339, 1340, 1341, 1342, 1343, 1344, 1345, 1346,
+  1347, 1348, 1349};
 static const hc_int terminal_right_stance_row[1] = {1447};
 static const hc_int terminal_right_stance_jmap[15] = {8889, 8907, 8920, 8932, 8908, 8921, 8933, 8994, 9020, 9038, 9054, 8909, 8948, 8963, 9255};
 static const hc_int terminal_right_stance_hmap[15] = {9642, 9644, 9647, 9685, 9697, 9708, 9645, 9648, 9686, 9698, 9709, 9649, 9687, 9699, 9710};
 
 
-/* tie_right_stance: 24 instance(s) */
-static const hc_int tie_right_stance_ix[1296] = {27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46,
+/* tie27: 24 instance(s) */
+static const hc_int tie27_ix[1296] = {27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46,
   47, 48, 49, 50, 51, 52, 53, 81, 82, 83, 84, 85, 86, 87, 88, 89, 90, 91, 92, 93,
   94, 95, 96, 97, 98, 99, 100, 101, 102, 103, 104, 105, 106, 107, 81, 82, 83, 84, 85, 86,
   87, 88, 89, 90, 91, 92, 93, 94, 95, 96, 97, 98, 99, 100, 101, 102, 103, 104, 105, 106,
@@ -1195,9 +1195,9 @@ static const hc_int tie_right_stance_ix[1296] = {27, 28, 29, 30, 31, 32, 33, 34,
   1294, 1295, 1269, 1270, 1271, 1272, 1273, 1274, 1275, 1276, 1277, 1278, 1279, 1280, 1281, 1282, 1283, 1284, 1285, 1286,
   1287, 1288, 1289, 1290, 1291, 1292, 1293, 1294, 1295, 1323, 1324, 1325, 1326, 1327, 1328, 1329, 1330, 1331, 1332, 1333,
   1334, 1335, 1336, 1337, 1338, 1339, 1340, 1341, 1342, 1343, 1344, 1345, 1346, 1347, 1348, 1349};
-static const hc_int tie_right_stance_row[24] = {77, 122, 195, 240, 313, 358, 431, 476, 549, 594, 667, 712, 785, 830, 903, 948, 1021, 1066, 1139, 1184,
+static const hc_int tie27_row[24] = {77, 122, 195, 240, 313, 358, 431, 476, 549, 594, 667, 712, 785, 830, 903, 948, 1021, 1066, 1139, 1184,
   1257, 1302, 1375, 1420};
-static const hc_int tie_right_stance_jmap[1296] = {391, 767, 396, 770, 400, 773, 404, 776, 408, 779, 412, 782, 416, 785, 420, 788, 424, 791, 428, 794,
+static const hc_int tie27_jmap[1296] = {391, 767, 396, 770, 400, 773, 404, 776, 408, 779, 412, 782, 416, 785, 420, 788, 424, 791, 428, 794,
   432, 797, 436, 800, 440, 803, 444, 806, 448, 809, 452, 812, 456, 815, 460, 818, 464, 821, 468, 824,
   472, 827, 476, 830, 480, 833, 484, 836, 488, 839, 502, 845, 515, 851, 768, 1160, 771, 1163, 774, 1166,
   777, 1169, 780, 1172, 783, 1175, 786, 1178, 789, 1181, 792, 1184, 795, 1187, 798, 1190, 801, 1193, 804, 1196,
@@ -2404,9 +2404,9 @@ static void eval_g(const double *x, double *g, double *w)
   for (i = 0; i < 1; ++i)
     hc_reset_left_strike_eval(x, reset_left_strike_ix + i * 30, 0, g + reset_left_strike_row[i], w);
   for (i = 0; i < 1; ++i)
-    hc_terminal_right_stance_eval(x, terminal_right_stance_ix + i * 41, 0, g + terminal_right_stance_row[i], w);
+    hc_terminal_right_stance_eval(x, terminal_right_stance_ix + i * 43, 0, g + terminal_right_stance_row[i], w);
   for (i = 0; i < 24; ++i)
-    hc_tie_right_stance_eval(x, tie_right_stance_ix + i * 54, 0, g + tie_right_stance_row[i], w);
+    hc_tie27_eval(x, tie27_ix + i * 54, 0, g + tie27_row[i], w);
 }
 
 static void eval_grad_f(const double *x, double *grad, double *w)
@@ -2437,9 +2437,9 @@ static void eval_jac_g(const double *x, double *jac, double *w)
   for (i = 0; i < 1; ++i)
     hc_reset_left_strike_jac(x, reset_left_strike_ix + i * 30, 0, jac, reset_left_strike_jmap + i * 134, w);
   for (i = 0; i < 1; ++i)
-    hc_terminal_right_stance_jac(x, terminal_right_stance_ix + i * 41, 0, jac, terminal_right_stance_jmap + i * 15, w);
+    hc_terminal_right_stance_jac(x, terminal_right_stance_ix + i * 43, 0, jac, terminal_right_stance_jmap + i * 15, w);
   for (i = 0; i < 24; ++i)
-    hc_tie_right_stance_jac(x, tie_right_stance_ix + i * 54, 0, jac, tie_right_stance_jmap + i * 54, w);
+    hc_tie27_jac(x, tie27_ix + i * 54, 0, jac, tie27_jmap + i * 54, w);
 }
 
 static void eval_hess(const double *x, double lam_f, const double *lam_g, double *h, double *w)
@@ -2459,7 +2459,7 @@ static void eval_hess(const double *x, double lam_f, const double *lam_g, double
   for (i = 0; i < 1; ++i)
     hc_reset_left_strike_hess(x, reset_left_strike_ix + i * 30, 0, lam_g + reset_left_strike_row[i], h, reset_left_strike_hmap + i * 71, w);
   for (i = 0; i < 1; ++i)
-    hc_terminal_right_stance_hess(x, terminal_right_stance_ix + i * 41, 0, lam_g + terminal_right_stance_row[i], h, terminal_right_stance_hmap + i * 15, w);
+    hc_terminal_right_stance_hess(x, terminal_right_stance_ix + i * 43, 0, lam_g + terminal_right_stance_row[i], h, terminal_right_stance_hmap + i * 15, w);
 }
 
 

@@ -28,6 +28,13 @@ def trajectories(system, problem, x) -> dict:
     return out
 
 
+def _linear(mb, expr) -> dict:
+    """A LinearExpr back in the spec's notation {coordinate or point.axis: coefficient}."""
+    out = {c: float(v) for c, v in zip(mb.coordinates, expr.coeffs) if v != 0}
+    out.update({f"{p.name}.{'xyz'[a]}": float(v) for p, a, v in expr.points})
+    return out
+
+
 def gait_description(system, problem, x) -> dict:
     mb = system.model
     doms = {}
@@ -37,21 +44,21 @@ def gait_description(system, problem, x) -> dict:
         p = x[s0["P"]]
         T = float(p[0])
         period += T
-        m = dom.bezier_order + 1
-        alpha = {name: [float(v) for v in p[1 + k * m:1 + (k + 1) * m]] for k, (name, _) in enumerate(dom.outputs)}
+        alpha = {o.name: [float(v) for v in p[dom.alpha_indices(o.name)]] for o in dom.outputs}
         eta = x[problem.domain_slices[dom.index]["eta_bar"]]
         doms[dom.name] = {
             "duration_s": T,
             "cardinal_nodes": dom.cardinal_nodes,
             "phase_variable": {
-                "linear": {c: float(v) for c, v in zip(mb.coordinates, dom.phase) if v != 0},
-                "theta_plus": float(p[-2]), "theta_minus": float(p[-1]),
+                "linear": _linear(mb, dom.phase),
+                "theta_plus": float(p[dom.param_index("theta_plus")]),
+                "theta_minus": float(p[dom.param_index("theta_minus")]),
                 "tau": "(theta(q) - theta_plus) / (theta_minus - theta_plus)",
             },
             "outputs": {
                 "epsilon": dom.epsilon, "bezier_order": dom.bezier_order,
-                "position": [{"name": name, "linear": {c: float(v) for c, v in zip(mb.coordinates, coeff) if v != 0},
-                              "alpha": alpha[name]} for name, coeff in dom.outputs],
+                "position": [{"name": o.name, "linear": _linear(mb, o.expr), "alpha": alpha[o.name]}
+                             for o in dom.outputs],
             },
             "eta_bar": {e: float(v) for e, v in zip(dom.eta_names, eta)},
         }

@@ -127,9 +127,9 @@ def _node(problem, x, dom, i) -> Node:
     s = problem.node_slices[(dom.index, i)]
     P = x[s["P"]]
     m = dom.bezier_order + 1
-    alpha = P[1:1 + dom.n_alpha].reshape(len(dom.outputs), m)
+    alpha = P[[k for o in dom.outputs for k in dom.alpha_indices(o.name)]].reshape(len(dom.outputs), m)
     return Node(x[s["q"]], x[s["dq"]], x[s["ddq"]], x[s["u"]], x[s["lambda"]], P, float(P[0]), alpha,
-                float(P[-2]), float(P[-1]))
+                float(P[dom.param_index("theta_plus")]), float(P[dom.param_index("theta_minus")]))
 
 
 def _bernstein(coef: np.ndarray, tau: float) -> np.ndarray:
@@ -195,7 +195,7 @@ class Mechanics:
 
 def phase(dom, nd: Node) -> tuple:
     """θ = c·q and τ, τ̇, τ̈ with τ = (θ - θ+)/(θ- - θ+)."""
-    c = dom.phase
+    c = dom.phase.coeffs
     span = nd.theta_minus - nd.theta_plus
     theta = float(c @ nd.q)
     return theta, (theta - nd.theta_plus) / span, float(c @ nd.dq) / span, float(c @ nd.ddq) / span
@@ -206,7 +206,7 @@ def outputs(dom, nd: Node) -> tuple:
     if not dom.outputs:
         z = np.zeros(0)
         return z, z, z
-    C = np.array([coeff for _, coeff in dom.outputs], dtype=float)
+    C = np.array([o.expr.coeffs for o in dom.outputs], dtype=float)
     _, tau, tau_dot, tau_ddot = phase(dom, nd)
     b, b1, b2 = bezier(nd.alpha, tau)
     return C @ nd.q - b, C @ nd.dq - b1 * tau_dot, C @ nd.ddq - b2 * tau_dot ** 2 - b1 * tau_ddot
@@ -274,7 +274,7 @@ def constrained_dynamics_26(mech, dom, nd: Node, label) -> list:
     return [_equal("dynamics", kernel, label, [f"inverse_dynamics[{c}]" for c in mb.coordinates], inverse),
             _equal("holonomic_acceleration", kernel, label, [f"holonomic_acceleration[{e}]" for e in dom.eta_names],
                    holonomic_acc),
-            _equal("output_dynamics", kernel, label, [f"output_dynamics[{o}]" for o, _ in dom.outputs], out_dyn)]
+            _equal("output_dynamics", kernel, label, [f"output_dynamics[{o.name}]" for o in dom.outputs], out_dyn)]
 
 
 def admissibility_33(mech, dom, nd: Node, label) -> list:
@@ -285,7 +285,7 @@ def admissibility_33(mech, dom, nd: Node, label) -> list:
         rows.append(mech.point(nd.q, point)[axis])
         names.append(f"unilateral[{name}]")
         lower.append(float(minimum))
-    rows.append(dom.phase_direction * float(dom.phase @ nd.dq))
+    rows.append(dom.phase_direction * float(dom.phase.coeffs @ nd.dq))
     names.append("phase_rate")
     lower.append(0.0)
     return [_between("admissibility", f"admissibility_{dom.name}", label, names, rows, lower, INF)]
@@ -296,10 +296,10 @@ def initial_conditions_34h_k(mech, problem, x, dom, nd: Node, label) -> list:
     eta_bar = x[problem.domain_slices[dom.index]["eta_bar"]]
     eta, J, _ = mech.holonomic(dom, nd.q)
     y, yd, _ = outputs(dom, nd)
-    theta = float(dom.phase @ nd.q)
+    theta = float(dom.phase.coeffs @ nd.q)
     values = np.concatenate([eta - eta_bar, J @ nd.dq, y, yd, [theta - nd.theta_plus]])
     names = ([f"holonomic[{e}]" for e in dom.eta_names] + [f"holonomic_velocity[{e}]" for e in dom.eta_names]
-             + [f"output[{o}]" for o, _ in dom.outputs] + [f"output_velocity[{o}]" for o, _ in dom.outputs]
+             + [f"output[{o.name}]" for o in dom.outputs] + [f"output_velocity[{o.name}]" for o in dom.outputs]
              + ["phase_start"])
     return [_equal("initial", f"initial_{dom.name}", label, names, values)]
 
@@ -308,7 +308,7 @@ def guard_34e_f(mech, dom, edge, nd: Node, label) -> list:
     """H_e(q_N) = 0 (34e), direction · Ḣ_e >= min speed (34f, non-strict) and τ(q_N) = 1."""
     guard = mech.point(nd.q, edge.guard_point)[edge.guard_axis]
     guard_rate = edge.guard_direction * float(mech.point_jacobian(nd.q, edge.guard_point)[edge.guard_axis] @ nd.dq)
-    theta = float(dom.phase @ nd.q)
+    theta = float(dom.phase.coeffs @ nd.q)
     return [_between("terminal", f"terminal_{dom.name}", label, ["guard", "guard_rate", "phase_end"],
                      [guard, guard_rate, theta - nd.theta_minus], [0.0, float(edge.guard_min_speed), 0.0],
                      [0.0, INF, 0.0])]
@@ -345,9 +345,8 @@ def impact_map_38(mech, problem, x, edge, minus: Node, plus: Node) -> list:
 
 def parameter_ties_44_45(dom, before: Node, node: Node, label) -> list:
     """P^(i-1) - P^(i) = 0: T (eq. 44), α (eq. 45) and θ± copied per node."""
-    pn = ["T"] + [f"alpha[{o}][{k}]" for o, _ in dom.outputs for k in range(dom.bezier_order + 1)]
-    pn += ["theta_plus", "theta_minus"]
-    return [_equal("tie", f"tie_{dom.name}", label, [f"tie[{k}]" for k in range(len(pn))], before.P - node.P,
+    pn = dom.param_names
+    return [_equal("tie", f"tie{len(pn)}", label, [f"tie[{k}]" for k in range(len(pn))], before.P - node.P,
                    [f"tie.{p}" for p in pn])]
 
 

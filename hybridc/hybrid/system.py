@@ -1,8 +1,9 @@
 """The hybrid control system HC = (Γ, D, U, S, Δ, FG) of eq. (1), resolved against the robot model.
 
 Names become indices, contacts become holonomic constraints η_v with their wrench λ_v, the actuated joints
-become B_v, relabelling becomes the matrix R of eq. (15). Checks that need the model live here: the count of
-position outputs (eq. 16) and independence of the outputs (full-rank Jacobian, Def. 3).
+become B_v, relabelling becomes the matrix R of eq. (15). Domains are ordered along the directed cycle,
+starting from the first domain of the spec. Checks that need the model live here: the count of position
+outputs (eq. 16) and independence of the outputs (full-rank Jacobian at a nominal configuration, Def. 3).
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from ..errors import SpecError
 from ..model.multibody import Multibody
 
 AXES = {"x": 0, "y": 1, "z": 2}
+ROTATION_NAMES = ("roll", "pitch", "yaw")
 
 
 @dataclass
@@ -24,13 +26,43 @@ class PointRef:
 
 
 @dataclass
+class LinearExpr:
+    """Σ c_i q_i + Σ c_k p_k,axis(q): coordinates and point coordinates (linear in q if `points` is empty)."""
+
+    coeffs: np.ndarray
+    points: list = field(default_factory=list)  # [(PointRef, axis index, coefficient)]
+
+    @property
+    def is_linear(self) -> bool:
+        return not self.points
+
+
+@dataclass
 class ContactModel:
     name: str
+    type: str  # 'point' | 'line' | 'planar'
     point: PointRef
     axes: list  # held position axes, e.g. [0, 2] (x, z) for a planar base
-    normal: int  # position in `axes` of the normal (z) component
+    rotations: list  # held orientation components of the point's link: 0 roll, 1 pitch, 2 yaw
+    normal: int  # index in λ_c of the normal force
     friction: float
     friction_model: str
+    torsional_friction: float | None = None
+    zmp: dict | None = None  # {'x': (lo, hi), 'y': (lo, hi)}
+
+    @property
+    def size(self) -> int:
+        return len(self.axes) + len(self.rotations)
+
+    @property
+    def component_names(self) -> list:
+        return ["xyz"[a] for a in self.axes] + [ROTATION_NAMES[r] for r in self.rotations]
+
+
+@dataclass
+class Output:
+    name: str
+    expr: LinearExpr
 
 
 @dataclass
@@ -42,11 +74,17 @@ class DomainModel:
     holonomic_coordinates: list  # [(name, coordinate index)]
     actuated: list  # coordinate indices
     unilateral: list  # [(name, PointRef, axis, min)]
-    phase: np.ndarray  # θ(q) = phase · q
+    phase: LinearExpr  # θ(q)
     phase_direction: int  # +1 increasing, -1 decreasing
-    outputs: list  # [(name, coefficient vector)]
+    phase_group: str  # domains with the same group share θ+, θ- (one τ from 0 to 1 across them)
+    outputs: list  # [Output], position outputs y2
+    velocity_output: Output | None  # y1, with a constant desired velocity
     epsilon: float
     bezier_order: int
+    constraints: list = field(default_factory=list)  # [(PathConstraint, node indices)]
+    phase_starts: bool = True  # τ = 0 at the first node (first domain of its phase group)
+    phase_ends: bool = True  # τ = 1 at the last node
+    cot: bool = False  # the parameter block carries the cycle's distance d (cost of transport)
     loc: object = None
 
     @property
@@ -59,7 +97,7 @@ class DomainModel:
 
     @property
     def eta_names(self) -> list:
-        names = [f"{c.name}.{'xyz'[a]}" for c in self.contacts for a in c.axes]
+        names = [f"{c.name}.{x}" for c in self.contacts for x in c.component_names]
         return names + [f"{h}" for h, _ in self.holonomic_coordinates]
 
     @property
@@ -74,14 +112,33 @@ class DomainModel:
     def n_alpha(self) -> int:
         return len(self.outputs) * (self.bezier_order + 1)
 
+    # The per-node parameter block P (defect variables of Sec. IV-C, tied across nodes by eqs. 44-45):
+    # (T, α output-major, [v_d], θ+, θ-, [d])
+    @property
+    def param_names(self) -> list:
+        names = ["T"] + [f"alpha[{o.name}][{k}]" for o in self.outputs for k in range(self.bezier_order + 1)]
+        if self.velocity_output is not None:
+            names.append(f"desired_velocity[{self.velocity_output.name}]")
+        names += ["theta_plus", "theta_minus"]
+        if self.cot:
+            names.append("distance")
+        return names
+
+    def param_index(self, name: str) -> int:
+        return self.param_names.index(name)
+
+    def alpha_indices(self, output: str) -> list:
+        return [self.param_index(f"alpha[{output}][{k}]") for k in range(self.bezier_order + 1)]
+
 
 @dataclass
 class EdgeModel:
     name: str
     source: int
     target: int
-    guard_point: PointRef
-    guard_axis: int
+    guard_point: PointRef | None
+    guard_axis: int | None
+    guard_contact: int | None  # index of a source contact whose normal force is the guard
     guard_direction: int  # -1 falling, +1 rising
     guard_min_speed: float
     impact: bool
@@ -89,74 +146,194 @@ class EdgeModel:
     free: list  # coordinate indices left free by the position reset
     loc: object = None
 
+    @property
+    def identity(self) -> bool:
+        """No impact and no relabelling: the state flows on unchanged (e.g. double -> single support)."""
+        return not self.impact and not self.free and np.array_equal(self.relabel, np.eye(len(self.relabel)))
+
+
+@dataclass
+class CostModel:
+    type: str
+    weight: float
+    distance: int | None = None  # coordinate index (cost of transport)
+    smoothing: float = 0.01
+
 
 @dataclass
 class HybridSystem:
     name: str
     model: Multibody
-    domains: list
-    edges: list  # edges[k] has source domains[k]: the cycle in order
+    domains: list  # in cycle order
+    edges: list  # edges[k] has source domains[k]
     gravity: float
     springs: list
     points: dict
+    costs: list = field(default_factory=list)  # [CostModel]
     spec: object = field(repr=False, default=None)
 
     def edge_from(self, domain_index: int) -> EdgeModel:
-        return next(e for e in self.edges if e.source == domain_index)
+        return self.edges[domain_index]
+
+    def next_domain(self, domain_index: int):
+        return self.domains[self.edges[domain_index].target]
+
+    @property
+    def cot(self) -> CostModel | None:
+        return next((c for c in self.costs if c.type == "cost_of_transport"), None)
 
 
-def _coeffs(mb: Multibody, linear: dict) -> np.ndarray:
+def linear_expr(mb: Multibody, points: dict, linear: dict) -> LinearExpr:
     c = np.zeros(mb.n)
-    for name, value in linear.items():
-        c[mb.index(name)] += float(value)
-    return c
+    pts = []
+    for key, value in linear.items():
+        if "." in key and key.split(".", 1)[0] in points:
+            name, axis = key.split(".", 1)
+            pts.append((points[name], AXES[axis], float(value)))
+        else:
+            c[mb.index(key)] += float(value)
+    return LinearExpr(c, pts)
+
+
+def _cycle_order(spec) -> list:
+    names = list(spec.domains)
+    by_source = {e.source: e for e in spec.edges}
+    order, name = [], names[0]
+    while name not in order:
+        order.append(name)
+        name = by_source[name].target
+    return order
+
+
+def _contact_model(c, points, planar_base: bool) -> ContactModel:
+    if planar_base:
+        axes = [0, 2]
+        rotations = [1] if c.type == "planar" else []
+    else:
+        axes = [0, 1, 2]
+        rotations = {"point": [], "line": [0, 2], "planar": [0, 1, 2]}[c.type]
+    zmp = {k: (b.lower, b.upper) for k, b in c.zmp.items()} if c.zmp else None
+    return ContactModel(c.name, c.type, points[c.point], axes, rotations, len(axes) - 1, c.friction,
+                        c.friction_model, c.torsional_friction, zmp)
 
 
 def build_hybrid_system(spec, mb: Multibody) -> HybridSystem:
     points = {name: PointRef(name, p.link, tuple(p.offset)) for name, p in spec.robot.points.items()}
     planar = spec.robot.base == "planar"
-    names = list(spec.domains)
+    order = _cycle_order(spec)
+    costs = [CostModel(c.type, c.weight, mb.index(c.distance) if c.distance else None, c.smoothing)
+             for c in spec.cost]
+    has_cot = any(c.type == "cost_of_transport" for c in costs)
     domains = []
-    for k, (dname, d) in enumerate(spec.domains.items()):
-        contacts = []
-        for c in d.contacts:
-            axes = [0, 2] if planar else [0, 1, 2]
-            contacts.append(ContactModel(c.name, points[c.point], axes, len(axes) - 1, c.friction,
-                                         c.friction_model))
+    for k, dname in enumerate(order):
+        d = spec.domains[dname]
+        pv = d.phase_variable
+        vel = d.outputs.velocity
         dom = DomainModel(
-            name=dname, index=k, cardinal_nodes=d.cardinal_nodes, contacts=contacts,
+            name=dname, index=k, cardinal_nodes=d.cardinal_nodes,
+            contacts=[_contact_model(c, points, planar) for c in d.contacts],
             holonomic_coordinates=[(h.name, mb.index(h.coordinate)) for h in d.holonomic],
             actuated=[mb.index(a) for a in d.actuated],
             unilateral=[(u.name, points[u.point], AXES[u.axis], u.min) for u in d.unilateral],
-            phase=_coeffs(mb, d.phase_variable.linear),
-            phase_direction=1 if d.phase_variable.direction == "increasing" else -1,
-            outputs=[(o.name, _coeffs(mb, o.linear)) for o in d.outputs.position],
-            epsilon=d.outputs.epsilon, bezier_order=d.outputs.bezier_order, loc=d.loc)
-        _check_outputs(dom, d, mb)
+            phase=linear_expr(mb, points, pv.linear),
+            phase_direction=1 if pv.direction == "increasing" else -1,
+            phase_group=pv.name if pv.name is not None else f"{dname}.phase",
+            outputs=[Output(o.name, linear_expr(mb, points, o.linear)) for o in d.outputs.position],
+            velocity_output=Output(vel.name, linear_expr(mb, points, vel.linear)) if vel else None,
+            epsilon=d.outputs.epsilon, bezier_order=d.outputs.bezier_order, cot=has_cot, loc=d.loc)
+        _check_outputs(dom, d, mb, spec)
         domains.append(dom)
 
-    # order edges along the cycle, starting from the first domain
-    by_source = {names.index(e.source): e for e in spec.edges}
+    by_source = {e.source: e for e in spec.edges}
     edges = []
-    for k in range(len(domains)):
-        e = by_source[k]
+    for dom in domains:
+        e = by_source[dom.name]
         r = np.eye(mb.n)
         for a, b in e.reset.relabel.swap:
             ia, ib = mb.index(a), mb.index(b)
             r[[ia, ib]] = r[[ib, ia]]
         for name in e.reset.relabel.negate:
-            r[mb.index(name)] *= -1.0
+            r[mb.index(name)] *= -1.0  # applied after the swap: (R q)[name] = -(swapped q)[name]
+        guard_contact = None
+        if e.guard.contact is not None:
+            guard_contact = [c.name for c in dom.contacts].index(e.guard.contact)
         edges.append(EdgeModel(
-            name=e.name, source=k, target=names.index(e.target), guard_point=points[e.guard.point],
-            guard_axis=AXES[e.guard.axis], guard_direction=-1 if e.guard.direction == "falling" else 1,
+            name=e.name, source=dom.index, target=order.index(e.target),
+            guard_point=points[e.guard.point] if e.guard.point else None,
+            guard_axis=AXES[e.guard.axis] if e.guard.axis else None, guard_contact=guard_contact,
+            guard_direction=-1 if e.guard.direction == "falling" else 1,
             guard_min_speed=e.guard.min_speed, impact=e.reset.impact == "plastic", relabel=r,
             free=[mb.index(f) for f in e.reset.free], loc=e.loc))
-    return HybridSystem(spec.name, mb, domains, edges, spec.robot.gravity, list(spec.robot.springs), points, spec)
+
+    _phase_groups(domains, spec)
+    system = HybridSystem(spec.name, mb, domains, edges, spec.robot.gravity, list(spec.robot.springs), points,
+                          costs, spec)
+    _path_constraints(system, spec)
+    return system
 
 
-def _check_outputs(dom: DomainModel, d, mb: Multibody) -> None:
+def _phase_groups(domains: list, spec) -> None:
+    """Domains sharing a phase variable must be consecutive along the cycle; τ runs 0 -> 1 across them."""
+    n = len(domains)
+    for k, dom in enumerate(domains):
+        prev, nxt = domains[(k - 1) % n], domains[(k + 1) % n]
+        dom.phase_starts = n == 1 or prev.phase_group != dom.phase_group or k == 0
+        dom.phase_ends = n == 1 or nxt.phase_group != dom.phase_group or k == n - 1
+    seen = {}
+    for k, dom in enumerate(domains):
+        if dom.phase_group in seen and seen[dom.phase_group] != k - 1:
+            d = spec.domains[dom.name]
+            raise SpecError(d.phase_variable.loc if d.phase_variable.name is None else d.loc,
+                            f"domain '{dom.name}' shares phase variable '{dom.phase_group}' with domain "
+                            f"'{domains[seen[dom.phase_group]].name}', but they are not consecutive in the cycle "
+                            f"({' -> '.join(x.name for x in domains)})")
+        seen[dom.phase_group] = k
+
+
+def _path_constraints(system: HybridSystem, spec) -> None:
+    from ..spec.types import PathConstraint
+
+    for c in spec.constraints:
+        if not isinstance(c, PathConstraint):
+            continue
+        for dom in system.domains:
+            if c.domains and dom.name not in c.domains:
+                continue
+            if c.type == "output" and c.target not in [o.name for o in dom.outputs]:
+                continue
+            nodes = {"all": list(range(dom.nodes)), "first": [0], "last": [dom.intervals]}[c.nodes]
+            dom.constraints.append((c, nodes))
+
+
+def nominal_configuration(mb: Multibody, spec) -> np.ndarray:
+    """Middle of the coordinate bounds (0 where unbounded): where the output Jacobian's rank is checked."""
+    q = np.zeros(mb.n)
+    table = spec.bounds.coordinates
+    for i, name in enumerate(mb.coordinates):
+        b = table.get(name, table.get("all"))
+        if b is not None and np.isfinite(b.lower) and np.isfinite(b.upper):
+            q[i] = 0.5 * (b.lower + b.upper)
+    return q
+
+
+def output_jacobian(mb: Multibody, outputs: list, q: np.ndarray) -> np.ndarray:
+    """∂y^a/∂q of the outputs at q, point terms by pinocchio."""
+    from ..model.numeric import PinocchioModel
+    num = None
+    rows = []
+    for o in outputs:
+        row = o.expr.coeffs.copy()
+        for point, axis, coeff in o.expr.points:
+            num = num or PinocchioModel(mb)
+            row += coeff * num.point_jacobian(q, point.link, point.offset)[axis]
+        rows.append(row)
+    return np.array(rows)
+
+
+def _check_outputs(dom: DomainModel, d, mb: Multibody, spec) -> None:
     """Eq. (16): the number of position outputs, and Def. 3: the outputs are independent."""
-    n, m, nv, n1 = mb.n, len(dom.actuated), dom.n_eta, 0
+    n, m, nv = mb.n, len(dom.actuated), dom.n_eta
+    n1 = 1 if dom.velocity_output is not None else 0
     expected = m - n1 if m <= n - nv else n - nv - n1
     got = len(dom.outputs)
     if got != expected:
@@ -164,17 +341,19 @@ def _check_outputs(dom: DomainModel, d, mb: Multibody) -> None:
             f"m = {m} actuators > n - n_v = {n} - {nv}"
         raise SpecError(d.outputs.loc, f"domain '{dom.name}' has {got} position outputs but eq. (16) requires "
                                        f"{expected} ({how}, {n1} velocity outputs)")
-    if got:
-        jac = np.array([c for _, c in dom.outputs])
+    outs = ([dom.velocity_output] if dom.velocity_output else []) + dom.outputs
+    if outs:
+        q = nominal_configuration(mb, spec)
+        jac = output_jacobian(mb, outs, q)
         rank = np.linalg.matrix_rank(jac, tol=1e-9)
-        if rank < got:
-            # find the first output that depends on the ones before it
-            for k in range(1, got + 1):
+        if rank < len(outs):
+            for k in range(1, len(outs) + 1):  # the first output that depends on the ones before it
                 if np.linalg.matrix_rank(jac[:k], tol=1e-9) < k:
                     break
-            o = d.outputs.position[k - 1]
+            spec_outs = ([d.outputs.velocity] if d.outputs.velocity else []) + d.outputs.position
+            o = spec_outs[k - 1]
             raise SpecError(o.loc, f"output '{o.name}' depends on the outputs before it: the output Jacobian of "
-                                   f"domain '{dom.name}' has rank {rank} < {got} (Def. 3)",
+                                   f"domain '{dom.name}' has rank {rank} < {len(outs)} (Def. 3)",
                             "choose independent outputs")
-    if not np.any(dom.phase):
+    if not np.any(dom.phase.coeffs) and not dom.phase.points:
         raise SpecError(d.phase_variable.loc, "phase variable is identically zero")

@@ -24,6 +24,10 @@ class PinocchioModel:
         m = self.data.oMf[self.frame(link)]
         return m.translation + m.rotation @ np.asarray(offset, dtype=float)
 
+    def link_rotation(self, q, link: str) -> np.ndarray:
+        pin.framesForwardKinematics(self.model, self.data, self.q(q))
+        return self.data.oMf[self.frame(link)].rotation.copy()
+
     def point_jacobian(self, q, link: str, offset) -> np.ndarray:
         """3 x n Jacobian of a point's world position."""
         pq = self.q(q)

@@ -22,6 +22,21 @@ def _mid(lo, hi, fallback=0.0):
     return fallback
 
 
+def linear_value(num, expr, q) -> float:
+    """Numerical value of a LinearExpr (coordinates and point coordinates) at q."""
+    v = float(expr.coeffs @ q)
+    for point, axis, coeff in expr.points:
+        v += coeff * num.point(q, point.link, point.offset)[axis]
+    return v
+
+
+def linear_gradient(num, expr, q) -> np.ndarray:
+    g = expr.coeffs.copy()
+    for point, axis, coeff in expr.points:
+        g += coeff * num.point_jacobian(q, point.link, point.offset)[axis]
+    return g
+
+
 def nominal_guess(system, problem) -> np.ndarray:
     mb = system.model
     spec = system.spec
@@ -29,53 +44,76 @@ def nominal_guess(system, problem) -> np.ndarray:
     x = np.zeros(problem.n_x)
     # the first node's bounds pin free coordinates; use a later node's bounds for the middle
     s1 = problem.node_slices[(0, 1)]
-    q_lo, q_hi = problem.x_lb[s1["q"]], problem.x_ub[s1["q"]]
-    q_mid = np.array([_mid(a, b) for a, b in zip(q_lo, q_hi)])
+    q_mid = np.array([_mid(a, b) for a, b in zip(problem.x_lb[s1["q"]], problem.x_ub[s1["q"]])])
     durations = []
     for dom in system.domains:
         s = problem.node_slices[(dom.index, 0)]
         durations.append(_mid(problem.x_lb[s["P"].start], problem.x_ub[s["P"].start], 0.5))
     period = sum(durations)
-    drift = np.zeros(mb.n)
+    # the base moves forward at the gait's speed: an average-velocity constraint, or a desired velocity
+    from ..spec.types import AverageVelocity
+    speed, axis = 0.0, "x"
     for c in spec.constraints:
-        name = "BasePos" + c.axis.upper()
-        if name in mb.coordinates:
-            drift[mb.index(name)] = c.value
-    t_start = 0.0
+        if isinstance(c, AverageVelocity):
+            speed, axis = c.value, c.axis
+    b = spec.bounds.desired_velocity
+    if speed == 0.0 and b is not None and np.isfinite(b.lower) and np.isfinite(b.upper):
+        speed = 0.5 * (b.lower + b.upper)
+    drift = np.zeros(mb.n)
+    if "BasePos" + axis.upper() in mb.coordinates:
+        drift[mb.index("BasePos" + axis.upper())] = speed
+    # the phase variable of the first domain ramps forward by 0.4 over the cycle
+    g = linear_gradient(num, system.domains[0].phase, q_mid)
+    delta = system.domains[0].phase_direction * 0.4 * g / float(g @ g)
+
+    def q_at(t):
+        return q_mid + (t / period - 0.5) * delta + drift * t
+
+    starts = np.cumsum([0.0] + durations)
+    group_span = {}
+    for dom, t0, T in zip(system.domains, starts, durations):
+        lo, hi = group_span.get(dom.phase_group, (t0, t0 + T))
+        group_span[dom.phase_group] = (min(lo, t0), max(hi, t0 + T))
     weight = mb.total_mass * system.gravity
-    for dom, T in zip(system.domains, durations):
-        c = dom.phase
-        delta = dom.phase_direction * 0.4 * c / float(c @ c)
+    for dom, t0, T in zip(system.domains, starts, durations):
+        g0, g1 = group_span[dom.phase_group]
+        order = dom.bezier_order
+        params = np.zeros(len(dom.param_names))
+        params[0] = T
+        for o in dom.outputs:  # Bézier coefficients that reproduce the guess's outputs
+            params[dom.alpha_indices(o.name)] = [linear_value(num, o.expr, q_at(g0 + k / order * (g1 - g0)))
+                                                 for k in range(order + 1)]
+        if dom.velocity_output is not None:
+            k = dom.param_index(f"desired_velocity[{dom.velocity_output.name}]")
+            params[k] = float(linear_gradient(num, dom.velocity_output.expr, q_mid) @ (delta / period + drift))
+        params[dom.param_index("theta_plus")] = linear_value(num, dom.phase, q_at(g0))
+        params[dom.param_index("theta_minus")] = linear_value(num, dom.phase, q_at(g1))
+        if dom.cot:
+            params[dom.param_index("distance")] = max(abs(speed) * period, 0.1)
         N = dom.intervals
-
-        def q_at(sv):
-            return q_mid + (sv - 0.5) * delta + drift * (t_start + sv * T)
-
-        dq = delta / T + drift
         for i in range(dom.nodes):
-            sv = i / N
+            t = t0 + T * i / N
             sl = problem.node_slices[(dom.index, i)]
-            x[sl["q"]] = q_at(sv)
-            x[sl["dq"]] = dq
+            x[sl["q"]] = q_at(t)
+            x[sl["dq"]] = delta / period + drift
             lam = np.zeros(dom.n_eta)
             off = 0
             for contact in dom.contacts:
                 lam[off + contact.normal] = weight / max(len(dom.contacts), 1)
-                off += len(contact.axes)
+                off += contact.size
             x[sl["lambda"]] = lam
-            order = dom.bezier_order
-            alpha = []
-            for _, coeff in dom.outputs:
-                alpha += [float(coeff @ q_at(k / order)) for k in range(order + 1)]
-            x[sl["P"]] = [T] + alpha + [float(c @ q_at(0.0)), float(c @ q_at(1.0))]
-        q0 = q_at(0.0)
+            x[sl["P"]] = params
+        q0 = q_at(t0)
         eta = []
+        from ..symbolic.kernels import orientation_components
         for contact in dom.contacts:
             p = num.point(q0, contact.point.link, contact.point.offset)
             eta += [p[a] for a in contact.axes]
+            if contact.rotations:
+                R = num.link_rotation(q0, contact.point.link)
+                eta += [float(v) for v in orientation_components(R, contact.rotations)]
         eta += [q0[i] for _, i in dom.holonomic_coordinates]
         x[problem.domain_slices[dom.index]["eta_bar"]] = eta
-        t_start += T
     return x
 
 

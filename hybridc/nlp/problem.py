@@ -77,8 +77,30 @@ def _bound_vector(names, table, default=(-INF, INF)):
     return lo, hi
 
 
+def _parameter_bounds(dom, spec) -> tuple:
+    """Bounds of the parameter block P: T by `bounds.duration`, α by `bounds.alpha`, v_d by
+    `bounds.desired_velocity`, d > 0; θ± free."""
+    dur = spec.bounds.duration.get(dom.name, spec.bounds.duration.get("all"))
+    lo = [-INF] * len(dom.param_names)
+    hi = [INF] * len(dom.param_names)
+    lo[0], hi[0] = (dur.lower, dur.upper) if dur is not None else (1e-3, INF)
+    for o in dom.outputs:
+        b = spec.bounds.alpha.get(o.name)
+        if b is not None:
+            for k in dom.alpha_indices(o.name):
+                lo[k], hi[k] = b.lower, b.upper
+    if dom.velocity_output is not None and spec.bounds.desired_velocity is not None:
+        k = dom.param_index(f"desired_velocity[{dom.velocity_output.name}]")
+        lo[k], hi[k] = spec.bounds.desired_velocity.lower, spec.bounds.desired_velocity.upper
+    if dom.cot:
+        lo[dom.param_index("distance")] = 1e-3  # the cost of transport divides by it
+    return lo, hi
+
+
 def build_problem(system, derived: dict) -> Problem:
-    """`derived` maps kernel name -> DerivedKernel (from symbolic.build_kernels)."""
+    """`derived` maps kernel name -> DerivedKernel (from symbolic.build)."""
+    from ..symbolic.build import cross_domain_ties
+
     spec = system.spec
     mb = system.model
     n = mb.n
@@ -92,12 +114,7 @@ def build_problem(system, derived: dict) -> Problem:
     for dom in system.domains:
         act = [coords[i] for i in dom.actuated]
         u_lo, u_hi = _bound_vector(act, spec.bounds.torque)
-        dur = spec.bounds.duration.get(dom.name, spec.bounds.duration.get("all"))
-        t_lo, t_hi = (dur.lower, dur.upper) if dur is not None else (1e-3, INF)
-        p_names = ["T"] + [f"alpha[{o}][{k}]" for o, _ in dom.outputs for k in range(dom.bezier_order + 1)]
-        p_names += ["theta_plus", "theta_minus"]
-        p_lo = [t_lo] + [-INF] * (len(p_names) - 1)
-        p_hi = [t_hi] + [INF] * (len(p_names) - 1)
+        p_lo, p_hi = _parameter_bounds(dom, spec)
         for i in range(dom.nodes):
             tag = f"{dom.name}[{i}]"
             ql, qh = list(q_lo), list(q_hi)
@@ -110,7 +127,7 @@ def build_problem(system, derived: dict) -> Problem:
                 "ddq": bld.add([f"{tag}.ddq[{c}]" for c in coords], [-INF] * n, [INF] * n),
                 "u": bld.add([f"{tag}.u[{a}]" for a in act], u_lo, u_hi),
                 "lambda": bld.add([f"{tag}.{x}" for x in dom.lambda_names], [-INF] * dom.n_eta, [INF] * dom.n_eta),
-                "P": bld.add([f"{tag}.{x}" for x in p_names], p_lo, p_hi),
+                "P": bld.add([f"{tag}.{x}" for x in dom.param_names], p_lo, p_hi),
             }
         eta = bld.add([f"{dom.name}.eta_bar[{e}]" for e in dom.eta_names], [-INF] * dom.n_eta, [INF] * dom.n_eta)
         edge = system.edge_from(dom.index)
@@ -127,25 +144,29 @@ def build_problem(system, derived: dict) -> Problem:
     def rng(s: slice) -> list:
         return list(range(s.start, s.stop))
 
-    def place(kname, inputs, label, params=()):
+    def place(kname, inputs, label, params=(), lower=None, upper=None):
         use = uses[kname]
         k = use.derived.kernel
         row = -1
         if not k.objective:
             row = len(g_lb)
-            g_lb.extend(k.lower)
-            g_ub.extend(k.upper)
+            g_lb.extend(k.lower if lower is None else lower)
+            g_ub.extend(k.upper if upper is None else upper)
             g_names.extend(f"{kname}:{label}:{o}" for o in k.output_names)
         idx = np.array(inputs, dtype=np.int64)
         assert len(idx) == len(k.input_symbols), kname
         assert len(set(idx.tolist())) == len(idx), f"{kname} uses a variable twice"
         use.instances.append(Instance(idx, np.array(params, dtype=float), row, label))
 
-    cost_weights = {c.type: c.weight for c in spec.cost}
+    last_dom = system.domains[-1]
     for dom in system.domains:
         N = dom.intervals
         d = dom.index
         edge = system.edge_from(d)
+        path = {}
+        for constraint, nodes in dom.constraints:
+            for i in nodes:
+                path.setdefault(i, []).append(constraint)
         for i in range(dom.nodes):
             s = node_slices[(d, i)]
             label = f"{dom.name}[{i}]"
@@ -155,6 +176,10 @@ def build_problem(system, derived: dict) -> Problem:
             place(f"dynamics_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["ddq"]) + rng(s["u"])
                   + rng(s["lambda"]) + rng(s["P"]), label)
             place(f"admissibility_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["lambda"]), label)
+            for constraint in path.get(i, []):
+                kname = _path_kernel_name(dom, constraint)
+                ins = rng(s["q"]) + (rng(s["dq"]) if constraint.type == "point_velocity" else [])
+                place(kname, ins, label, lower=constraint.lower, upper=constraint.upper)
             if i % 2 == 1:
                 a, b = node_slices[(d, i - 1)], node_slices[(d, i + 1)]
                 ins = []
@@ -163,12 +188,19 @@ def build_problem(system, derived: dict) -> Problem:
                 ins.append(s["P"].start)  # T of the interior node
                 place("collocation", ins, label, params=[2.0 / N])
             if i > 0:
-                place(f"tie_{dom.name}", rng(node_slices[(d, i - 1)]["P"]) + rng(s["P"]), label)
-            if "torque_squared" in cost_weights and len(dom.actuated):
-                place(f"cost_torque_{dom.name}", rng(s["u"]) + [s["P"].start], label,
-                      params=[_simpson_weight(i, N)])
+                place(f"tie{len(dom.param_names)}", rng(node_slices[(d, i - 1)]["P"]) + rng(s["P"]), label)
+            for cost in system.costs:
+                if not dom.actuated:
+                    continue
+                w = [_simpson_weight(i, N)]
+                if cost.type == "torque_squared":
+                    place(f"cost_torque_{dom.name}", rng(s["u"]) + [s["P"].start], label, params=w)
+                elif cost.type == "cost_of_transport":
+                    dq_act = [s["dq"].start + j for j in dom.actuated]
+                    place(f"cost_transport_{dom.name}", rng(s["u"]) + dq_act + [s["P"].start,
+                          s["P"].start + dom.param_index("distance")], label, params=w)
             if i == N:
-                place(f"terminal_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["P"]), label)
+                place(f"terminal_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["lambda"]) + rng(s["P"]), label)
         # reset into the next domain
         last = node_slices[(d, N)]
         first = node_slices[(edge.target, 0)]
@@ -177,8 +209,25 @@ def build_problem(system, derived: dict) -> Problem:
             ins += rng(domain_slices[d]["impulse"])
         place(f"reset_{edge.name}", ins, edge.name)
 
-    last_dom = system.domains[-1]
+    # values shared across domains (eqs. 39-40), between the last node of v and the first of v+
+    for dom, nxt, pairs, etas in cross_domain_ties(system):
+        pa, pb = node_slices[(dom.index, dom.intervals)]["P"].start, node_slices[(nxt.index, 0)]["P"].start
+        ea, eb = domain_slices[dom.index]["eta_bar"].start, domain_slices[nxt.index]["eta_bar"].start
+        a = [pa + i for i, _ in pairs] + [ea + i for i, _ in etas]
+        b = [pb + j for _, j in pairs] + [eb + j for _, j in etas]
+        place(f"tie{len(a)}", a + b, f"{dom.name}->{nxt.name}")
+
+    cot = system.cot
+    if cot is not None:
+        x0 = node_slices[(0, 0)]["q"].start + cot.distance
+        x1 = node_slices[(last_dom.index, last_dom.intervals)]["q"].start + cot.distance
+        place("distance", [x0, x1, node_slices[(0, 0)]["P"].start + system.domains[0].param_index("distance")],
+              "cycle")
+
+    from ..spec.types import AverageVelocity
     for c in spec.constraints:
+        if not isinstance(c, AverageVelocity):
+            continue
         kname = f"average_velocity_{c.point}_{c.axis}"
         ins = rng(node_slices[(0, 0)]["q"]) + rng(node_slices[(last_dom.index, last_dom.intervals)]["q"])
         ins += [node_slices[(dm.index, 0)]["P"].start for dm in system.domains]
@@ -190,6 +239,14 @@ def build_problem(system, derived: dict) -> Problem:
         kernels=[uses[k] for k in sorted(uses)], node_slices=node_slices, domain_slices=domain_slices)
     _global_sparsity(prob)
     return prob
+
+
+def _path_kernel_name(dom, constraint) -> str:
+    if constraint.type == "orientation":
+        return f"orientation_{constraint.target}"
+    if constraint.type == "point_velocity":
+        return f"point_velocity_{constraint.target}"
+    return f"output_{dom.name}_{constraint.target}"
 
 
 def _simpson_weight(i: int, N: int) -> float:

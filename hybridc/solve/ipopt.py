@@ -33,8 +33,9 @@ def _options(solver) -> dict:
         "ipopt.linear_solver": solver.linear_solver,
         "ipopt.print_level": solver.print_level,
         "ipopt.sb": "yes",
-        # IPOPT relaxes bounds by 1e-8 relative while iterating; return a point inside the user's bounds
-        "ipopt.honor_original_bounds": "yes",
+        # IPOPT relaxes bounds by 1e-8 (relative) by default, and the final point may then lie outside them;
+        # projecting it back (honor_original_bounds) costs constraint accuracy, so do not relax at all
+        "ipopt.bound_relax_factor": 0.0,
         # MUMPS with METIS ordering and without its own scaling: on the banded KKT systems of collocation this
         # halves the linear-algebra time per iteration (RABBIT: 0.41 s -> 0.21 s over the solve, measured)
         "ipopt.mumps_pivot_order": 5,

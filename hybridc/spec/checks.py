@@ -10,7 +10,7 @@ carry their own Loc; for names built by hand the Loc of the enclosing node is us
 from __future__ import annotations
 
 from hybridc.errors import SpecError, did_you_mean
-from hybridc.spec.types import Spec, loc_of
+from hybridc.spec.types import AverageVelocity, Spec, loc_of
 
 
 def _where(thing) -> str:
@@ -110,6 +110,24 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
         coordinate.check(s.joint, s.loc)
     _no_repeats([s.joint for s in robot.springs], robot.loc, "given a spring")
 
+    axes = ("x", "y", "z")
+
+    def check_linear(linear, parent_loc):
+        """Keys of a `linear` map: a coordinate, or `point.x|y|z` (a point's world position)."""
+        for key in linear:
+            if "." in key and key.split(".", 1)[0] in spec.robot.points:
+                name, axis = key.split(".", 1)
+                if axis not in axes:
+                    raise SpecError(loc_of(key, parent_loc), f"unknown axis '{axis}' of point '{name}'; "
+                                                             "expected x, y or z")
+                continue
+            if "." in key:
+                point.check(key.split(".", 1)[0], loc_of(key, parent_loc))
+            coordinate.check(key, parent_loc)
+
+    for pv in spec.phase_variables.values():
+        check_linear(pv.linear, pv.loc)
+    output_names = set()
     for d in spec.domains.values():
         for name in d.actuated:
             joint.check(name, d.loc)
@@ -121,14 +139,19 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
         _no_repeats([h.coordinate for h in d.holonomic], d.loc, "held by a holonomic constraint")
         for u in d.unilateral:
             point.check(u.point, u.loc)
-        for name in d.phase_variable.linear:
-            coordinate.check(name, d.phase_variable.loc)
-        for o in d.outputs.position:
-            for name in o.linear:
-                coordinate.check(name, o.loc)
+        if d.phase_variable.name is None:
+            check_linear(d.phase_variable.linear, d.phase_variable.loc)
+        for o in d.outputs.position + ([d.outputs.velocity] if d.outputs.velocity else []):
+            check_linear(o.linear, o.loc)
+            output_names.add(o.name)
 
     for e in spec.edges:
-        point.check(e.guard.point, e.guard.loc)
+        if e.guard.contact is not None:
+            source = spec.domains[e.source]
+            _Names(f"contact of domain '{e.source}'", [c.name for c in source.contacts]).check(
+                e.guard.contact, e.guard.loc)
+        else:
+            point.check(e.guard.point, e.guard.loc)
         relabel = e.reset.relabel
         for a, b in relabel.swap:
             coordinate.check(a, relabel.loc)
@@ -144,8 +167,23 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
             coordinate.check(name, e.reset.loc)
         _no_repeats(e.reset.free, e.reset.loc, "free")
 
+    for c in spec.cost:
+        if c.distance is not None:
+            coordinate.check(c.distance, c.loc)
     for c in spec.constraints:
-        point.check(c.point, c.loc)
+        if isinstance(c, AverageVelocity):
+            point.check(c.point, c.loc)
+            continue
+        for name in c.domains:
+            _Names("domain", spec.domains).check(name, c.loc)
+        if c.type == "orientation":
+            link.check(c.target, c.loc)
+        elif c.type == "point_velocity":
+            point.check(c.target, c.loc)
+        else:
+            doms = c.domains or list(spec.domains)
+            names = {o.name for dn in doms for o in spec.domains[dn].outputs.position}
+            _Names("output", names).check(c.target, c.loc)
 
     bounds = spec.bounds
     for name, bound in bounds.torque.items():
@@ -156,3 +194,5 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
         coordinate_or_all.check(name, bound.loc)
     for name, bound in bounds.velocities.items():
         coordinate_or_all.check(name, bound.loc)
+    for name, bound in bounds.alpha.items():
+        _Names("output", output_names).check(name, bound.loc)

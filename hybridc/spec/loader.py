@@ -18,7 +18,7 @@ from hybridc.errors import SpecError, did_you_mean
 from hybridc.spec.checks import check_cycle
 from hybridc.spec.types import (
     AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc, Name,
-    Output, Outputs, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, Spring, Unilateral,
+    Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, Spring, Unilateral,
 )
 
 LANGUAGE_VERSION = 1
@@ -36,15 +36,15 @@ _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 # Enumerations of language version 1.
 BASES = ("fixed", "planar", "floating")
-CONTACT_TYPES = ("point",)
-RESERVED_CONTACT_TYPES = ("line", "planar")
+CONTACT_TYPES = ("point", "line", "planar")
 FRICTION_MODELS = ("pyramid", "cone")
 AXES = ("x", "y", "z")
 GUARD_DIRECTIONS = ("falling", "rising")
 PHASE_DIRECTIONS = ("increasing", "decreasing")
 IMPACTS = ("plastic", "none")
-COST_TYPES = ("torque_squared",)
-CONSTRAINT_TYPES = ("average_velocity",)
+COST_TYPES = ("torque_squared", "cost_of_transport")
+CONSTRAINT_TYPES = ("average_velocity", "orientation", "point_velocity", "output")
+NODE_SELECTIONS = ("all", "first", "last")
 INITIAL_GUESS_TYPES = ("nominal", "random", "file")
 HESSIANS = ("exact", "limited-memory")
 LINEAR_SOLVERS = ("mumps", "spral")
@@ -390,18 +390,30 @@ def _robot(n: _Node) -> Robot:
 
 
 def _contact(n: _Node) -> Contact:
-    f = _Fields(n, "name point type friction", "friction_model")
-    type_n = f["type"]
-    if _is_scalar(type_n, _STR) and type_n.node.value in RESERVED_CONTACT_TYPES:
-        raise type_n.error(f"contact type '{type_n.node.value}' is not supported in language version 1; "
-                           "use 'point'")
+    f = _Fields(n, "name point type friction", "friction_model torsional_friction zmp")
+    kind = get_enum(f["type"], CONTACT_TYPES)
+    zmp = None
+    if "zmp" in f:
+        if kind != "planar":
+            raise f.entries["zmp"].error(f"'zmp' applies to planar contacts (a sole), not to a {kind} contact")
+        zf = _Fields(f.entries["zmp"], "x y")
+        zmp = {"x": get_bound(zf["x"]), "y": get_bound(zf["y"])}
+        for axis, b in zmp.items():
+            if not b.lower <= 0.0 <= b.upper:
+                raise zf[axis].error(f"the sole's extent along {axis} must contain the contact point (0), "
+                                     f"got [{b.lower:g}, {b.upper:g}]")
+    if "torsional_friction" in f and kind != "planar":
+        raise f.entries["torsional_friction"].error(
+            f"'torsional_friction' applies to planar contacts, not to a {kind} contact")
     return Contact(
         name=get_name(f["name"]),
         point=get_str(f["point"]),
-        type=get_enum(type_n, CONTACT_TYPES),
+        type=kind,
         friction=get_float(f["friction"], minimum=0),
         friction_model=f.get("friction_model", get_enum, "pyramid", choices=FRICTION_MODELS),
         loc=n.loc,
+        torsional_friction=f.get("torsional_friction", get_float, None, minimum=0),
+        zmp=zmp,
     )
 
 
@@ -421,10 +433,21 @@ def _unilateral(n: _Node) -> Unilateral:
     )
 
 
-def _phase_variable(n: _Node) -> PhaseVariable:
+def _phase_variable(n: _Node, name=None) -> PhaseVariable:
     f = _Fields(n, "linear direction")
     return PhaseVariable(linear=get_linear(f["linear"]), direction=get_enum(f["direction"], PHASE_DIRECTIONS),
-                         loc=n.loc)
+                         loc=n.loc, name=name)
+
+
+def _phase_reference(n: _Node, shared: dict) -> PhaseVariable:
+    """A domain's phase variable: inline, or the name of one under `phase_variables`."""
+    if _is_scalar(n, _STR):
+        name = get_str(n)
+        if name not in shared:
+            raise n.error(f"unknown phase variable '{name}'", did_you_mean(name, shared) or
+                          ("define it under 'phase_variables'" if not shared else None))
+        return shared[name]
+    return _phase_variable(n)
 
 
 def _output(n: _Node) -> Output:
@@ -433,15 +456,16 @@ def _output(n: _Node) -> Output:
 
 
 def _outputs(n: _Node) -> Outputs:
-    f = _Fields(n, "epsilon bezier_order position")
+    f = _Fields(n, "epsilon bezier_order position", "velocity")
     epsilon = get_float(f["epsilon"], positive=True)
     bezier_order = get_int(f["bezier_order"], minimum=1)
     position = [_output(item) for item in get_list(f["position"])]
-    _unique_names(position, "output name")
-    return Outputs(epsilon=epsilon, bezier_order=bezier_order, position=position, loc=n.loc)
+    velocity = f.get("velocity", _output)
+    _unique_names(position + ([velocity] if velocity else []), "output name")
+    return Outputs(epsilon=epsilon, bezier_order=bezier_order, position=position, loc=n.loc, velocity=velocity)
 
 
-def _domain(name: Name, n: _Node) -> Domain:
+def _domain(name: Name, n: _Node, shared: dict) -> Domain:
     f = _Fields(n, "cardinal_nodes actuated phase_variable outputs", "contacts holonomic unilateral")
     domain = Domain(
         name=name,
@@ -450,7 +474,7 @@ def _domain(name: Name, n: _Node) -> Domain:
         contacts=[_contact(item) for item in f.items("contacts")],
         holonomic=[_holonomic(item) for item in f.items("holonomic")],
         unilateral=[_unilateral(item) for item in f.items("unilateral")],
-        phase_variable=_phase_variable(f["phase_variable"]),
+        phase_variable=_phase_reference(f["phase_variable"], shared),
         outputs=_outputs(f["outputs"]),
         loc=n.loc,
     )
@@ -459,11 +483,28 @@ def _domain(name: Name, n: _Node) -> Domain:
 
 
 def _guard(n: _Node) -> Guard:
-    f = _Fields(n, "point axis direction", "min_speed")
+    f = _Fields(n, "direction", "point axis contact min_speed")
+    direction = get_enum(f["direction"], GUARD_DIRECTIONS)
+    if "contact" in f:
+        for key in ("point", "axis"):
+            if key in f:
+                raise f.entries[key].error(f"a guard is either a contact's normal force ('contact') or a point's "
+                                           f"position ('point', 'axis'), not both")
+        if direction != "falling":
+            raise f.entries["direction"].error("a contact-force guard is crossed when the normal force falls to 0; "
+                                               "use direction 'falling'")
+        if "min_speed" in f:
+            raise f.entries["min_speed"].error("'min_speed' applies to position guards only")
+        return Guard(point=None, axis=None, direction=direction, min_speed=0.0, loc=n.loc,
+                     contact=get_str(f.entries["contact"]))
+    for key in ("point", "axis"):
+        if key not in f:
+            raise n.error(f"missing required key '{key}'",
+                          "a guard is a point's position ('point', 'axis') or a contact's normal force ('contact')")
     return Guard(
-        point=get_str(f["point"]),
-        axis=get_enum(f["axis"], AXES),
-        direction=get_enum(f["direction"], GUARD_DIRECTIONS),
+        point=get_str(f.entries["point"]),
+        axis=get_enum(f.entries["axis"], AXES),
+        direction=direction,
         min_speed=f.get("min_speed", get_float, 0.0, minimum=0),
         loc=n.loc,
     )
@@ -500,15 +541,44 @@ def _edge(n: _Node) -> Edge:
 
 
 def _cost_term(n: _Node) -> CostTerm:
-    f = _Fields(n, "type weight")
-    return CostTerm(type=get_enum(f["type"], COST_TYPES), weight=get_float(f["weight"], minimum=0), loc=n.loc)
+    f = _Fields(n, "type weight", "distance smoothing")
+    kind = get_enum(f["type"], COST_TYPES)
+    if kind != "cost_of_transport":
+        for key in ("distance", "smoothing"):
+            if key in f:
+                raise f.entries[key].error(f"'{key}' applies to cost_of_transport, not to {kind}")
+    return CostTerm(type=kind, weight=get_float(f["weight"], minimum=0), loc=n.loc,
+                    distance=f.get("distance", get_str, "BasePosX" if kind == "cost_of_transport" else None),
+                    smoothing=f.get("smoothing", get_float, 0.01, positive=True))
 
 
-def _constraint(n: _Node) -> AverageVelocity:
-    f = _Fields(n, "type point axis value")
-    get_enum(f["type"], CONSTRAINT_TYPES)
-    return AverageVelocity(point=get_str(f["point"]), axis=get_enum(f["axis"], AXES), value=get_float(f["value"]),
-                           loc=n.loc)
+def _vector_or_number(n: _Node, size: int) -> list:
+    if size == 1 and not isinstance(n.node, SequenceNode):
+        return [get_float(n, finite=False)]
+    if not isinstance(n.node, SequenceNode) or len(n.node.value) != size:
+        raise n.error(f"expected a list of {size} numbers, got {_describe(n)}")
+    return [get_float(item, finite=False) for item in get_list(n)]
+
+
+def _constraint(n: _Node):
+    kind_n = _Fields(n, "type", "point axis value link output domains nodes min max").entries.get("type")
+    if kind_n is None:
+        raise n.error("missing required key 'type'")
+    kind = get_enum(kind_n, CONSTRAINT_TYPES)
+    if kind == "average_velocity":
+        f = _Fields(n, "type point axis value")
+        return AverageVelocity(point=get_str(f["point"]), axis=get_enum(f["axis"], AXES),
+                               value=get_float(f["value"]), loc=n.loc)
+    target_key = {"orientation": "link", "point_velocity": "point", "output": "output"}[kind]
+    f = _Fields(n, f"type {target_key} min max", "domains nodes")
+    size = 1 if kind == "output" else 3
+    lower, upper = _vector_or_number(f["min"], size), _vector_or_number(f["max"], size)
+    for k, (lo, hi) in enumerate(zip(lower, upper)):
+        if lo > hi:
+            raise f["min"].error(f"min {lo:g} is greater than max {hi:g}" + (f" (component {k})" if size > 1 else ""))
+    return PathConstraint(type=kind, target=get_str(f[target_key]), domains=[get_str(d) for d in f.items("domains")],
+                          nodes=f.get("nodes", get_enum, "all", choices=NODE_SELECTIONS), lower=lower, upper=upper,
+                          loc=n.loc)
 
 
 def _bound_map(n: _Node) -> dict:
@@ -516,13 +586,15 @@ def _bound_map(n: _Node) -> dict:
 
 
 def _bounds(n: _Node) -> Bounds:
-    f = _Fields(n, "", "torque duration coordinates velocities")
+    f = _Fields(n, "", "torque duration coordinates velocities alpha desired_velocity")
     return Bounds(
         torque=f.get("torque", _bound_map, {}),
         duration=f.get("duration", _bound_map, {}),
         coordinates=f.get("coordinates", _bound_map, {}),
         velocities=f.get("velocities", _bound_map, {}),
         loc=n.loc,
+        alpha=f.get("alpha", _bound_map, {}),
+        desired_velocity=f.get("desired_velocity", get_bound),
     )
 
 
@@ -583,16 +655,20 @@ def _spec(root: _Node) -> Spec:
         raise entries["hybridc"].error(
             f"unsupported language version {version}; this hybridc reads version {LANGUAGE_VERSION}")
     f = _Fields(root, "hybridc name robot domains edges",
-                "cost constraints bounds solver initial_guess verify_tolerance", entries=entries)
+                "phase_variables cost constraints bounds solver initial_guess verify_tolerance", entries=entries)
     name = get_name(f["name"])
     robot = _robot(f["robot"])
+    shared = {}
+    for key, child in f.get("phase_variables", get_map, {}).items():
+        pv_name = _check_identifier(child, key)
+        shared[pv_name] = _phase_variable(child, name=pv_name)
     domains = {}
     domain_entries = get_map(f["domains"])
     if not domain_entries:
         raise f["domains"].error("expected at least one domain")
     for key, child in domain_entries.items():
         domain_name = _check_identifier(child, key)
-        domains[domain_name] = _domain(domain_name, child)
+        domains[domain_name] = _domain(domain_name, child, shared)
     edges = [_edge(item) for item in get_list(f["edges"], nonempty=True)]
     _unique_names(edges, "edge name")
     return Spec(
@@ -609,6 +685,7 @@ def _spec(root: _Node) -> Spec:
         initial_guess=_initial_guess(f.section("initial_guess")),
         verify_tolerance=f.get("verify_tolerance", get_float, 1e-6, positive=True),
         loc=root.loc,
+        phase_variables=shared,
     )
 
 

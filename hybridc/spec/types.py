@@ -78,20 +78,23 @@ class Robot:
 
 @dataclass
 class Contact:
-    """A contact with the ground that holds a point (eq. 3–8).
+    """A contact with the ground that holds a point, and for line/planar contacts the link's orientation (eq. 3).
 
-    type 'point' holds the point's position: 2 constraints for a planar base (x, z), 3 otherwise.
-    The wrench λ has one component per held coordinate; admissibility: normal force >= 0 and friction.
+    type 'point' holds the point's position: 2 constraints (x, z) for a planar base, 3 otherwise;
+    'line' also holds roll and yaw of the point's link (it may pitch about the line, e.g. a toe edge);
+    'planar' holds the whole orientation (a flat foot, Example 2). λ has one component per held quantity:
+    forces at the point, then moments. Admissibility (eqs. 6–8): normal force >= 0, friction (pyramid or cone),
+    torsional friction |m_z| <= γ f_z, ZMP (centre of pressure inside the sole).
     """
 
     name: str
     point: str
-    type: str  # 'point' (v1); 'line' and 'planar' are reserved
+    type: str  # 'point' | 'line' | 'planar'
     friction: float  # mu
     friction_model: str  # 'pyramid' | 'cone'
     loc: Loc
-
-
+    torsional_friction: Optional[float] = None  # γ of eq. (7); None: no torsional limit
+    zmp: Optional[dict] = None  # {'x': Bound, 'y': Bound}: sole extent about the point in the link frame (eq. 8)
 @dataclass
 class Holonomic:
     """An extra holonomic constraint that holds one generalized coordinate at a constant value."""
@@ -114,16 +117,22 @@ class Unilateral:
 
 @dataclass
 class PhaseVariable:
-    """State-based phase θ(q) = c·q, normalised to τ = (θ - θ+)/(θ- - θ+) over the domain."""
+    """State-based phase θ(q) = c·q, normalised to τ = (θ - θ+)/(θ- - θ+).
+
+    A phase variable defined inline in a domain spans that domain: τ = 0 at its first node, 1 at its last.
+    One defined under `phase_variables` and named by several consecutive domains spans all of them, so that
+    outputs shared by those domains (eq. 39) follow one Bézier polynomial across the domain switches."""
 
     linear: Linear
     direction: str  # 'increasing' | 'decreasing'
     loc: Loc
+    name: Optional[str] = None  # the `phase_variables` key, or None for an inline one
 
 
 @dataclass
 class Output:
-    """A position-modulating output y2^a(q) (relative degree 2), here a linear combination of coordinates."""
+    """An actual output y^a(q): a linear combination of generalized coordinates and of point coordinates
+    (keys `coordinate` or `point.x|y|z`), e.g. the nonstance-foot outputs of Sec. V-B."""
 
     name: str
     linear: Linear
@@ -134,8 +143,9 @@ class Output:
 class Outputs:
     epsilon: float  # output-dynamics gain ε of eqs. (20)–(21), 1/s
     bezier_order: int
-    position: list  # [Output]
+    position: list  # [Output], relative degree 2, desired values Bézier polynomials in τ
     loc: Loc
+    velocity: Optional[Output] = None  # y1 of eq. (17): d/dt y1^a(q) tracks a constant desired velocity
 
 
 @dataclass
@@ -153,13 +163,15 @@ class Domain:
 
 @dataclass
 class Guard:
-    """H_e = 0 crossed in the given direction (eq. 12): a coordinate of a point's position."""
+    """H_e = 0 crossed in the given direction (eq. 12): a coordinate of a point's position (eq. 47), or the
+    normal force of a contact of the source domain (eq. 46)."""
 
-    point: str
-    axis: str
+    point: Optional[str]
+    axis: Optional[str]
     direction: str  # 'falling' | 'rising'
     min_speed: float  # |dH/dt| >= min_speed in that direction at the last node (eq. 34f, made non-strict)
     loc: Loc
+    contact: Optional[str] = None  # a contact name of the source domain: H = its normal force
 
 
 @dataclass
@@ -191,9 +203,14 @@ class Edge:
 
 @dataclass
 class CostTerm:
-    type: str  # 'torque_squared'
+    """'torque_squared': ∫ ||u||² dt. 'cost_of_transport': ∫ Σ|u_j dq_j| dt / (m g d) (eq. 49), |·| smoothed as
+    sqrt(x² + s²) - s with s = `smoothing` (W); d is the displacement of coordinate `distance` over the cycle."""
+
+    type: str
     weight: float
     loc: Loc
+    distance: Optional[str] = None  # cost_of_transport: the coordinate whose displacement is d
+    smoothing: float = 0.01
 
 
 @dataclass
@@ -203,6 +220,21 @@ class AverageVelocity:
     point: str
     axis: str
     value: float
+    loc: Loc
+
+
+@dataclass
+class PathConstraint:
+    """A physical constraint evaluated at chosen nodes of chosen domains (eqs. 50–52):
+    'orientation' of a link (Z-Y-X Euler angles roll, pitch, yaw), 'point_velocity' of a point (x, y, z),
+    'output' value of a named output of the domain."""
+
+    type: str  # 'orientation' | 'point_velocity' | 'output'
+    target: str  # link, point or output name
+    domains: list  # domain names; empty = every domain (that has the output, for 'output')
+    nodes: str  # 'all' | 'first' | 'last'
+    lower: list
+    upper: list
     loc: Loc
 
 
@@ -220,6 +252,8 @@ class Bounds:
     coordinates: dict  # coordinate name (or 'all') -> Bound
     velocities: dict  # coordinate name (or 'all') -> Bound
     loc: Loc
+    alpha: dict = field(default_factory=dict)  # output name -> Bound on all its Bézier coefficients
+    desired_velocity: Optional["Bound"] = None  # bound on the constant desired velocity of y1 outputs
 
 
 @dataclass
@@ -251,9 +285,10 @@ class Spec:
     domains: dict  # name -> Domain, in the order of the file
     edges: list  # [Edge]
     cost: list  # [CostTerm]
-    constraints: list  # [AverageVelocity]
+    constraints: list  # [AverageVelocity | PathConstraint]
     bounds: Bounds
     solver: Solver
     initial_guess: InitialGuess
     verify_tolerance: float
     loc: Loc = field(default=None)
+    phase_variables: dict = field(default_factory=dict)  # name -> PhaseVariable shared by several domains

@@ -5,25 +5,62 @@ from . import kernels as K
 from .derivatives import derive
 
 
+def cross_domain_ties(system) -> list:
+    """(v, v+, [(P index in v, P index in v+)], [(η index in v, η index in v+)]) for every edge but the last
+    (eqs. 39–40): shared outputs' α, the shared desired velocity, a shared phase variable's θ±, the distance d
+    of the cost of transport, and holonomic constants of contacts present in both domains."""
+    out = []
+    doms = system.domains
+    for dom in doms[:-1]:
+        nxt = system.next_domain(dom.index)
+        pairs = []
+        shared = {o.name for o in dom.outputs} & {o.name for o in nxt.outputs}
+        for o in dom.outputs:
+            if o.name in shared and dom.bezier_order == nxt.bezier_order:
+                pairs += list(zip(dom.alpha_indices(o.name), nxt.alpha_indices(o.name)))
+        if dom.velocity_output and nxt.velocity_output and dom.velocity_output.name == nxt.velocity_output.name:
+            name = f"desired_velocity[{dom.velocity_output.name}]"
+            pairs.append((dom.param_index(name), nxt.param_index(name)))
+        if dom.phase_group == nxt.phase_group:
+            pairs += [(dom.param_index(x), nxt.param_index(x)) for x in ("theta_plus", "theta_minus")]
+        if dom.cot:
+            pairs.append((dom.param_index("distance"), nxt.param_index("distance")))
+        etas = [(i, nxt.eta_names.index(e)) for i, e in enumerate(dom.eta_names) if e in nxt.eta_names]
+        if pairs or etas:
+            out.append((dom, nxt, pairs, etas))
+    return out
+
+
 def build_kernels(system) -> dict:
     """name -> Kernel, in a deterministic order."""
     spec = system.spec
     out = {"collocation": K.collocation_kernel(system.model.n)}
-    weights = {c.type: c.weight for c in spec.cost}
+
+    def add(k):
+        out.setdefault(k.name, k)
+
     for dom in system.domains:
         ds = K.domain_symbols(system, dom)
         edge = system.edge_from(dom.index)
-        size = len(K.parameter_block(dom, ds, None))
         for k in (K.dynamics_kernel(system, dom, ds), K.admissibility_kernel(system, dom, ds),
                   K.initial_kernel(system, dom, ds), K.terminal_kernel(system, dom, ds, edge),
-                  K.tie_kernel(dom, size), K.reset_kernel(system, edge, system.domains[edge.target])):
-            out[k.name] = k
-        if "torque_squared" in weights and dom.actuated:
-            k = K.torque_cost_kernel(dom, weights["torque_squared"])
-            out[k.name] = k
+                  K.tie_kernel(len(dom.param_names)), K.reset_kernel(system, edge, system.domains[edge.target])):
+            add(k)
+        for cost in system.costs:
+            if cost.type == "torque_squared" and dom.actuated:
+                add(K.torque_cost_kernel(dom, cost.weight))
+            elif cost.type == "cost_of_transport" and dom.actuated:
+                add(K.cot_cost_kernel(system, dom, cost))
+        for constraint, _ in dom.constraints:
+            add(K.path_constraint_kernel(system, dom, ds, constraint))
+    for _, _, pairs, etas in cross_domain_ties(system):
+        add(K.tie_kernel(len(pairs) + len(etas)))
+    if system.cot is not None:
+        add(K.distance_kernel())
+    from ..spec.types import AverageVelocity
     for c in spec.constraints:
-        k = K.average_velocity_kernel(system, c, len(system.domains))
-        out[k.name] = k
+        if isinstance(c, AverageVelocity):
+            add(K.average_velocity_kernel(system, c, len(system.domains)))
     return out
 
 

@@ -1,21 +1,21 @@
 """Node-local constraint and cost functions of the NLP (eqs. 26, 30–38, 44–45), as SymEngine expressions.
 
 Each `Kernel` is one constraint *type*: a small function of named input blocks (q, dq, ddq, u, λ, the domain
-parameters P = (T, α, θ+, θ-), η̄, δF, ...) with default bounds per output. The NLP evaluates it at every node
-where it applies; code generation turns it into one C function (with its sparse Jacobian and Hessian) that is
-looped over those nodes.
+parameters P = (T, α, [v_d], θ+, θ-, [d]), η̄, δF, ...) with default bounds per output. The NLP evaluates it at
+every node where it applies; code generation turns it into C functions (value, sparse Jacobian, Hessian) that
+are looped over those nodes.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from math import comb
 
-import numpy as np
 import symengine as se
 
 from . import mechanics as M
 
 INF = float("inf")
+CONE_SMOOTHING = 1e-6  # N: μ f_z >= sqrt(f_t² + ε²) implies the exact cone and is differentiable at f_t = 0
 
 
 @dataclass
@@ -41,27 +41,33 @@ def symbols(prefix: str, n: int) -> list:
     return [se.Symbol(f"{prefix}_{i}") for i in range(n)]
 
 
+def dot(coeffs, syms):
+    return sum((M._num(c) * syms[i] for i, c in enumerate(coeffs) if c != 0), se.Integer(0))
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # Quantities of a domain, shared by several kernels
 
 
 @dataclass
 class DomainSymbols:
-    """Symbolic pieces of one domain: η(q), its Jacobian, outputs y2 and the phase variable."""
-
     q: list
     dq: list
     ddq: list
-    alpha: list
-    theta_plus: object
-    theta_minus: object
+    P: list  # the parameter block, laid out as dom.param_names
+    poses: list
     eta: list
     eta_dot: list
     eta_ddot: list
+    y1: tuple  # (actual, d/dt, d²/dt²) of the velocity output, or None
     y2: list
     y2_dot: list
     y2_ddot: list
     theta: object
+    theta_dot: object
+
+    def param(self, dom, name):
+        return self.P[dom.param_index(name)]
 
 
 def bezier(alpha_row, tau):
@@ -79,12 +85,35 @@ def bezier_derivatives(alpha_row, tau) -> tuple:
     return bezier(alpha_row, tau), (bezier(d1, tau) if d1 else zero), (bezier(d2, tau) if d2 else zero)
 
 
+def linear_value(system, expr, q, poses):
+    """Value of a LinearExpr: coordinates and point coordinates."""
+    v = dot(expr.coeffs, q)
+    for point, axis, coeff in expr.points:
+        p = M.point_position(system.model, poses, point.link, point.offset)
+        v = v + M._num(coeff) * p[axis]
+    return v
+
+
+def orientation_components(R, which) -> list:
+    """Held orientation of a link, smooth near a flat foot: (R21, -R20, R10) ≈ (roll, pitch, yaw), whose rates
+    are the link's angular velocity components in its yaw-rotated frame; their wrench components are moments."""
+    table = {0: R[2][1], 1: -R[2][0], 2: R[1][0]}
+    return [table[w] for w in which]
+
+
+def euler_zyx(R) -> list:
+    """(roll, pitch, yaw) of a rotation R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return [se.atan2(R[2][1], R[2][2]), se.asin(-R[2][0]), se.atan2(R[1][0], R[0][0])]
+
+
 def holonomic_expressions(system, dom, q, poses) -> list:
-    """η_v(q): contact point positions along held axes, then held coordinates."""
+    """η_v(q): per contact the held position axes then the held orientation components; then coordinates."""
     eta = []
     for c in dom.contacts:
         p = M.point_position(system.model, poses, c.point.link, c.point.offset)
         eta += [p[a] for a in c.axes]
+        if c.rotations:
+            eta += orientation_components(M.link_rotation(system.model, poses, c.point.link), c.rotations)
     eta += [q[i] for _, i in dom.holonomic_coordinates]
     return eta
 
@@ -92,34 +121,33 @@ def holonomic_expressions(system, dom, q, poses) -> list:
 def domain_symbols(system, dom) -> DomainSymbols:
     n = system.model.n
     q, dq, ddq = symbols("q", n), symbols("dq", n), symbols("ddq", n)
-    alpha = symbols("alpha", dom.n_alpha)
-    tp, tm = se.Symbol("theta_plus"), se.Symbol("theta_minus")
+    P = [se.Symbol(f"P_{k}") for k in range(len(dom.param_names))]
     poses = M.world_poses(system.model, q)
     eta = holonomic_expressions(system, dom, q, poses)
     eta_dot = M.time_derivative(eta, q, dq)
     eta_ddot = M.time_derivative(eta_dot, q, dq, ddq)
-    theta = sum((M._num(c) * q[i] for i, c in enumerate(dom.phase) if c != 0), se.Integer(0))
-    theta_dot = sum((M._num(c) * dq[i] for i, c in enumerate(dom.phase) if c != 0), se.Integer(0))
-    theta_ddot = sum((M._num(c) * ddq[i] for i, c in enumerate(dom.phase) if c != 0), se.Integer(0))
+    theta = linear_value(system, dom.phase, q, poses)
+    theta_dot = M.time_derivative([theta], q, dq)[0]
+    theta_ddot = M.time_derivative([theta_dot], q, dq, ddq)[0]
+    tp, tm = P[dom.param_index("theta_plus")], P[dom.param_index("theta_minus")]
     span = tm - tp
     tau, tau_dot, tau_ddot = (theta - tp) / span, theta_dot / span, theta_ddot / span
-    order = dom.bezier_order
     y2, y2_dot, y2_ddot = [], [], []
-    for k, (_, coeff) in enumerate(dom.outputs):
-        actual = sum((M._num(c) * q[i] for i, c in enumerate(coeff) if c != 0), se.Integer(0))
+    for o in dom.outputs:
+        actual = linear_value(system, o.expr, q, poses)
         a_dot = M.time_derivative([actual], q, dq)[0]
         a_ddot = M.time_derivative([a_dot], q, dq, ddq)[0]
-        b, b1, b2 = bezier_derivatives(alpha[k * (order + 1):(k + 1) * (order + 1)], tau)
-        # chain rule through τ(q) written out, which keeps the expressions (and the C) small
+        b, b1, b2 = bezier_derivatives([P[i] for i in dom.alpha_indices(o.name)], tau)
+        # the chain rule through τ(q) written out, which keeps the expressions (and the C) small
         y2.append(actual - b)
         y2_dot.append(a_dot - b1 * tau_dot)
         y2_ddot.append(a_ddot - b2 * tau_dot ** 2 - b1 * tau_ddot)
-    return DomainSymbols(q, dq, ddq, alpha, tp, tm, eta, eta_dot, eta_ddot, y2, y2_dot, y2_ddot, theta)
-
-
-def parameter_block(dom, ds: DomainSymbols, T) -> list:
-    """The per-node copy of the domain parameters P = (T, α, θ+, θ-), tied across nodes (eqs. 44–45)."""
-    return [T] + list(ds.alpha) + [ds.theta_plus, ds.theta_minus]
+    y1 = None
+    if dom.velocity_output is not None:
+        a = linear_value(system, dom.velocity_output.expr, q, poses)
+        a_dot = M.time_derivative([a], q, dq)[0]
+        y1 = (a, a_dot, M.time_derivative([a_dot], q, dq, ddq)[0])
+    return DomainSymbols(q, dq, ddq, P, poses, eta, eta_dot, eta_ddot, y1, y2, y2_dot, y2_ddot, theta, theta_dot)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -152,7 +180,6 @@ def dynamics_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     n = mb.n
     u = symbols("u", len(dom.actuated))
     lam = symbols("lam", dom.n_eta)
-    T = se.Symbol("T")
     tau = M.inverse_dynamics(mb, ds.q, ds.dq, ds.ddq, system.gravity, system.springs)
     jac_eta = M.jacobian(ds.eta, ds.q)
     rows = []
@@ -166,83 +193,138 @@ def dynamics_kernel(system, dom, ds: DomainSymbols) -> Kernel:
                 r = r - jac_eta[k][i] * lam[k]
         rows.append(r)
     eps = M._num(dom.epsilon)
-    out_dyn = [ds.y2_ddot[k] + 2 * eps * ds.y2_dot[k] + eps ** 2 * ds.y2[k] for k in range(len(ds.y2))]
+    out_dyn, names_dyn = [], []
+    if ds.y1 is not None:  # d/dt y1 + ε y1 = 0 with y1 = d/dt y1^a - v_d (eqs. 17, 20)
+        vd = ds.param(dom, f"desired_velocity[{dom.velocity_output.name}]")
+        out_dyn.append(ds.y1[2] + eps * (ds.y1[1] - vd))
+        names_dyn.append(f"velocity_output_dynamics[{dom.velocity_output.name}]")
+    out_dyn += [ds.y2_ddot[k] + 2 * eps * ds.y2_dot[k] + eps ** 2 * ds.y2[k] for k in range(len(ds.y2))]
+    names_dyn += [f"output_dynamics[{o.name}]" for o in dom.outputs]
     outs = rows + list(ds.eta_ddot) + out_dyn
     names = ([f"inverse_dynamics[{c}]" for c in mb.coordinates] + [f"holonomic_acceleration[{e}]" for e in
-             dom.eta_names] + [f"output_dynamics[{o}]" for o, _ in dom.outputs])
-    blocks = [("q", ds.q), ("dq", ds.dq), ("ddq", ds.ddq), ("u", u), ("lambda", lam),
-              ("P", parameter_block(dom, ds, T))]
+             dom.eta_names] + names_dyn)
+    blocks = [("q", ds.q), ("dq", ds.dq), ("ddq", ds.ddq), ("u", u), ("lambda", lam), ("P", ds.P)]
     return Kernel(f"dynamics_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names)
 
 
 def wrench_admissibility(contact, lam_c) -> tuple:
-    """ν λ >= 0 for one contact (eqs. 6–7): normal force, then friction (pyramid or cone)."""
+    """ν λ >= 0 for one contact (eqs. 6–8): normal force, friction, torsional friction, ZMP."""
+    npos = len(contact.axes)
     normal = lam_c[contact.normal]
-    tangential = [lam_c[k] for k in range(len(lam_c)) if k != contact.normal]
+    tangential = [lam_c[k] for k in range(npos) if k != contact.normal]
+    moments = dict(zip(contact.rotations, lam_c[npos:]))  # 0 roll (m_x), 1 pitch (m_y), 2 yaw (m_z)
     mu = M._num(contact.friction)
     rows, names = [normal], [f"{contact.name}.normal_force"]
     if contact.friction_model == "cone" and len(tangential) == 2:
-        rows.append(mu ** 2 * normal ** 2 - tangential[0] ** 2 - tangential[1] ** 2)
+        eps2 = M._num(CONE_SMOOTHING ** 2)
+        rows.append(mu * normal - se.sqrt(tangential[0] ** 2 + tangential[1] ** 2 + eps2))
         names.append(f"{contact.name}.friction_cone")
-        rows.append(mu * normal)  # keeps the squared form on the upper nappe of the cone
-        names.append(f"{contact.name}.friction_cone_side")
     else:
         for k, t in enumerate(tangential):
             rows += [mu * normal - t, mu * normal + t]
             names += [f"{contact.name}.friction[{k}]+", f"{contact.name}.friction[{k}]-"]
+    if contact.torsional_friction is not None and 2 in moments:
+        g = M._num(contact.torsional_friction)
+        rows += [g * normal - moments[2], g * normal + moments[2]]
+        names += [f"{contact.name}.torsional_friction+", f"{contact.name}.torsional_friction-"]
+    if contact.zmp:
+        # centre of pressure about the point: x = -m_y / f_z, y = m_x / f_z, inside the sole's extent
+        if 1 in moments:
+            lo, hi = contact.zmp["x"]
+            rows += [M._num(hi) * normal + moments[1], -M._num(lo) * normal - moments[1]]
+            names += [f"{contact.name}.zmp_x+", f"{contact.name}.zmp_x-"]
+        if 0 in moments:
+            lo, hi = contact.zmp["y"]
+            rows += [M._num(hi) * normal - moments[0], moments[0] - M._num(lo) * normal]
+            names += [f"{contact.name}.zmp_y+", f"{contact.name}.zmp_y-"]
     return rows, names
 
 
 def admissibility_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     """A_v >= 0 (eqs. 5, 33): contact wrenches, unilateral h_v(q) >= min, and a monotonic phase variable."""
     lam = symbols("lam", dom.n_eta)
-    poses = M.world_poses(system.model, ds.q)
     rows, names, lower = [], [], []
     off = 0
     for c in dom.contacts:
-        r, nm = wrench_admissibility(c, lam[off:off + len(c.axes)])
+        r, nm = wrench_admissibility(c, lam[off:off + c.size])
         rows += r
         names += nm
-        off += len(c.axes)
+        off += c.size
     lower += [0.0] * len(rows)
     for name, point, axis, minimum in dom.unilateral:
-        p = M.point_position(system.model, poses, point.link, point.offset)
+        p = M.point_position(system.model, ds.poses, point.link, point.offset)
         rows.append(p[axis])
         names.append(f"unilateral[{name}]")
         lower.append(float(minimum))
-    rows.append(dom.phase_direction * sum((M._num(c) * ds.dq[i] for i, c in enumerate(dom.phase) if c != 0),
-                                          se.Integer(0)))
+    rows.append(dom.phase_direction * ds.theta_dot)
     names.append("phase_rate")
     lower.append(0.0)
     blocks = [("q", ds.q), ("dq", ds.dq), ("lambda", lam)]
     return Kernel(f"admissibility_{dom.name}", blocks, rows, lower, [INF] * len(rows), names)
 
 
+def continued_from(system, dom) -> tuple:
+    """What a domain continues from its predecessor across an identity edge (no impact, no relabelling):
+    the indices into η of shared holonomic constraints and the indices of outputs shared under one phase
+    variable. Their initial conditions (34h–k) hold already, up to collocation error, and imposing them again
+    would make the constraints redundant; the shared values stay tied by eqs. (39)–(40)."""
+    k = dom.index
+    prev = system.domains[(k - 1) % len(system.domains)]
+    edge = system.edge_from(prev.index)
+    if len(system.domains) == 1 or edge.target != k or not edge.identity:
+        return set(), set()
+    prev_eta = set(prev.eta_names)
+    etas = {i for i, e in enumerate(dom.eta_names) if e in prev_eta}
+    outs = set()
+    if prev.phase_group == dom.phase_group:
+        prev_outs = {o.name for o in prev.outputs}
+        outs = {i for i, o in enumerate(dom.outputs) if o.name in prev_outs}
+    return etas, outs
+
+
 def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
-    """Initial conditions at the first node (eqs. 34h–k) and τ(q0) = 0."""
+    """Initial conditions at the first node (eqs. 34h–k) and τ(q0) = 0 where the phase variable starts."""
     eta_bar = symbols("eta_bar", dom.n_eta)
-    T = se.Symbol("T")
-    outs = ([ds.eta[k] - eta_bar[k] for k in range(dom.n_eta)] + list(ds.eta_dot) + list(ds.y2)
-            + list(ds.y2_dot) + [ds.theta - ds.theta_plus])
-    names = ([f"holonomic[{e}]" for e in dom.eta_names] + [f"holonomic_velocity[{e}]" for e in dom.eta_names]
-             + [f"output[{o}]" for o, _ in dom.outputs] + [f"output_velocity[{o}]" for o, _ in dom.outputs]
-             + ["phase_start"])
-    blocks = [("q", ds.q), ("dq", ds.dq), ("P", parameter_block(dom, ds, T)), ("eta_bar", eta_bar)]
+    skip_eta, skip_out = continued_from(system, dom)
+    ke = [i for i in range(dom.n_eta) if i not in skip_eta]
+    ko = [i for i in range(len(dom.outputs)) if i not in skip_out]
+    outs = ([ds.eta[i] - eta_bar[i] for i in ke] + [ds.eta_dot[i] for i in ke] + [ds.y2[i] for i in ko]
+            + [ds.y2_dot[i] for i in ko])
+    names = ([f"holonomic[{dom.eta_names[i]}]" for i in ke] + [f"holonomic_velocity[{dom.eta_names[i]}]" for i in ke]
+             + [f"output[{dom.outputs[i].name}]" for i in ko]
+             + [f"output_velocity[{dom.outputs[i].name}]" for i in ko])
+    if dom.phase_starts:
+        outs.append(ds.theta - ds.param(dom, "theta_plus"))
+        names.append("phase_start")
+    blocks = [("q", ds.q), ("dq", ds.dq), ("P", ds.P), ("eta_bar", eta_bar)]
     return Kernel(f"initial_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names)
 
 
 def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
-    """Guard at the last node (eqs. 34e–f) and τ(qN) = 1."""
-    poses = M.world_poses(system.model, ds.q)
-    p = M.point_position(system.model, poses, edge.guard_point.link, edge.guard_point.offset)
-    guard = p[edge.guard_axis]
-    guard_dot = M.time_derivative([guard], ds.q, ds.dq)[0]
-    T = se.Symbol("T")
-    outs = [guard, edge.guard_direction * guard_dot, ds.theta - ds.theta_minus]
-    names = ["guard", "guard_rate", "phase_end"]
-    blocks = [("q", ds.q), ("dq", ds.dq), ("P", parameter_block(dom, ds, T))]
-    return Kernel(f"terminal_{dom.name}", blocks, outs, [0.0, float(edge.guard_min_speed), 0.0],
-                  [0.0, INF, 0.0], names)
+    """Guard at the last node (eqs. 34e–f) and τ(qN) = 1 where the phase variable ends."""
+    lam = symbols("lam", dom.n_eta)
+    outs, names, lower, upper = [], [], [], []
+    if edge.guard_contact is not None:  # normal force of a leaving contact (eq. 46)
+        off = sum(c.size for c in dom.contacts[:edge.guard_contact])
+        c = dom.contacts[edge.guard_contact]
+        outs.append(lam[off + c.normal])
+        names.append(f"guard[{c.name}.normal_force]")
+        lower.append(0.0)
+        upper.append(0.0)
+    else:  # a point's position (eq. 47), crossed in the given direction
+        p = M.point_position(system.model, ds.poses, edge.guard_point.link, edge.guard_point.offset)
+        guard = p[edge.guard_axis]
+        outs += [guard, edge.guard_direction * M.time_derivative([guard], ds.q, ds.dq)[0]]
+        names += ["guard", "guard_rate"]
+        lower += [0.0, float(edge.guard_min_speed)]
+        upper += [0.0, INF]
+    if dom.phase_ends:
+        outs.append(ds.theta - ds.param(dom, "theta_minus"))
+        names.append("phase_end")
+        lower.append(0.0)
+        upper.append(0.0)
+    blocks = [("q", ds.q), ("dq", ds.dq), ("lambda", lam), ("P", ds.P)]
+    return Kernel(f"terminal_{dom.name}", blocks, outs, lower, upper, names)
 
 
 def reset_kernel(system, edge, target) -> Kernel:
@@ -251,8 +333,8 @@ def reset_kernel(system, edge, target) -> Kernel:
     n = mb.n
     qm, dqm, qp, dqp = symbols("qm", n), symbols("dqm", n), symbols("qp", n), symbols("dqp", n)
     R = edge.relabel
-    rq = [sum((M._num(R[i][j]) * qm[j] for j in range(n) if R[i][j] != 0), se.Integer(0)) for i in range(n)]
-    rdq = [sum((M._num(R[i][j]) * dqm[j] for j in range(n) if R[i][j] != 0), se.Integer(0)) for i in range(n)]
+    rq = [dot(R[i], qm) for i in range(n)]
+    rdq = [dot(R[i], dqm) for i in range(n)]
     outs, names, lower, upper = [], [], [], []
     for i in range(n):
         if i not in edge.free:
@@ -278,26 +360,31 @@ def reset_kernel(system, edge, target) -> Kernel:
         upper += [0.0] * len(outs)
         off = 0
         for c in target.contacts:
-            rows, nm = wrench_admissibility(c, impulse[off:off + len(c.axes)])
-            off += len(c.axes)
-            outs += rows
-            names += [f"impulse.{x}" for x in nm]
-            lower += [0.0] * len(rows)
-            upper += [INF] * len(rows)
+            normal = impulse[off + c.normal]
+            outs.append(normal)  # a compressive impulse; its friction as for forces (pyramid in every case)
+            names.append(f"impulse.{c.name}.normal_force")
+            mu = M._num(c.friction)
+            for k in range(len(c.axes)):
+                if k != c.normal:
+                    outs += [mu * normal - impulse[off + k], mu * normal + impulse[off + k]]
+                    names += [f"impulse.{c.name}.friction[{k}]+", f"impulse.{c.name}.friction[{k}]-"]
+            off += c.size
+        lower += [0.0] * (len(outs) - len(lower))
+        upper += [INF] * (len(outs) - len(upper))
     else:
         for i in range(n):
             outs.append(dqp[i] - rdq[i])
             names.append(f"velocity_reset[{mb.coordinates[i]}]")
-        lower += [0.0] * len(outs)
-        upper += [0.0] * len(outs)
+        lower += [0.0] * (len(outs) - len(lower))
+        upper += [0.0] * (len(outs) - len(upper))
     return Kernel(f"reset_{edge.name}", blocks, outs, lower, upper, names)
 
 
-def tie_kernel(dom, size: int) -> Kernel:
-    """P^(i) - P^(i+1) = 0: T, α and θ± copied per node and tied (eqs. 44–45)."""
+def tie_kernel(size: int) -> Kernel:
+    """a - b = 0: per-node copies tied together (eqs. 44–45) and values shared across domains (eqs. 39–40)."""
     a, b = symbols("a", size), symbols("b", size)
     outs = [a[k] - b[k] for k in range(size)]
-    return Kernel(f"tie_{dom.name}", [("P_a", a), ("P_b", b)], outs, [0.0] * size, [0.0] * size,
+    return Kernel(f"tie{size}", [("a", a), ("b", b)], outs, [0.0] * size, [0.0] * size,
                   [f"tie[{k}]" for k in range(size)])
 
 
@@ -315,6 +402,13 @@ def average_velocity_kernel(system, constraint, n_domains: int) -> Kernel:
                   ("T", Ts)], [out], [0.0], [0.0], ["average_velocity"])
 
 
+def distance_kernel() -> Kernel:
+    """d = x_end - x_start: the distance travelled over the cycle, for the cost of transport (eq. 49)."""
+    xs, xe, d = se.Symbol("x_start"), se.Symbol("x_end"), se.Symbol("d")
+    return Kernel("distance", [("x_start", [xs]), ("x_end", [xe]), ("d", [d])], [d - (xe - xs)], [0.0], [0.0],
+                  ["distance"])
+
+
 def torque_cost_kernel(dom, weight: float) -> Kernel:
     """w_i T Σ u² : one node's share of ∫ ||u||² dt by Simpson's rule (eqs. 35–36); w_i is per node."""
     u = symbols("u", len(dom.actuated))
@@ -322,3 +416,39 @@ def torque_cost_kernel(dom, weight: float) -> Kernel:
     out = M._num(weight) * w * T * sum((x * x for x in u), se.Integer(0))
     return Kernel(f"cost_torque_{dom.name}", [("u", u), ("T", [T])], [out], [-INF], [INF], ["cost"], params=[w],
                   objective=True)
+
+
+def cot_cost_kernel(system, dom, cost) -> Kernel:
+    """w_i T Σ_j |u_j dq_j| / (m g d): one node's share of the mechanical cost of transport (eq. 49), with the
+    power of every actuator and no regeneration; |x| is smoothed as sqrt(x² + s²) - s."""
+    u = symbols("u", len(dom.actuated))
+    dq = symbols("dq", len(dom.actuated))
+    T, d, w = se.Symbol("T"), se.Symbol("d"), se.Symbol("w")
+    s = M._num(cost.smoothing)
+    power = sum((se.sqrt((u[k] * dq[k]) ** 2 + s ** 2) - s for k in range(len(u))), se.Integer(0))
+    mg = M._num(system.model.total_mass * system.gravity)
+    out = M._num(cost.weight) * w * T * power / (mg * d)
+    return Kernel(f"cost_transport_{dom.name}", [("u", u), ("dq", dq), ("T", [T]), ("d", [d])], [out], [-INF], [INF],
+                  ["cost"], params=[w], objective=True)
+
+
+def path_constraint_kernel(system, dom, ds: DomainSymbols, constraint) -> Kernel:
+    """Physical constraints (eqs. 50–52): a link's orientation, a point's velocity, an output's value."""
+    mb = system.model
+    if constraint.type == "orientation":
+        R = M.link_rotation(mb, ds.poses, constraint.target)
+        outs, names = euler_zyx(R), ["roll", "pitch", "yaw"]
+        blocks = [("q", ds.q)]
+        name = f"orientation_{constraint.target}"
+    elif constraint.type == "point_velocity":
+        pt = system.points[constraint.target]
+        p = M.point_position(mb, ds.poses, pt.link, pt.offset)
+        outs, names = M.time_derivative(p, ds.q, ds.dq), ["vx", "vy", "vz"]
+        blocks = [("q", ds.q), ("dq", ds.dq)]
+        name = f"point_velocity_{constraint.target}"
+    else:
+        o = next(o for o in dom.outputs if o.name == constraint.target)
+        outs, names = [linear_value(system, o.expr, ds.q, ds.poses)], [o.name]
+        blocks = [("q", ds.q)]
+        name = f"output_{dom.name}_{constraint.target}"
+    return Kernel(name, blocks, outs, list(constraint.lower), list(constraint.upper), names)
