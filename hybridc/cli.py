@@ -26,13 +26,29 @@ def _parser() -> argparse.ArgumentParser:
     g = sub.add_parser("generate", help="write the generated C of a spec")
     g.add_argument("spec")
     g.add_argument("--out", help="directory to write (default: generated/<name>, the golden copy)")
+    for name, helptext, steps in (
+            ("simulate", "closed-loop simulation of a solved gait: first step vs the optimisation, Poincaré "
+                         "stability, steps from a perturbed start; updates summary.json, writes simulation.npz", 20),
+            ("report", "simulate and write RESULT_DIR/report.html (figures, plots, animation, solver summary)", 10)):
+        s = sub.add_parser(name, help=helptext)
+        s.add_argument("result", metavar="RESULT_DIR", help="a directory written by `hybridc build`")
+        s.add_argument("--steps", type=int, default=steps, help=f"steps from the perturbed start (default {steps})")
+        s.add_argument("--perturb", type=float, default=0.01,
+                       help="relative size of the perturbation of the fixed point (default 0.01)")
+        s.add_argument("--seed", type=int, default=0, help="seed of the perturbation (default 0)")
+        s.add_argument("--build-dir", default=".hybridc-build", help="where objects and libraries are cached")
+    sub.choices["simulate"].add_argument(
+        "--epsilon", type=float, help="simulate with this output gain ε instead of the gait's (summary.json is "
+                                      "then left as it is)")
+    sub.choices["report"].add_argument("--no-animation", action="store_true", help="leave the GIF out")
     return ap
 
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"build": cmd_build, "check": cmd_check, "generate": cmd_generate}[args.command](args)
+        return {"build": cmd_build, "check": cmd_check, "generate": cmd_generate, "simulate": cmd_simulate,
+                "report": cmd_report}[args.command](args)
     except HybridcError as exc:
         print(f"hybridc: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -70,6 +86,7 @@ def cmd_build(args) -> int:
     from .gait.verify import verify
     from .nlp.initial_guess import initial_guess
     from .pipeline import Pipeline
+    from .report.html import post_build
     from .solve.ipopt import solve
 
     t0 = time.perf_counter()
@@ -119,8 +136,46 @@ def cmd_build(args) -> int:
         worst = "; ".join(f"{d} ({v:.2e})" for v, d in report.worst[:3])
         raise BuildError(f"no gait: {why}; largest violations: {worst}; last iterate saved in "
                          f"{os.path.relpath(written)} (earlier results untouched)")
+    post_build(p, system, problem, lib, sol.x, written)
     print(f"gait: period {gait['period_s']:.3f} s, step {gait['step_length_m']:.3f} m, "
           f"speed {gait['speed_mps']:.3f} m/s, cost {sol.objective:.4g}; total {time.perf_counter() - t0:.2f} s")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from .simulate.run import analyse, describe, load_result, save_simulation, summary_blocks, update_summary
+
+    t0 = time.perf_counter()
+    result = load_result(args.result, args.build_dir)
+    a = analyse(result, args.steps, args.perturb, args.seed, epsilon=args.epsilon)
+    for line in describe(a):
+        print(line)
+    path = os.path.join(args.result, "simulation.npz")
+    save_simulation(path, a)
+    if args.epsilon is None:
+        update_summary(args.result, summary_blocks(a))
+        note = "summary.json updated"
+    else:
+        note = f"simulated with ε = {args.epsilon:g}: summary.json left as it is"
+    print(f"wrote {os.path.relpath(path)}; {note}; {time.perf_counter() - t0:.2f} s "
+          f"(simulation and Poincaré analysis {a.times['total_s']:.2f} s)")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .report.html import write_report
+    from .simulate.run import analyse, load_result, summary_blocks, update_summary
+
+    t0 = time.perf_counter()
+    result = load_result(args.result, args.build_dir)
+    a = analyse(result, args.steps, args.perturb, args.seed)
+    result.summary = update_summary(args.result, summary_blocks(a))
+    t1 = time.perf_counter()
+    path = write_report(result, a, animate=not args.no_animation)
+    print(f"wrote {os.path.relpath(path)}: max |eigenvalue| {a.stability.max_eigenvalue:.4f} "
+          f"({'stable' if a.stability.stable else 'NOT stable'}), {a.perturbed.steps_completed}/{args.steps} steps "
+          f"{'admissible' if a.perturbed.admissible else 'NOT admissible'}; simulation {t1 - t0:.2f} s, "
+          f"figures and animation {time.perf_counter() - t1:.2f} s")
     return 0
 
 

@@ -75,9 +75,12 @@ class Pipeline:
         check_names(spec, mb.coordinates, mb.actuable, list(mb.links))
         return mb
 
-    def problem(self, hessian: bool = True):
+    def problem(self, hessian: bool | None = None):
+        """Up to the NLP layout; Hessians are derived when the spec's solver uses them (or `hessian` says)."""
         spec, mb = self.front()
         system = build_hybrid_system(spec, mb)
+        if hessian is None:
+            hessian = spec.solver.hessian == "exact"
         return self._symbolic(system, hessian)
 
     def _symbolic(self, system, hessian: bool):

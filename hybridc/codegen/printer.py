@@ -87,15 +87,20 @@ def _sorted(args):
     return sorted(args, key=lambda a: str(a))
 
 
-def cse_block(exprs, names: dict, work: str = "w"):
-    """CSE over `exprs`: returns (lines assigning temporaries, printed reduced expressions, #temporaries)."""
-    if not exprs:
-        return [], [], 0
-    repl, reduced = se.cse(list(exprs))
+def cse_block(exprs, names: dict, work: str = "w", definitions=()):
+    """Tape `definitions` (symbol, expression) in order, then CSE over `exprs`: returns (lines assigning
+    temporaries, printed reduced expressions, #temporaries)."""
     printer = CPrinter(dict(names))
     lines = []
+    for k, (sym, sub) in enumerate(definitions):
+        lines.append(f"{work}[{k}] = {printer(sub)};")
+        printer.names[sym] = f"{work}[{k}]"
+    if not exprs:
+        return lines, [], len(lines)
+    repl, reduced = se.cse(list(exprs))
+    base = len(lines)
     for k, (sym, sub) in enumerate(repl):
         text = printer(sub)
-        printer.names[sym] = f"{work}[{k}]"
-        lines.append(f"{work}[{k}] = {text};")
-    return lines, [printer(r) for r in reduced], len(repl)
+        printer.names[sym] = f"{work}[{base + k}]"
+        lines.append(f"{work}[{base + k}] = {text};")
+    return lines, [printer(r) for r in reduced], len(lines)

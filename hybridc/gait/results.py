@@ -46,20 +46,35 @@ def gait_description(system, problem, x) -> dict:
         period += T
         alpha = {o.name: [float(v) for v in p[dom.alpha_indices(o.name)]] for o in dom.outputs}
         eta = x[problem.domain_slices[dom.index]["eta_bar"]]
+        tp, tm = float(p[dom.param_index("theta_plus")]), float(p[dom.param_index("theta_minus")])
+        last_q = x[problem.node_slices[(dom.index, dom.intervals)]["q"]]
+        tau_range = [(_value(mb, dom.phase, q) - tp) / (tm - tp) for q in (x[s0["q"]], last_q)]
+        outputs = {
+            "epsilon": dom.epsilon, "bezier_order": dom.bezier_order,
+            "position": [{"name": o.name, "linear": _linear(mb, o.expr), "alpha": alpha[o.name]}
+                         for o in dom.outputs],
+        }
+        vel = getattr(dom, "velocity_output", None)
+        if vel is not None:
+            outputs["velocity"] = {"name": vel.name, "linear": _linear(mb, vel.expr),
+                                   "desired": float(p[dom.param_index(f"desired_velocity[{vel.name}]")])}
         doms[dom.name] = {
+            "index": dom.index,
             "duration_s": T,
             "cardinal_nodes": dom.cardinal_nodes,
+            "actuated": [mb.coordinates[i] for i in dom.actuated],
+            "contacts": [{"name": c.name, "point": c.point.name, "link": c.point.link,
+                          "offset": [float(v) for v in c.point.offset], "type": getattr(c, "type", "point"),
+                          "friction": float(c.friction)} for c in dom.contacts],
             "phase_variable": {
                 "linear": _linear(mb, dom.phase),
-                "theta_plus": float(p[dom.param_index("theta_plus")]),
-                "theta_minus": float(p[dom.param_index("theta_minus")]),
+                "direction": "increasing" if dom.phase_direction > 0 else "decreasing",
+                "theta_plus": tp,
+                "theta_minus": tm,
                 "tau": "(theta(q) - theta_plus) / (theta_minus - theta_plus)",
+                "tau_range": [float(v) for v in tau_range],  # τ at this domain's first and last node
             },
-            "outputs": {
-                "epsilon": dom.epsilon, "bezier_order": dom.bezier_order,
-                "position": [{"name": o.name, "linear": _linear(mb, o.expr), "alpha": alpha[o.name]}
-                             for o in dom.outputs],
-            },
+            "outputs": outputs,
             "eta_bar": {e: float(v) for e, v in zip(dom.eta_names, eta)},
         }
     first = x[problem.node_slices[(0, 0)]["q"]]
@@ -69,7 +84,47 @@ def gait_description(system, problem, x) -> dict:
     displacement = {mb.coordinates[i]: float(last[i] - first[i]) for i in free}
     step = float(np.linalg.norm(list(displacement.values()))) if displacement else 0.0
     return {"domains": doms, "period_s": period, "displacement_m": displacement, "step_length_m": step,
-            "speed_mps": step / period if period > 0 else 0.0}
+            "speed_mps": step / period if period > 0 else 0.0,
+            "cycle": [d.name for d in system.domains], "edges": [_edge(system, e) for e in system.edges],
+            "controller": {
+                "coordinates": list(mb.coordinates), "base": mb.base,
+                "law": "u = -A^-1 (L_f^2 y + 2 eps L_f y + eps^2 y), y = y^a(q) - B(tau(q), alpha) (Hereid et al. "
+                       "2018, eq. 19): per domain, outputs[].linear is y^a by joint name, alpha its Bezier "
+                       "coefficients, phase_variable.linear theta(q); switch domains at the edges' guards",
+            }}
+
+
+def _value(mb, expr, q) -> float:
+    """A linear expression at q (point terms by pinocchio)."""
+    v = float(np.dot(expr.coeffs, q))
+    if expr.points:
+        from ..model.numeric import PinocchioModel
+        pm = PinocchioModel(mb)
+        v += sum(c * float(pm.point(q, pt.link, pt.offset)[a]) for pt, a, c in expr.points)
+    return v
+
+
+def _edge(system, e) -> dict:
+    """An edge for a controller: its guard (what crosses zero, in which direction) and its reset."""
+    mb = system.model
+    src = system.domains[e.source]
+    if getattr(e, "guard_contact", None) is not None:
+        guard = {"contact": src.contacts[e.guard_contact].name, "quantity": "normal_force"}
+    else:
+        guard = {"point": e.guard_point.name, "link": e.guard_point.link,
+                 "offset": [float(v) for v in e.guard_point.offset], "axis": "xyz"[e.guard_axis]}
+    guard["direction"] = "falling" if e.guard_direction < 0 else "rising"
+    guard["min_speed"] = float(e.guard_min_speed)
+    relabel = {}
+    R = np.asarray(e.relabel)
+    for i, c in enumerate(mb.coordinates):
+        j = int(np.argmax(np.abs(R[i])))
+        if j != i or R[i, j] != 1.0:
+            relabel[c] = ("-" if R[i, j] < 0 else "") + mb.coordinates[j]
+    return {"name": e.name, "source": src.name, "target": system.domains[e.target].name, "guard": guard,
+            "reset": {"impact": "plastic" if e.impact else "none",
+                      "relabel": relabel,  # new value of a coordinate = (minus) the old value of another
+                      "free": [mb.coordinates[i] for i in e.free]}}
 
 
 def plain(obj):

@@ -45,6 +45,8 @@ def nominal_guess(system, problem) -> np.ndarray:
     # the first node's bounds pin free coordinates; use a later node's bounds for the middle
     s1 = problem.node_slices[(0, 1)]
     q_mid = np.array([_mid(a, b) for a, b in zip(problem.x_lb[s1["q"]], problem.x_ub[s1["q"]])])
+    for name, value in spec.initial_guess.posture.items():  # the user's nominal posture, where given
+        q_mid[mb.index(name)] = value
     durations = []
     for dom in system.domains:
         s = problem.node_slices[(dom.index, 0)]

@@ -68,12 +68,14 @@ class _Builder:
         return slice(start, len(self.names))
 
 
-def _bound_vector(names, table, default=(-INF, INF)):
+def _bound_vector(names, table, default=None):
+    """Bounds by name from a spec table (with 'all'); else the per-name `default` (URDF joint limits), else free."""
     lo, hi = [], []
-    for name in names:
+    for k, name in enumerate(names):
         b = table.get(name, table.get("all"))
-        lo.append(b.lower if b is not None else default[0])
-        hi.append(b.upper if b is not None else default[1])
+        d = default[k] if default is not None else (-INF, INF)
+        lo.append(b.lower if b is not None else d[0])
+        hi.append(b.upper if b is not None else d[1])
     return lo, hi
 
 
@@ -109,7 +111,8 @@ def build_problem(system, derived: dict) -> Problem:
     node_slices, domain_slices = {}, {}
     free_x = {i for e in system.edges for i in e.free}
 
-    q_lo, q_hi = _bound_vector(coords, spec.bounds.coordinates)
+    q_lo, q_hi = _bound_vector(coords, spec.bounds.coordinates,
+                               default=[(j.lower, j.upper) for j in mb.joints])
     dq_lo, dq_hi = _bound_vector(coords, spec.bounds.velocities)
     for dom in system.domains:
         act = [coords[i] for i in dom.actuated]

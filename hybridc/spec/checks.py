@@ -194,5 +194,7 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
         coordinate_or_all.check(name, bound.loc)
     for name, bound in bounds.velocities.items():
         coordinate_or_all.check(name, bound.loc)
+    for name in spec.initial_guess.posture:
+        coordinate.check(name, spec.initial_guess.loc)
     for name, bound in bounds.alpha.items():
         _Names("output", output_names).check(name, bound.loc)

@@ -629,7 +629,7 @@ def _solver(n: _Node) -> Solver:
 
 
 def _initial_guess(n: _Node) -> InitialGuess:
-    f = _Fields(n, "", "type seed path")
+    f = _Fields(n, "", "type seed path posture")
     kind = f.get("type", get_enum, "nominal", choices=INITIAL_GUESS_TYPES)
     path = None
     if kind == "file":
@@ -643,7 +643,8 @@ def _initial_guess(n: _Node) -> InitialGuess:
             raise f.entries["path"].error(f"initial guess file '{relative}' not found (resolved to {path})")
     elif "path" in f:
         raise f.entries["path"].error(f"'path' is only used with initial_guess type 'file', not '{kind}'")
-    return InitialGuess(type=kind, seed=f.get("seed", get_int, 0, minimum=0), path=path, loc=n.loc)
+    return InitialGuess(type=kind, seed=f.get("seed", get_int, 0, minimum=0), path=path, loc=n.loc,
+                        posture=f.get("posture", get_linear, {}))
 
 
 def _spec(root: _Node) -> Spec:
@@ -654,6 +655,8 @@ def _spec(root: _Node) -> Spec:
     if version != LANGUAGE_VERSION:
         raise entries["hybridc"].error(
             f"unsupported language version {version}; this hybridc reads version {LANGUAGE_VERSION}")
+    # top-level keys starting with 'x-' hold anchors for the rest of the file and are otherwise ignored
+    entries = {k: v for k, v in entries.items() if not k.startswith("x-")}
     f = _Fields(root, "hybridc name robot domains edges",
                 "phase_variables cost constraints bounds solver initial_guess verify_tolerance", entries=entries)
     name = get_name(f["name"])

@@ -274,6 +274,7 @@ class InitialGuess:
     seed: int
     path: Optional[str]
     loc: Loc
+    posture: dict = field(default_factory=dict)  # coordinate -> value of the nominal configuration
 
 
 @dataclass

@@ -23,8 +23,13 @@ class DerivedKernel:
 def derive(kernel: Kernel, hessian: bool = True) -> DerivedKernel:
     syms = kernel.input_symbols
     index = {s: j for j, s in enumerate(syms)}
+    tape = kernel.tape
     jac = []
     for k, e in enumerate(kernel.outputs):
+        if tape is not None:  # forward mode along the tape
+            g = tape.gradient(e)
+            jac += [(k, index[s], g[s]) for s in sorted(g, key=lambda s: index.get(s, -1)) if s in index]
+            continue
         free = sorted((index[s] for s in e.free_symbols if s in index))
         for j in free:
             d = se.diff(e, syms[j])
@@ -35,6 +40,13 @@ def derive(kernel: Kernel, hessian: bool = True) -> DerivedKernel:
     if hessian:
         acc: dict = {}
         for k, j, d in jac:
+            if tape is not None:
+                g = tape.gradient(d)
+                for s in sorted(g, key=str):
+                    i = index.get(s)
+                    if i is not None and i <= j:
+                        acc[(i, j)] = acc.get((i, j), se.Integer(0)) + lam[k] * g[s]
+                continue
             for s in d.free_symbols:
                 i = index.get(s)
                 if i is None or i > j:

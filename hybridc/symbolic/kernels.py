@@ -13,6 +13,7 @@ from math import comb
 import symengine as se
 
 from . import mechanics as M
+from .tape import Tape
 
 INF = float("inf")
 CONE_SMOOTHING = 1e-6  # N: μ f_z >= sqrt(f_t² + ε²) implies the exact cone and is differentiable at f_t = 0
@@ -28,6 +29,7 @@ class Kernel:
     output_names: list
     params: list = field(default_factory=list)  # per-instance constants (symbols)
     objective: bool = False  # a cost term: one output, summed into f
+    tape: Tape | None = None  # intermediate quantities the outputs refer to (recursive dynamics, kinematics)
 
     @property
     def input_symbols(self) -> list:
@@ -65,6 +67,8 @@ class DomainSymbols:
     y2_ddot: list
     theta: object
     theta_dot: object
+    tape: Tape = None
+    motion: object = None
 
     def param(self, dom, name):
         return self.P[dom.param_index(name)]
@@ -94,6 +98,16 @@ def linear_value(system, expr, q, poses):
     return v
 
 
+def linear_motion(expr, motion, q, dq, ddq) -> tuple:
+    """Value, rate and acceleration of a LinearExpr, point terms from the forward recursion."""
+    v, vd, vdd = dot(expr.coeffs, q), dot(expr.coeffs, dq), dot(expr.coeffs, ddq)
+    for point, axis, coeff in expr.points:
+        p, pd, pdd = motion.point(point.link, point.offset)
+        c = M._num(coeff)
+        v, vd, vdd = v + c * p[axis], vd + c * pd[axis], vdd + c * pdd[axis]
+    return v, vd, vdd
+
+
 def orientation_components(R, which) -> list:
     """Held orientation of a link, smooth near a flat foot: (R21, -R20, R10) ≈ (roll, pitch, yaw), whose rates
     are the link's angular velocity components in its yaw-rotated frame; their wrench components are moments."""
@@ -118,25 +132,63 @@ def holonomic_expressions(system, dom, q, poses) -> list:
     return eta
 
 
+def holonomic_motion(system, dom, motion, q, dq, ddq) -> tuple:
+    """η_v, η̇_v = J dq and η̈_v = J ddq + J̇ dq, all from the forward recursion (no differentiation)."""
+    eta, eta_dot, eta_ddot = [], [], []
+    for c in dom.contacts:
+        p, pd, pdd = motion.point(c.point.link, c.point.offset)
+        eta += [p[a] for a in c.axes]
+        eta_dot += [pd[a] for a in c.axes]
+        eta_ddot += [pdd[a] for a in c.axes]
+        if c.rotations:
+            R, Rd, Rdd = motion.rotation(c.point.link)
+            eta += orientation_components(R, c.rotations)
+            eta_dot += orientation_components(Rd, c.rotations)
+            eta_ddot += orientation_components(Rdd, c.rotations)
+    for _, i in dom.holonomic_coordinates:
+        eta.append(q[i])
+        eta_dot.append(dq[i])
+        eta_ddot.append(ddq[i])
+    tape = motion.tape
+    return eta, tape.lets(eta_dot), tape.lets(eta_ddot)
+
+
+def contact_wrenches(system, dom, motion, lam) -> list:
+    """(link, offset, force in the world frame, moment in the link frame) of every contact for λ, such that
+    applying them in the recursive Newton–Euler pass gives J_vᵀ λ (eq. 9)."""
+    out, off = [], 0
+    zero = se.Integer(0)
+    for c in dom.contacts:
+        f = [zero] * 3
+        for k, a in enumerate(c.axes):
+            f[a] = lam[off + k]
+        m = [zero] * 3
+        if c.rotations:
+            R = motion.rotation(c.point.link)[0]
+            A = M.orientation_rate_map(R)
+            for k, r in enumerate(c.rotations):
+                lk = lam[off + len(c.axes) + k]
+                m = [m[j] + A[r][j] * lk for j in range(3)]
+        out.append((c.point.link, c.point.offset, f, m))
+        off += c.size
+    return out
+
+
 def domain_symbols(system, dom) -> DomainSymbols:
     n = system.model.n
     q, dq, ddq = symbols("q", n), symbols("dq", n), symbols("ddq", n)
     P = [se.Symbol(f"P_{k}") for k in range(len(dom.param_names))]
-    poses = M.world_poses(system.model, q)
-    eta = holonomic_expressions(system, dom, q, poses)
-    eta_dot = M.time_derivative(eta, q, dq)
-    eta_ddot = M.time_derivative(eta_dot, q, dq, ddq)
-    theta = linear_value(system, dom.phase, q, poses)
-    theta_dot = M.time_derivative([theta], q, dq)[0]
-    theta_ddot = M.time_derivative([theta_dot], q, dq, ddq)[0]
+    tape = Tape(f"d{dom.index}_")
+    motion = M.Motion(system.model, q, dq, ddq, tape)
+    poses = motion.poses
+    eta, eta_dot, eta_ddot = holonomic_motion(system, dom, motion, q, dq, ddq)
+    theta, theta_dot, theta_ddot = linear_motion(dom.phase, motion, q, dq, ddq)
     tp, tm = P[dom.param_index("theta_plus")], P[dom.param_index("theta_minus")]
     span = tm - tp
     tau, tau_dot, tau_ddot = (theta - tp) / span, theta_dot / span, theta_ddot / span
     y2, y2_dot, y2_ddot = [], [], []
     for o in dom.outputs:
-        actual = linear_value(system, o.expr, q, poses)
-        a_dot = M.time_derivative([actual], q, dq)[0]
-        a_ddot = M.time_derivative([a_dot], q, dq, ddq)[0]
+        actual, a_dot, a_ddot = linear_motion(o.expr, motion, q, dq, ddq)
         b, b1, b2 = bezier_derivatives([P[i] for i in dom.alpha_indices(o.name)], tau)
         # the chain rule through τ(q) written out, which keeps the expressions (and the C) small
         y2.append(actual - b)
@@ -144,10 +196,9 @@ def domain_symbols(system, dom) -> DomainSymbols:
         y2_ddot.append(a_ddot - b2 * tau_dot ** 2 - b1 * tau_ddot)
     y1 = None
     if dom.velocity_output is not None:
-        a = linear_value(system, dom.velocity_output.expr, q, poses)
-        a_dot = M.time_derivative([a], q, dq)[0]
-        y1 = (a, a_dot, M.time_derivative([a_dot], q, dq, ddq)[0])
-    return DomainSymbols(q, dq, ddq, P, poses, eta, eta_dot, eta_ddot, y1, y2, y2_dot, y2_ddot, theta, theta_dot)
+        y1 = linear_motion(dom.velocity_output.expr, motion, q, dq, ddq)
+    return DomainSymbols(q, dq, ddq, P, poses, eta, eta_dot, eta_ddot, y1, y2, y2_dot, y2_ddot, theta, theta_dot,
+                         tape, motion)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -180,18 +231,15 @@ def dynamics_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     n = mb.n
     u = symbols("u", len(dom.actuated))
     lam = symbols("lam", dom.n_eta)
-    tau = M.inverse_dynamics(mb, ds.q, ds.dq, ds.ddq, system.gravity, system.springs)
-    jac_eta = M.jacobian(ds.eta, ds.q)
-    rows = []
-    for i in range(n):
-        r = tau[i]
-        for k, j in enumerate(dom.actuated):
-            if j == i:
-                r = r - u[k]
-        for k in range(dom.n_eta):
-            if jac_eta[k][i] != 0:
-                r = r - jac_eta[k][i] * lam[k]
-        rows.append(r)
+    # D ddq + H - J^T λ in one recursive pass, the contact wrenches applied as external forces
+    rows, _ = M.inverse_dynamics_ext(mb, ds.q, ds.dq, ds.ddq, system.gravity, system.springs, tape=ds.tape,
+                                     wrenches=contact_wrenches(system, dom, ds.motion, lam), motion=ds.motion)
+    rows = list(rows)
+    off = sum(c.size for c in dom.contacts)
+    for k, (_, i) in enumerate(dom.holonomic_coordinates):
+        rows[i] = rows[i] - lam[off + k]
+    for k, j in enumerate(dom.actuated):
+        rows[j] = rows[j] - u[k]
     eps = M._num(dom.epsilon)
     out_dyn, names_dyn = [], []
     if ds.y1 is not None:  # d/dt y1 + ε y1 = 0 with y1 = d/dt y1^a - v_d (eqs. 17, 20)
@@ -204,7 +252,7 @@ def dynamics_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     names = ([f"inverse_dynamics[{c}]" for c in mb.coordinates] + [f"holonomic_acceleration[{e}]" for e in
              dom.eta_names] + names_dyn)
     blocks = [("q", ds.q), ("dq", ds.dq), ("ddq", ds.ddq), ("u", u), ("lambda", lam), ("P", ds.P)]
-    return Kernel(f"dynamics_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names)
+    return Kernel(f"dynamics_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names, tape=ds.tape)
 
 
 def wrench_admissibility(contact, lam_c) -> tuple:
@@ -260,7 +308,7 @@ def admissibility_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     names.append("phase_rate")
     lower.append(0.0)
     blocks = [("q", ds.q), ("dq", ds.dq), ("lambda", lam)]
-    return Kernel(f"admissibility_{dom.name}", blocks, rows, lower, [INF] * len(rows), names)
+    return Kernel(f"admissibility_{dom.name}", blocks, rows, lower, [INF] * len(rows), names, tape=ds.tape)
 
 
 def continued_from(system, dom) -> tuple:
@@ -297,7 +345,7 @@ def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
         outs.append(ds.theta - ds.param(dom, "theta_plus"))
         names.append("phase_start")
     blocks = [("q", ds.q), ("dq", ds.dq), ("P", ds.P), ("eta_bar", eta_bar)]
-    return Kernel(f"initial_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names)
+    return Kernel(f"initial_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names, tape=ds.tape)
 
 
 def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
@@ -312,9 +360,8 @@ def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
         lower.append(0.0)
         upper.append(0.0)
     else:  # a point's position (eq. 47), crossed in the given direction
-        p = M.point_position(system.model, ds.poses, edge.guard_point.link, edge.guard_point.offset)
-        guard = p[edge.guard_axis]
-        outs += [guard, edge.guard_direction * M.time_derivative([guard], ds.q, ds.dq)[0]]
+        p, pd, _ = ds.motion.point(edge.guard_point.link, edge.guard_point.offset)
+        outs += [p[edge.guard_axis], edge.guard_direction * pd[edge.guard_axis]]
         names += ["guard", "guard_rate"]
         lower += [0.0, float(edge.guard_min_speed)]
         upper += [0.0, INF]
@@ -324,7 +371,7 @@ def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
         lower.append(0.0)
         upper.append(0.0)
     blocks = [("q", ds.q), ("dq", ds.dq), ("lambda", lam), ("P", ds.P)]
-    return Kernel(f"terminal_{dom.name}", blocks, outs, lower, upper, names)
+    return Kernel(f"terminal_{dom.name}", blocks, outs, lower, upper, names, tape=ds.tape)
 
 
 def reset_kernel(system, edge, target) -> Kernel:
@@ -336,6 +383,7 @@ def reset_kernel(system, edge, target) -> Kernel:
     rq = [dot(R[i], qm) for i in range(n)]
     rdq = [dot(R[i], dqm) for i in range(n)]
     outs, names, lower, upper = [], [], [], []
+    tape = Tape(f"e{edge.source}_")
     for i in range(n):
         if i not in edge.free:
             outs.append(qp[i] - rq[i])
@@ -346,14 +394,16 @@ def reset_kernel(system, edge, target) -> Kernel:
         blocks.append(("impulse", impulse))
         jump = [dqp[i] - rdq[i] for i in range(n)]
         zero = [se.Integer(0)] * n
-        momentum = M.inverse_dynamics(mb, qp, zero, jump, 0.0)  # D(q+) (dq+ - R dq-)
-        poses = M.world_poses(mb, qp)
-        jac = M.jacobian(holonomic_expressions(system, target, qp, poses), qp)
+        # D(q+) (dq+ - R dq-) - J+ᵀ δF: the inertial part of the recursion with the impulse as external wrench
+        motion = M.Motion(mb, qp, zero, jump, tape)
+        momentum, _ = M.inverse_dynamics_ext(mb, qp, zero, jump, 0.0, tape=tape, motion=motion,
+                                             wrenches=contact_wrenches(system, target, motion, impulse))
+        off = sum(c.size for c in target.contacts)
         for i in range(n):
             r = momentum[i]
-            for k in range(target.n_eta):
-                if jac[k][i] != 0:
-                    r = r - jac[k][i] * impulse[k]
+            for k, (_, j) in enumerate(target.holonomic_coordinates):
+                if j == i:
+                    r = r - impulse[off + k]
             outs.append(r)
             names.append(f"impact[{mb.coordinates[i]}]")
         lower += [0.0] * len(outs)
@@ -377,7 +427,7 @@ def reset_kernel(system, edge, target) -> Kernel:
             names.append(f"velocity_reset[{mb.coordinates[i]}]")
         lower += [0.0] * (len(outs) - len(lower))
         upper += [0.0] * (len(outs) - len(upper))
-    return Kernel(f"reset_{edge.name}", blocks, outs, lower, upper, names)
+    return Kernel(f"reset_{edge.name}", blocks, outs, lower, upper, names, tape=tape)
 
 
 def tie_kernel(size: int) -> Kernel:
@@ -395,11 +445,12 @@ def average_velocity_kernel(system, constraint, n_domains: int) -> Kernel:
     Ts = symbols("T", n_domains)
     point = system.points[constraint.point]
     axis = "xyz".index(constraint.axis)
-    ps = M.point_position(mb, M.world_poses(mb, qs), point.link, point.offset)[axis]
-    pe = M.point_position(mb, M.world_poses(mb, qe), point.link, point.offset)[axis]
+    tape = Tape("v_")
+    ps = M.point_position(mb, M.world_poses(mb, qs, tape), point.link, point.offset)[axis]
+    pe = M.point_position(mb, M.world_poses(mb, qe, tape), point.link, point.offset)[axis]
     out = pe - ps - M._num(constraint.value) * sum(Ts, se.Integer(0))
     return Kernel(f"average_velocity_{constraint.point}_{constraint.axis}", [("q_start", qs), ("q_end", qe),
-                  ("T", Ts)], [out], [0.0], [0.0], ["average_velocity"])
+                  ("T", Ts)], [out], [0.0], [0.0], ["average_velocity"], tape=tape)
 
 
 def distance_kernel() -> Kernel:
@@ -436,14 +487,13 @@ def path_constraint_kernel(system, dom, ds: DomainSymbols, constraint) -> Kernel
     """Physical constraints (eqs. 50–52): a link's orientation, a point's velocity, an output's value."""
     mb = system.model
     if constraint.type == "orientation":
-        R = M.link_rotation(mb, ds.poses, constraint.target)
+        R = ds.motion.rotation(constraint.target)[0]
         outs, names = euler_zyx(R), ["roll", "pitch", "yaw"]
         blocks = [("q", ds.q)]
         name = f"orientation_{constraint.target}"
     elif constraint.type == "point_velocity":
         pt = system.points[constraint.target]
-        p = M.point_position(mb, ds.poses, pt.link, pt.offset)
-        outs, names = M.time_derivative(p, ds.q, ds.dq), ["vx", "vy", "vz"]
+        outs, names = list(ds.motion.point(pt.link, pt.offset)[1]), ["vx", "vy", "vz"]
         blocks = [("q", ds.q), ("dq", ds.dq)]
         name = f"point_velocity_{constraint.target}"
     else:
@@ -451,4 +501,4 @@ def path_constraint_kernel(system, dom, ds: DomainSymbols, constraint) -> Kernel
         outs, names = [linear_value(system, o.expr, ds.q, ds.poses)], [o.name]
         blocks = [("q", ds.q)]
         name = f"output_{dom.name}_{constraint.target}"
-    return Kernel(name, blocks, outs, list(constraint.lower), list(constraint.upper), names)
+    return Kernel(name, blocks, outs, list(constraint.lower), list(constraint.upper), names, tape=ds.tape)

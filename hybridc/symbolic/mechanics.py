@@ -85,16 +85,26 @@ def joint_transform(joint, qi):
     return rp, add(pp, mat_vec(rp, scale(qi, const_vec(joint.axis))))
 
 
-def world_poses(mb, q):
-    """World rotation and origin of every body (forward kinematics)."""
+def _keep(tape, vec):
+    return tape.lets(vec) if tape is not None else vec
+
+
+def _keep_mat(tape, m):
+    return [_keep(tape, row) for row in m] if tape is not None else m
+
+
+def world_poses(mb, q, tape=None):
+    """World rotation and origin of every body (forward kinematics); with a tape, each body's pose is recorded
+    on it so that the expressions of its descendants stay small."""
     poses = []
     for i, joint in enumerate(mb.joints):
         r_local, p_local = joint_transform(joint, q[i])
         if joint.parent < 0:
-            poses.append((r_local, p_local))
+            rw, pw = r_local, p_local
         else:
-            rw, pw = poses[joint.parent]
-            poses.append((mat_mul(rw, r_local), add(pw, mat_vec(rw, p_local))))
+            rp, pp = poses[joint.parent]
+            rw, pw = mat_mul(rp, r_local), add(pp, mat_vec(rp, p_local))
+        poses.append((_keep_mat(tape, rw), _keep(tape, pw)))
     return poses
 
 
@@ -115,53 +125,9 @@ def link_rotation(mb, poses, link_name) -> list:
     return mat_mul(poses[link.joint][0], const_mat(link.rotation))
 
 
-def inverse_dynamics(mb, q, dq, ddq, gravity: float, springs=()) -> list:
+def inverse_dynamics(mb, q, dq, ddq, gravity: float, springs=(), tape=None) -> list:
     """tau = D(q) ddq + H(q, dq) by recursive Newton–Euler; `springs` add k (q - rest) + d dq to H."""
-    n = mb.n
-    vel, acc, force = [None] * n, [None] * n, [None] * n
-    zero = [se.Integer(0)] * 3
-    a_world = (zero, [se.Integer(0), se.Integer(0), _num(gravity)])  # gravity as a base acceleration
-    xforms = []
-    for i, joint in enumerate(mb.joints):
-        r, p = joint_transform(joint, q[i])  # child frame in parent frame
-        xforms.append((r, p))
-        if joint.parent < 0:
-            w_p, v_p = zero, zero
-            dw_p, dv_p = a_world
-        else:
-            w_p, v_p = vel[joint.parent]
-            dw_p, dv_p = acc[joint.parent]
-        # motion vectors to child coordinates: w_c = R^T w_p, v_c = R^T (v_p - p x w_p)
-        w = mat_t_vec(r, w_p)
-        v = mat_t_vec(r, sub(v_p, cross(p, w_p)))
-        dw = mat_t_vec(r, dw_p)
-        dv = mat_t_vec(r, sub(dv_p, cross(p, dw_p)))
-        ax = const_vec(joint.axis)
-        s_ang, s_lin = (ax, zero) if joint.kind == "revolute" else (zero, ax)
-        sw, sv = scale(dq[i], s_ang), scale(dq[i], s_lin)
-        # a = X a_parent + S ddq + v x (S dq)
-        dw2 = add(add(dw, scale(ddq[i], s_ang)), cross(w, sw))
-        dv2 = add(add(dv, scale(ddq[i], s_lin)), add(cross(w, sv), cross(v, sw)))
-        w, v = add(w, sw), add(v, sv)
-        vel[i], acc[i] = (w, v), (dw2, dv2)
-        # f = I a + v x* I v, with the spatial inertia about the body origin
-        force[i] = _inertia_force(joint, w, v, dw2, dv2)
-    tau = [None] * n
-    for i in reversed(range(n)):
-        joint = mb.joints[i]
-        nf, ff = force[i]
-        ax = const_vec(joint.axis)
-        tau[i] = sum((ax[k] * (nf[k] if joint.kind == "revolute" else ff[k]) for k in range(3)), se.Integer(0))
-        if joint.parent >= 0:
-            r, p = xforms[i]
-            f_par = mat_vec(r, ff)
-            n_par = add(mat_vec(r, nf), cross(p, f_par))
-            pn, pf = force[joint.parent]
-            force[joint.parent] = (add(pn, n_par), add(pf, f_par))
-    for spring in springs:
-        k = mb.index(spring.joint)
-        tau[k] = tau[k] + _num(spring.stiffness) * (q[k] - _num(spring.rest)) + _num(spring.damping) * dq[k]
-    return tau
+    return inverse_dynamics_ext(mb, q, dq, ddq, gravity, springs, tape)[0]
 
 
 def _inertia_force(joint, w, v, dw, dv):
@@ -185,16 +151,150 @@ def _inertia_force(joint, w, v, dw, dv):
     return add(n_a, add(cross(w, n_v), cross(v, f_v))), add(f_a, cross(w, f_v))
 
 
-def jacobian(exprs, syms) -> list:
-    return [[se.diff(e, s) for s in syms] for e in exprs]
+def jacobian(exprs, syms, tape=None) -> list:
+    if tape is None:
+        return [[se.diff(e, s) for s in syms] for e in exprs]
+    rows = []
+    for e in exprs:
+        g = tape.gradient(e)
+        rows.append([g.get(s, se.Integer(0)) for s in syms])
+    return rows
 
 
-def time_derivative(exprs, q, dq, ddq=None) -> list:
-    """d/dt of expressions in q (and dq if ddq given) by the chain rule."""
+def time_derivative(exprs, q, dq, ddq=None, tape=None) -> list:
+    """d/dt of expressions in q (and dq if ddq given) by the chain rule (through the tape, if given)."""
     out = []
     for e in exprs:
+        if tape is not None:
+            g = tape.gradient(e)
+            d = sum((g[q[k]] * dq[k] for k in range(len(q)) if q[k] in g), se.Integer(0))
+            if ddq is not None:
+                d = d + sum((g[dq[k]] * ddq[k] for k in range(len(dq)) if dq[k] in g), se.Integer(0))
+            out.append(tape.let(d))
+            continue
         d = sum((se.diff(e, q[k]) * dq[k] for k in range(len(q))), se.Integer(0))
         if ddq is not None:
             d = d + sum((se.diff(e, dq[k]) * ddq[k] for k in range(len(dq))), se.Integer(0))
         out.append(d)
     return out
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Motion of every body from one forward recursion: velocities and accelerations of points and link
+# orientations without differentiating positions (so no second derivatives of the kinematic chain appear).
+
+
+class Motion:
+    """World pose (R, p) and body-frame twist (w, v) and spatial acceleration (dw, dv) of every body."""
+
+    def __init__(self, mb, q, dq, ddq=None, tape=None):
+        self.mb = mb
+        self.tape = tape
+        self.poses = world_poses(mb, q, tape)
+        zero = [se.Integer(0)] * 3
+        self.vel, self.acc = [], []
+        for i, joint in enumerate(mb.joints):
+            r, p = joint_transform(joint, q[i])
+            if joint.parent < 0:
+                w_p, v_p, dw_p, dv_p = zero, zero, zero, zero
+            else:
+                (w_p, v_p), (dw_p, dv_p) = self.vel[joint.parent], self.acc[joint.parent]
+            ax = const_vec(joint.axis)
+            s_ang, s_lin = (ax, zero) if joint.kind == "revolute" else (zero, ax)
+            w = mat_t_vec(r, w_p)
+            v = mat_t_vec(r, sub(v_p, cross(p, w_p)))
+            sw, sv = scale(dq[i], s_ang), scale(dq[i], s_lin)
+            if ddq is not None:
+                dw = mat_t_vec(r, dw_p)
+                dv = mat_t_vec(r, sub(dv_p, cross(p, dw_p)))
+                dw = add(add(dw, scale(ddq[i], s_ang)), cross(w, sw))
+                dv = add(add(dv, scale(ddq[i], s_lin)), add(cross(w, sv), cross(v, sw)))
+                self.acc.append((_keep(tape, dw), _keep(tape, dv)))
+            else:
+                self.acc.append((zero, zero))
+            self.vel.append((_keep(tape, add(w, sw)), _keep(tape, add(v, sv))))
+
+    def _local(self, link_name, offset):
+        link = self.mb.links[link_name]
+        r = add(const_vec(link.translation), mat_vec(const_mat(link.rotation), const_vec(offset)))
+        return link, r
+
+    def point(self, link_name, offset) -> tuple:
+        """World position, velocity and (classical) acceleration of a point given in a link frame."""
+        link, r = self._local(link_name, offset)
+        if link.joint < 0:
+            zero = [se.Integer(0)] * 3
+            return r, zero, zero
+        R, p = self.poses[link.joint]
+        w, v = self.vel[link.joint]
+        dw, dv = self.acc[link.joint]
+        vel_b = add(v, cross(w, r))
+        acc_b = add(add(dv, cross(dw, r)), cross(w, vel_b))
+        return add(p, mat_vec(R, r)), mat_vec(R, vel_b), mat_vec(R, acc_b)
+
+    def rotation(self, link_name) -> tuple:
+        """World rotation of a link and its first and second time derivatives: Ṙ = R W, R̈ = R (W² + Ẇ)."""
+        link = self.mb.links[link_name]
+        rl = const_mat(link.rotation)
+        if link.joint < 0:
+            zero = [[se.Integer(0)] * 3 for _ in range(3)]
+            return rl, zero, zero
+        R = mat_mul(self.poses[link.joint][0], rl)
+        w = mat_t_vec(rl, self.vel[link.joint][0])  # angular velocity and acceleration in the link frame
+        dw = mat_t_vec(rl, self.acc[link.joint][0])
+        W, dW = skew(w), skew(dw)
+        return R, mat_mul(R, W), mat_mul(R, [[a + b for a, b in zip(r1, r2)] for r1, r2 in zip(mat_mul(W, W), dW)])
+
+
+def skew(w) -> list:
+    z = se.Integer(0)
+    return [[z, -w[2], w[1]], [w[2], z, -w[0]], [-w[1], w[0], z]]
+
+
+def orientation_rate_map(R) -> list:
+    """A(R) with d/dt (R21, -R20, R10) = A(R) ω, ω the angular velocity in the link frame."""
+    z = se.Integer(0)
+    return [[R[2][2], z, -R[2][0]], [z, R[2][2], -R[2][1]], [z, -R[1][2], R[1][1]]]
+
+
+def inverse_dynamics_ext(mb, q, dq, ddq, gravity: float, springs=(), tape=None, wrenches=(), motion=None):
+    """D(q) ddq + H(q, dq) - Σ J_cᵀ λ_c by recursive Newton–Euler, the contact wrenches applied as external
+    forces in the backward pass (no contact Jacobian is formed). `wrenches`: (link, offset, force (world
+    frame, 3), moment (link frame, 3)); entries may be 0."""
+    n = mb.n
+    motion = motion or Motion(mb, q, dq, ddq, tape)
+    force = []
+    for i, joint in enumerate(mb.joints):
+        w, v = motion.vel[i]
+        dw, dv = motion.acc[i]
+        R = motion.poses[i][0]
+        g_body = mat_t_vec(R, [se.Integer(0), se.Integer(0), _num(gravity)])  # gravity as an upward acceleration
+        nf, ff = _inertia_force(joint, w, v, dw, add(dv, g_body))
+        force.append((_keep(tape, nf), _keep(tape, ff)))
+    for link_name, offset, f_world, m_link in wrenches:
+        link = mb.links[link_name]
+        if link.joint < 0:
+            continue
+        i = link.joint
+        R = motion.poses[i][0]
+        r = add(const_vec(link.translation), mat_vec(const_mat(link.rotation), const_vec(offset)))
+        f_b = mat_t_vec(R, f_world)
+        n_b = add(cross(r, f_b), mat_vec(const_mat(link.rotation), m_link))
+        nf, ff = force[i]
+        force[i] = (_keep(tape, sub(nf, n_b)), _keep(tape, sub(ff, f_b)))
+    tau = [None] * n
+    for i in reversed(range(n)):
+        joint = mb.joints[i]
+        nf, ff = force[i]
+        ax = const_vec(joint.axis)
+        tau[i] = sum((ax[k] * (nf[k] if joint.kind == "revolute" else ff[k]) for k in range(3)), se.Integer(0))
+        if joint.parent >= 0:
+            r, p = joint_transform(joint, q[i])
+            f_par = mat_vec(r, ff)
+            n_par = add(mat_vec(r, nf), cross(p, f_par))
+            pn, pf = force[joint.parent]
+            force[joint.parent] = (_keep(tape, add(pn, n_par)), _keep(tape, add(pf, f_par)))
+    for spring in springs:
+        k = mb.index(spring.joint)
+        tau[k] = tau[k] + _num(spring.stiffness) * (q[k] - _num(spring.rest)) + _num(spring.damping) * dq[k]
+    return tau, motion

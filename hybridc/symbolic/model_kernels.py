@@ -7,10 +7,11 @@ import symengine as se
 
 from . import mechanics as M
 from .kernels import INF, Kernel, symbols
+from .tape import Tape
 
 
-def _kernel(name, inputs, outputs, names):
-    return Kernel(name, inputs, outputs, [-INF] * len(outputs), [INF] * len(outputs), names)
+def _kernel(name, inputs, outputs, names, tape):
+    return Kernel(name, inputs, outputs, [-INF] * len(outputs), [INF] * len(outputs), names, tape=tape)
 
 
 def model_kernels(system) -> dict:
@@ -18,26 +19,29 @@ def model_kernels(system) -> dict:
     n = mb.n
     q, dq, ddq = symbols("q", n), symbols("dq", n), symbols("ddq", n)
     zero = [se.Integer(0)] * n
-    tau = M.inverse_dynamics(mb, q, dq, ddq, system.gravity, system.springs)
-    tau_static = M.inverse_dynamics(mb, q, zero, zero, system.gravity, system.springs)
-    tau_inertial = M.inverse_dynamics(mb, q, zero, ddq, 0.0)
-    mass = [se.diff(tau_inertial[i], ddq[j]) for i in range(n) for j in range(n)]
-    bias = M.inverse_dynamics(mb, q, dq, zero, system.gravity, system.springs)
+    tape = Tape("m_")
+    tau = M.inverse_dynamics(mb, q, dq, ddq, system.gravity, system.springs, tape)
+    tau_static = M.inverse_dynamics(mb, q, zero, zero, system.gravity, system.springs, tape)
+    tau_inertial = M.inverse_dynamics(mb, q, zero, ddq, 0.0, (), tape)
+    mass = []
+    for i in range(n):
+        g = tape.gradient(tau_inertial[i])
+        mass += [g.get(ddq[j], se.Integer(0)) for j in range(n)]
+    bias = M.inverse_dynamics(mb, q, dq, zero, system.gravity, system.springs, tape)
     coords = mb.coordinates
     out = {
         "model_inverse_dynamics": _kernel("model_inverse_dynamics", [("q", q), ("dq", dq), ("ddq", ddq)], tau,
-                                          [f"tau[{c}]" for c in coords]),
+                                          [f"tau[{c}]" for c in coords], tape),
         "model_mass_matrix": _kernel("model_mass_matrix", [("q", q)], mass,
-                                     [f"D[{a}][{b}]" for a in coords for b in coords]),
-        "model_bias": _kernel("model_bias", [("q", q), ("dq", dq)], bias, [f"H[{c}]" for c in coords]),
-        "model_gravity": _kernel("model_gravity", [("q", q)], tau_static, [f"G[{c}]" for c in coords]),
+                                     [f"D[{a}][{b}]" for a in coords for b in coords], tape),
+        "model_bias": _kernel("model_bias", [("q", q), ("dq", dq)], bias, [f"H[{c}]" for c in coords], tape),
+        "model_gravity": _kernel("model_gravity", [("q", q)], tau_static, [f"G[{c}]" for c in coords], tape),
     }
-    poses = M.world_poses(mb, q)
+    motion = M.Motion(mb, q, dq, zero, tape)  # zero joint acceleration: the point acceleration is J̇ dq
     for name in sorted(system.points):
         pt = system.points[name]
-        p = M.point_position(mb, poses, pt.link, pt.offset)
-        out[f"model_point_{name}"] = _kernel(f"model_point_{name}", [("q", q)], p, ["x", "y", "z"])
-        bias_acc = M.time_derivative(M.time_derivative(p, q, dq), q, dq)
-        out[f"model_point_bias_{name}"] = _kernel(f"model_point_bias_{name}", [("q", q), ("dq", dq)], bias_acc,
-                                                  ["x", "y", "z"])
+        p, _, pdd = motion.point(pt.link, pt.offset)
+        out[f"model_point_{name}"] = _kernel(f"model_point_{name}", [("q", q)], p, ["x", "y", "z"], tape)
+        out[f"model_point_bias_{name}"] = _kernel(f"model_point_bias_{name}", [("q", q), ("dq", dq)], pdd,
+                                                  ["x", "y", "z"], tape)
     return out

@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* upper Hessian of sum_k lam[k] out[k]: (2,2) (2,3) (2,4) (3,3) (3,4) (4,4) */
 void hc_admissibility_right_stance_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w)
 {
@@ -14,25 +15,39 @@ void hc_admissibility_right_stance_hess(const double *x, const hc_int *ix, const
   const double v2 = x[ix[2]]; /* q_2 */
   const double v3 = x[ix[3]]; /* q_3 */
   const double v4 = x[ix[4]]; /* q_4 */
-  w[0] = sin(v3);
+  w[0] = -sin(v2);
   w[1] = cos(v2);
-  w[2] = w[0]*w[1];
-  w[3] = sin(v2);
-  w[4] = cos(v3);
-  w[5] = w[3]*w[4];
-  w[6] = 0.4*sin(v4);
-  w[7] = w[1]*w[4];
-  w[8] = w[0]*w[3];
-  w[9] = 0.4*cos(v4);
-  w[10] = -(-w[7] + w[8])*w[9];
-  w[11] = lam[3]*(-(w[2] + w[5])*w[6] - 0.4*w[8] + 0.4*w[7] + w[10]);
-  w[12] = (-w[2] - w[5])*w[6];
-  w[13] = lam[3]*(w[10] + w[12]);
-  out[m[0]] += w[11];
-  out[m[1]] += w[11];
-  out[m[2]] += w[13];
-  out[m[3]] += w[11];
-  out[m[4]] += w[13];
-  out[m[5]] += lam[3]*((-w[8] + w[7])*w[9] + w[12]);
+  w[2] = (-w[1]*sin(v3) + cos(v3)*w[0]);
+  w[3] = (cos(v3)*w[1] + w[0]*sin(v3));
+  w[4] = -cos(v2);
+  w[5] = -sin(v2);
+  w[6] = (-w[5]*sin(v3) + cos(v3)*w[4]);
+  w[7] = (-cos(v3)*w[1] - w[0]*sin(v3));
+  w[8] = (cos(v3)*w[5] + w[4]*sin(v3));
+  w[9] = (-w[1]*sin(v3) + cos(v3)*w[0]);
+  w[10] = sin(v2);
+  w[11] = -cos(v2);
+  w[12] = (-w[11]*sin(v3) + cos(v3)*w[10]);
+  w[13] = (cos(v3)*w[11] + w[10]*sin(v3));
+  w[14] = (cos(v4)*w[13] + w[12]*sin(v4));
+  w[15] = (-cos(v3)*w[5] - w[4]*sin(v3));
+  w[16] = (-cos(v3)*w[0] + w[1]*sin(v3));
+  w[17] = (-w[5]*sin(v3) + cos(v3)*w[4]);
+  w[18] = (-cos(v3)*w[1] - w[0]*sin(v3));
+  w[19] = (cos(v4)*w[17] + w[15]*sin(v4));
+  w[20] = (cos(v4)*w[18] + w[16]*sin(v4));
+  w[21] = (-w[8]*sin(v4) + cos(v4)*w[6]);
+  w[22] = (-w[9]*sin(v4) + cos(v4)*w[7]);
+  w[23] = (-cos(v4)*w[3] - w[2]*sin(v4));
+  w[24] = -0.4*w[13];
+  w[25] = -0.4*w[17];
+  w[26] = -0.4*w[18];
+  w[27] = 0.4*lam[3];
+  out[m[0]] += (-0.4*w[14] + w[24])*lam[3];
+  out[m[1]] += (-0.4*w[19] + w[25])*lam[3];
+  out[m[2]] += -w[21]*w[27];
+  out[m[3]] += (-0.4*w[20] + w[26])*lam[3];
+  out[m[4]] += -w[22]*w[27];
+  out[m[5]] += -w[23]*w[27];
 }
 

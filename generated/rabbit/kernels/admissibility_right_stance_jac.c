@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* Jacobian non-zeros (output, input): (0,15) (1,14) (1,15) (2,14) (2,15) (3,1) (3,2) (3,3) (3,4) (4,9) (4,12) (4,13) */
 void hc_admissibility_right_stance_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w)
 {
@@ -14,26 +15,30 @@ void hc_admissibility_right_stance_jac(const double *x, const hc_int *ix, const 
   const double v2 = x[ix[2]]; /* q_2 */
   const double v3 = x[ix[3]]; /* q_3 */
   const double v4 = x[ix[4]]; /* q_4 */
-  w[0] = sin(v2);
-  w[1] = cos(v3);
-  w[2] = w[0]*w[1];
-  w[3] = sin(v3);
-  w[4] = cos(v2);
-  w[5] = w[3]*w[4];
-  w[6] = -0.4*(-w[2] - w[5])*cos(v4);
-  w[7] = w[1]*w[4];
-  w[8] = w[0]*w[3];
-  w[9] = 0.4*sin(v4);
-  w[10] = (-(-w[7] + w[8])*w[9] + 0.4*w[2] + 0.4*w[5] + w[6]);
+  w[0] = -sin(v2);
+  w[1] = cos(v2);
+  w[2] = (-w[1]*sin(v3) + cos(v3)*w[0]);
+  w[3] = (cos(v3)*w[1] + w[0]*sin(v3));
+  w[4] = -cos(v2);
+  w[5] = -sin(v2);
+  w[6] = (-w[5]*sin(v3) + cos(v3)*w[4]);
+  w[7] = (-cos(v3)*w[1] - w[0]*sin(v3));
+  w[8] = (cos(v3)*w[5] + w[4]*sin(v3));
+  w[9] = (-w[1]*sin(v3) + cos(v3)*w[0]);
+  w[10] = (cos(v4)*w[8] + w[6]*sin(v4));
+  w[11] = (cos(v4)*w[9] + w[7]*sin(v4));
+  w[12] = (-w[3]*sin(v4) + cos(v4)*w[2]);
+  w[13] = -0.4*w[8];
+  w[14] = -0.4*w[9];
   out[m[0]] = 1.0;
   out[m[1]] = -1.0;
   out[m[2]] = 0.6;
   out[m[3]] = 1.0;
   out[m[4]] = 0.6;
   out[m[5]] = 1.0;
-  out[m[6]] = w[10];
-  out[m[7]] = w[10];
-  out[m[8]] = ((-w[8] + w[7])*w[9] + w[6]);
+  out[m[6]] = (-0.4*w[10] + w[13]);
+  out[m[7]] = (-0.4*w[11] + w[14]);
+  out[m[8]] = -0.4*w[12];
   out[m[9]] = 1.0;
   out[m[10]] = 1.0;
   out[m[11]] = 0.5;

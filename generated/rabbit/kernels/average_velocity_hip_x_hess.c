@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* upper Hessian of sum_k lam[k] out[k]: none */
 void hc_average_velocity_hip_x_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w)
 {

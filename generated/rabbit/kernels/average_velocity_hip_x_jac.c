@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* Jacobian non-zeros (output, input): (0,0) (0,7) (0,14) */
 void hc_average_velocity_hip_x_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w)
 {

@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* upper Hessian of sum_k lam[k] out[k]: 43 entries */
 void hc_collocation_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w)
 {

@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* Jacobian non-zeros (output, input): 168 entries */
 void hc_collocation_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w)
 {

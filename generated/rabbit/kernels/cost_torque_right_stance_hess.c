@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* upper Hessian of sum_k lam[k] out[k]: (0,0) (0,4) (1,1) (1,4) (2,2) (2,4) (3,3) (3,4) */
 void hc_cost_torque_right_stance_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w)
 {

@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* Jacobian non-zeros (output, input): (0,0) (0,1) (0,2) (0,3) (0,4) */
 void hc_cost_torque_right_stance_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w)
 {

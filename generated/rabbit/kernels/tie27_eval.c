@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* constraint or cost values */
 void hc_tie27_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w)
 {

@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* Jacobian non-zeros (output, input): (0,0) (2,1) */
 void hc_model_point_hip_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w)
 {

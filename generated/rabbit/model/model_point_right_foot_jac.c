@@ -7,6 +7,7 @@
 #include "hybridc.h"
 
 
+
 /* Jacobian non-zeros (output, input): (0,0) (0,2) (0,5) (0,6) (2,1) (2,2) (2,5) (2,6) */
 void hc_model_point_right_foot_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w)
 {
@@ -15,28 +16,42 @@ void hc_model_point_right_foot_jac(const double *x, const hc_int *ix, const doub
   const double v5 = x[ix[5]]; /* q_5 */
   const double v6 = x[ix[6]]; /* q_6 */
   w[0] = cos(v2);
-  w[1] = cos(v5);
-  w[2] = w[0]*w[1];
-  w[3] = sin(v2);
-  w[4] = sin(v5);
-  w[5] = w[3]*w[4];
-  w[6] = (-w[5] + w[2]);
-  w[7] = 0.4*cos(v6);
-  w[8] = -w[6]*w[7];
-  w[9] = w[0]*w[4];
-  w[10] = w[1]*w[3];
-  w[11] = (-w[10] - w[9]);
-  w[12] = 0.4*sin(v6);
-  w[13] = (-0.4*w[2] - w[11]*w[12] + 0.4*w[5] + w[8]);
-  w[14] = -w[11]*w[7];
-  w[15] = (-(-w[2] + w[5])*w[12] + 0.4*w[10] + 0.4*w[9] + w[14]);
+  w[1] = sin(v2);
+  w[2] = -sin(v2);
+  w[3] = cos(v2);
+  w[4] = (-w[1]*sin(v5) + cos(v5)*w[0]);
+  w[5] = (cos(v5)*w[1] + w[0]*sin(v5));
+  w[6] = (-w[3]*sin(v5) + cos(v5)*w[2]);
+  w[7] = (cos(v5)*w[3] + w[2]*sin(v5));
+  w[8] = -sin(v2);
+  w[9] = cos(v2);
+  w[10] = -cos(v2);
+  w[11] = -sin(v2);
+  w[12] = (-w[9]*sin(v5) + cos(v5)*w[8]);
+  w[13] = (-cos(v5)*w[1] - w[0]*sin(v5));
+  w[14] = (cos(v5)*w[9] + w[8]*sin(v5));
+  w[15] = (-w[1]*sin(v5) + cos(v5)*w[0]);
+  w[16] = (cos(v6)*w[14] + w[12]*sin(v6));
+  w[17] = (cos(v6)*w[15] + w[13]*sin(v6));
+  w[18] = (-w[5]*sin(v6) + cos(v6)*w[4]);
+  w[19] = -0.4*w[14];
+  w[20] = -0.4*w[15];
+  w[21] = (-w[11]*sin(v5) + cos(v5)*w[10]);
+  w[22] = (-cos(v5)*w[3] - w[2]*sin(v5));
+  w[23] = (cos(v5)*w[11] + w[10]*sin(v5));
+  w[24] = (-w[3]*sin(v5) + cos(v5)*w[2]);
+  w[25] = (cos(v6)*w[23] + w[21]*sin(v6));
+  w[26] = (cos(v6)*w[24] + w[22]*sin(v6));
+  w[27] = (-w[7]*sin(v6) + cos(v6)*w[6]);
+  w[28] = -0.4*w[23];
+  w[29] = -0.4*w[24];
   out[m[0]] = 1.0;
-  out[m[1]] = w[13];
-  out[m[2]] = w[13];
-  out[m[3]] = ((w[10] + w[9])*w[12] + w[8]);
+  out[m[1]] = (-0.4*w[16] + w[19]);
+  out[m[2]] = (-0.4*w[17] + w[20]);
+  out[m[3]] = -0.4*w[18];
   out[m[4]] = 1.0;
-  out[m[5]] = w[15];
-  out[m[6]] = w[15];
-  out[m[7]] = (w[14] + w[12]*w[6]);
+  out[m[5]] = (-0.4*w[25] + w[28]);
+  out[m[6]] = (-0.4*w[26] + w[29]);
+  out[m[7]] = -0.4*w[27];
 }
 

@@ -1,0 +1,273 @@
+"""Poincaré return map of a periodic orbit, its fixed point and the eigenvalues of its Jacobian.
+
+The Poincaré section is the guard S of the last domain's edge, just before its reset: P maps a state on S to
+the state where the flow next reaches S, one period of the directed cycle later. Coordinates on S: the full
+state x = (q, dq) has 2n components; the guard g(x) = 0 removes one (the component g depends on most, solved
+for by Newton's method), and the free coordinates of the reset (the horizontal position, to which the dynamics
+are invariant) are left out, because P does not depend on them and they only drift from step to step. That
+leaves 2n - 1 - n_free coordinates (12 for a planar five-link biped). The Jacobian of P is taken by central
+differences in those coordinates; the orbit is locally exponentially stable when every eigenvalue lies inside
+the unit circle.
+
+Not every state on S is reachable: after a domain with contacts, the stance contacts are on the ground and at
+rest, so P maps into a submanifold of S and its Jacobian has as many eigenvalues at zero (up to the
+differencing error) as those constraints remove (3 for a point-foot biped: stance foot height and velocity).
+
+The code here only needs the flow (state on S -> next state on S), the guard function and the free indices; the
+closed-loop simulator provides them for a gait (`gait_return_map`), and the tests feed systems whose answer is
+known through the same functions.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class GuardChart:
+    """Coordinates ξ = x[keep] on the guard {g(x) = 0}; x[solved] follows from g = 0, x[free] stays at x_ref."""
+
+    guard: object  # g(x) -> float
+    x_ref: np.ndarray
+    keep: np.ndarray
+    solved: int
+    gradient: np.ndarray  # ∂g/∂x at x_ref (finite differences)
+
+    @property
+    def dimension(self) -> int:
+        return len(self.keep)
+
+    def coords(self, x) -> np.ndarray:
+        return np.asarray(x, dtype=float)[self.keep].copy()
+
+    def state(self, xi, tol: float = 1e-13, max_iter: int = 30) -> np.ndarray:
+        """The state on the guard with coordinates ξ (Newton's method on the solved component)."""
+        x = self.x_ref.copy()
+        x[self.keep] = xi
+        d = self.gradient[self.solved]
+        for _ in range(max_iter):
+            g = self.guard(x)
+            if abs(g) < tol:
+                break
+            x[self.solved] -= g / d
+        return x
+
+
+def guard_chart(guard, x_ref, free=(), h: float = 1e-7) -> GuardChart:
+    """A chart of the guard around x_ref: solve for the component with the largest |∂g/∂x_i|, not a free one."""
+    x_ref = np.asarray(x_ref, dtype=float)
+    n = len(x_ref)
+    grad = np.zeros(n)
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = h
+        grad[i] = (guard(x_ref + e) - guard(x_ref - e)) / (2 * h)
+    candidates = [i for i in range(n) if i not in set(free)]
+    solved = max(candidates, key=lambda i: abs(grad[i]))
+    if abs(grad[solved]) == 0.0:
+        raise ValueError("the guard does not depend on the state near the orbit")
+    keep = np.array([i for i in candidates if i != solved], dtype=int)
+    chart = GuardChart(guard, x_ref.copy(), keep, solved, grad)
+    chart.x_ref = chart.state(chart.coords(x_ref))  # exactly on the guard
+    return chart
+
+
+def jacobian(fun, xi, step: float = 1e-5) -> np.ndarray:
+    """Central differences of a map R^k -> R^k."""
+    xi = np.asarray(xi, dtype=float)
+    k = len(xi)
+    jac = np.zeros((k, k))
+    for i in range(k):
+        e = np.zeros(k)
+        e[i] = step
+        jac[:, i] = (fun(xi + e) - fun(xi - e)) / (2 * step)
+    return jac
+
+
+@dataclass
+class Stability:
+    """The return map's fixed point and the eigenvalues of its Jacobian there."""
+
+    dimension: int
+    coordinates: list  # names of the chart's coordinates
+    solved: str  # the state component solved from the guard
+    free: list
+    fixed_point: np.ndarray  # full state on the guard
+    residual: float  # |P(ξ*) - ξ*| at the fixed point found
+    start_residual: float  # |P(ξ0) - ξ0| at the optimised gait's own state on the guard
+    distance_from_gait: float  # |ξ* - ξ0|: how far the simulated orbit is from the optimised one
+    jacobian: np.ndarray
+    eigenvalues: np.ndarray  # by decreasing magnitude
+    newton_iterations: int
+    evaluations: int
+    step: float
+    notes: list = field(default_factory=list)
+
+    @property
+    def max_eigenvalue(self) -> float:
+        return float(np.abs(self.eigenvalues).max()) if len(self.eigenvalues) else 0.0
+
+    @property
+    def stable(self) -> bool:
+        return self.max_eigenvalue < 1.0
+
+    def to_dict(self) -> dict:
+        ev = self.eigenvalues
+        return {
+            "max_eigenvalue": self.max_eigenvalue,
+            "stable": self.stable,
+            "eigenvalues": [[float(v.real), float(v.imag)] for v in ev],
+            "eigenvalue_magnitudes": [float(abs(v)) for v in ev],
+            "dimension": self.dimension,
+            "section": "guard of the last edge, before its reset",
+            "coordinates": list(self.coordinates),
+            "solved_from_guard": self.solved,
+            "free": list(self.free),
+            "fixed_point_residual": float(self.residual),
+            "optimised_state_residual": float(self.start_residual),
+            "distance_from_optimised_orbit": float(self.distance_from_gait),
+            "newton_iterations": int(self.newton_iterations),
+            "return_map_evaluations": int(self.evaluations),
+            "difference_step": float(self.step),
+            "notes": list(self.notes),
+        }
+
+
+def analyse(flow, guard, x0, free=(), names=None, *, step: float = 1e-5, tol: float = 1e-9,
+            max_newton: int = 8) -> Stability:
+    """Fixed point of the return map near x0 (a state on, or near, the guard) and the eigenvalues there.
+
+    `flow(x)` maps a state on the guard to the next state on the guard (one period); `guard(x)` is the guard
+    function; `free` are the state indices left out of the section. Newton's method on P(ξ) - ξ (with the
+    Jacobian of the starting point, recomputed once at the end at the fixed point)."""
+    x0 = np.asarray(x0, dtype=float)
+    names = names or [f"x[{i}]" for i in range(len(x0))]
+    chart = guard_chart(guard, x0, free)
+    count = [0]
+
+    def P(xi):
+        count[0] += 1
+        return chart.coords(flow(chart.state(xi)))
+
+    xi0 = chart.coords(chart.x_ref)
+    f0 = P(xi0) - xi0
+    start_residual = float(np.abs(f0).max())
+    jac = jacobian(P, xi0, step)
+    xi, f, it = xi0.copy(), f0, 0
+    eye = np.eye(chart.dimension)
+    notes = []
+    while np.abs(f).max() > tol and it < max_newton:
+        try:
+            xi = xi - np.linalg.solve(jac - eye, f)
+        except np.linalg.LinAlgError:
+            notes.append("P - I is singular at the starting point: no Newton step")
+            break
+        f = P(xi) - xi
+        it += 1
+    if np.abs(f).max() > tol:
+        notes.append(f"the fixed point was not found to {tol:g} (residual {np.abs(f).max():.2e})")
+    if it:
+        jac = jacobian(P, xi, step)
+    ev = np.linalg.eigvals(jac)
+    ev = ev[np.argsort(-np.abs(ev), kind="stable")]
+    return Stability(dimension=chart.dimension, coordinates=[names[i] for i in chart.keep],
+                     solved=names[chart.solved], free=[names[i] for i in free], fixed_point=chart.state(xi),
+                     residual=float(np.abs(f).max()), start_residual=start_residual,
+                     distance_from_gait=float(np.abs(xi - xi0).max()), jacobian=jac, eigenvalues=ev,
+                     newton_iterations=it, evaluations=count[0], step=step, notes=notes)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The closed loop of a gait as a return map
+
+
+def state_names(mb) -> list:
+    return [f"q[{c}]" for c in mb.coordinates] + [f"dq[{c}]" for c in mb.coordinates]
+
+
+def gait_flow(loop):
+    """(flow, guard, x0, free, names) of a gait's closed loop, for `analyse`."""
+    n = loop.n
+    last = loop.edges[-1]
+
+    def flow(x):
+        sim = loop.simulate(x[:n], x[n:], 1, from_guard=True, record=False)
+        if not sim.guard_states:
+            raise RuntimeError(f"the return map is not defined here: {sim.status}")
+        return sim.guard_states[0]
+
+    def guard(x):
+        return last.value(x[:n], x[n:])
+
+    q, dq = loop.gait_guard_state()
+    return flow, guard, np.concatenate([q, dq]), list(loop.free), state_names(loop.mb)
+
+
+def gait_stability(loop, step: float = 1e-5) -> Stability:
+    flow, guard, x0, free, names = gait_flow(loop)
+    st = analyse(flow, guard, x0, free, names, step=step)
+    nc = loop.domains[-1].n_eta
+    if nc:
+        st.notes.append(f"the last domain holds {nc} contact constraint(s): the states P reaches satisfy them, "
+                        "so some eigenvalues are zero up to the differencing error")
+    return st
+
+
+def holonomic_values(loop, dom, q) -> np.ndarray:
+    """η_v(q) numerically (pinocchio): held position axes and orientation components per contact, then held
+    coordinates; used to keep a perturbed state on the contact manifold."""
+    import pinocchio as pin
+    pm = loop.pin
+    out = []
+    for c in dom.contacts:
+        p = pm.point(q, c.point.link, c.point.offset)
+        out += [p[a] for a in c.axes]
+        rot = list(getattr(c, "rotations", []) or [])
+        if rot:
+            pin.framesForwardKinematics(pm.model, pm.data, pm.q(q))
+            R = pm.data.oMf[pm.frame(c.point.link)].rotation
+            table = {0: R[2, 1], 1: -R[2, 0], 2: R[1, 0]}
+            out += [table[r] for r in rot]
+    out += [q[i] for _, i in dom.holonomic_coordinates]
+    return np.array(out, dtype=float)
+
+
+def perturbed_guard_state(loop, x_star, perturb: float, seed: int = 0, h: float = 1e-7) -> np.ndarray:
+    """A state near x_star on the last guard, consistent with the last domain's contacts.
+
+    Each component (but the free ones) moves by perturb x (its largest magnitude over the optimised gait) x a
+    uniform random number in [-1, 1]; the result is then projected back, with the least change, onto the guard
+    g = 0, the contact positions of x_star (η(q) = η(q*)) and contacts at rest (J dq = 0)."""
+    n = loop.n
+    x_star = np.asarray(x_star, dtype=float)
+    rng = np.random.default_rng(seed)
+    nodes = np.concatenate([np.hstack([d.nodes_q, d.nodes_dq]) for d in loop.domains])
+    scale = np.maximum(np.abs(nodes).max(axis=0), 1e-3)
+    delta = perturb * scale * rng.uniform(-1.0, 1.0, 2 * n)
+    delta[list(loop.free)] = 0.0
+    last = loop.domains[-1]
+    edge = loop.edges[-1]
+    eta_star = holonomic_values(loop, last.dom, x_star[:n])
+
+    def C(x):
+        q, dq = x[:n], x[n:]
+        parts = [holonomic_values(loop, last.dom, q) - eta_star]
+        if last.n_eta:
+            parts.append(last.holonomic_jacobian(q) @ dq)
+        parts.append([edge.value(q, dq)])
+        return np.concatenate(parts)
+
+    x = x_star + delta
+    move = np.array([i for i in range(2 * n) if i not in set(loop.free)])
+    for _ in range(20):
+        c = C(x)
+        if np.abs(c).max() < 1e-12:
+            break
+        jac = np.zeros((len(c), len(move)))
+        for j, i in enumerate(move):
+            e = np.zeros(2 * n)
+            e[i] = h
+            jac[:, j] = (C(x + e) - C(x - e)) / (2 * h)
+        x[move] -= np.linalg.lstsq(jac, c, rcond=None)[0]
+    return x

@@ -1,0 +1,283 @@
+"""Does the gait walk? The analysis behind `hybridc simulate`, `hybridc report` and the end of `hybridc build`.
+
+1. The first step from the optimised orbit's own start, compared with the optimised trajectory.
+2. The fixed point of the Poincaré return map and the eigenvalues of its Jacobian.
+3. Several steps from a perturbed state on the Poincaré section: admissibility along the way, and the
+   distance to the fixed point after every step.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import BuildError
+from ..fileio import atomic_write
+from .closed_loop import ClosedLoop, Simulation
+from .poincare import Stability, gait_stability, perturbed_guard_state
+
+
+@dataclass
+class GaitResult:
+    """A solved gait and what simulating it needs."""
+
+    system: object
+    problem: object
+    library: object  # KernelLibrary
+    x: np.ndarray
+    directory: str | None = None
+    summary: dict = field(default_factory=dict)
+
+
+def load_result(directory: str, build_root: str = ".hybridc-build") -> GaitResult:
+    """Read results/<name>/ and rebuild (from the cache, when the spec is unchanged) the compiled kernels."""
+    from ..compile.library import KernelLibrary
+    from ..pipeline import Pipeline
+
+    directory = directory.rstrip("/")
+    try:
+        with open(os.path.join(directory, "summary.json")) as fh:
+            summary = json.load(fh)
+        sol = np.load(os.path.join(directory, "solution.npz"))
+    except FileNotFoundError as exc:
+        raise BuildError(f"{directory} is not a result directory of `hybridc build` ({exc.filename} is missing)")
+    spec = summary.get("spec")
+    if not spec or not os.path.exists(spec):
+        raise BuildError(f"the spec of {directory} ({spec}) is not there any more")
+    p = Pipeline(spec, build_root=build_root, quiet=True)
+    system, problem, lib = p.build()
+    x = np.asarray(sol["x"], dtype=float)
+    names = [str(v) for v in sol["x_names"]]
+    if len(x) != problem.n_x or names != list(problem.x_names):
+        raise BuildError(f"{directory} was solved for another version of {os.path.relpath(spec)} "
+                         f"({len(x)} variables, the spec now has {problem.n_x}); run `hybridc build` again")
+    return GaitResult(system, problem, KernelLibrary(lib, p.kernel_info), x, directory, summary)
+
+
+@dataclass
+class Analysis:
+    loop: ClosedLoop
+    first: Simulation  # one step from the optimised start
+    first_error: dict
+    stability: Stability
+    perturbed: Simulation
+    perturb: float
+    seed: int
+    start: np.ndarray  # the perturbed state on the section
+    distances: list  # max-norm distance to the fixed point in section coordinates: start, then after each step
+    times: dict
+
+    @property
+    def returned(self) -> bool:
+        """Completed every step and ended within 5 % of the starting distance from the fixed point."""
+        d = self.distances
+        return bool(self.perturbed.completed and len(d) > 1 and d[-1] <= 0.05 * max(d[0], 1e-12))
+
+    @property
+    def converging(self) -> bool:
+        """Completed every step, ended nearer to the fixed point than it started, and still getting nearer."""
+        d = self.distances
+        return bool(self.perturbed.completed and len(d) > 1 and d[-1] < d[0] and (len(d) < 3 or d[-1] <= d[-2]))
+
+    @property
+    def walks(self) -> bool:
+        """Stable, admissible all the way, and back on (or, for a short run, converging to) the orbit."""
+        return bool(self.stability.stable and self.converging and self.perturbed.admissible)
+
+
+def _section_distance(stability: Stability, x, names) -> float:
+    keep = [names.index(c) for c in stability.coordinates]
+    return float(np.abs(np.asarray(x)[keep] - stability.fixed_point[keep]).max())
+
+
+def analyse(result: GaitResult, steps: int = 20, perturb: float = 0.01, seed: int = 0, epsilon=None,
+            samples: int = 80) -> Analysis:
+    from .poincare import state_names
+
+    times = {}
+    t0 = time.perf_counter()
+    loop = ClosedLoop(result.system, result.problem, result.library, result.x, epsilon=epsilon)
+    q, dq = loop.gait_start()
+    first = loop.simulate(q, dq, 1, samples=samples)
+    first_error = loop.compare_first_step(first)
+    times["first_step_s"] = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    stability = gait_stability(loop)
+    times["poincare_s"] = time.perf_counter() - t1
+    t2 = time.perf_counter()
+    n = loop.n
+    start = perturbed_guard_state(loop, stability.fixed_point, perturb, seed)
+    perturbed = loop.simulate(start[:n], start[n:], steps, from_guard=True, samples=samples)
+    times["perturbed_s"] = time.perf_counter() - t2
+    names = state_names(loop.mb)
+    distances = [_section_distance(stability, start, names)]
+    distances += [_section_distance(stability, g, names) for g in perturbed.guard_states]
+    times["total_s"] = time.perf_counter() - t0
+    return Analysis(loop, first, first_error, stability, perturbed, perturb, seed, start, distances, times)
+
+
+def violations_table(sim: Simulation) -> list:
+    """Violations grouped by row: steps, worst value, bound, total time violated."""
+    rows = {}
+    for v in sim.violations:
+        r = rows.setdefault((v.domain, v.row), {"kind": v.kind, "row": v.row, "domain": v.domain, "steps": [],
+                                    "first_time_s": v.t, "worst": v.worst, "bound": v.bound, "duration_s": 0.0})
+        r["steps"].append(v.step + 1)
+        r["duration_s"] += v.duration
+        if abs(v.worst - v.bound) > abs(r["worst"] - r["bound"]):
+            r["worst"] = v.worst
+    return list(rows.values())
+
+
+def friction_demand(loop: ClosedLoop, sim: Simulation) -> dict:
+    """Largest |λ_tangential| / λ_normal per contact over a simulation (the friction coefficient it needs)."""
+    from .closed_loop import contact_blocks
+    out = {}
+    for seg in sim.segments:
+        dom = loop.domains[seg.domain].dom
+        for c, off, size, normal, tangential in contact_blocks(dom):
+            lam_n = seg.lam[:, normal]
+            lam_t = np.linalg.norm(seg.lam[:, tangential], axis=1) if tangential else np.zeros(len(lam_n))
+            ratio = np.where(lam_n > 1e-9, lam_t / np.maximum(lam_n, 1e-9), np.inf)
+            key = f"{dom.name}.{c.name}"
+            prev = out.get(key, {"mu": float(c.friction), "max_ratio": 0.0, "min_normal_force": np.inf})
+            prev["max_ratio"] = max(prev["max_ratio"], float(ratio.max()))
+            prev["min_normal_force"] = min(prev["min_normal_force"], float(lam_n.min()))
+            out[key] = prev
+    return out
+
+
+def summary_blocks(a: Analysis) -> dict:
+    """The `stability` and `simulation` blocks of summary.json."""
+    sim = a.perturbed
+    stability = a.stability.to_dict()
+    stability["walks"] = a.walks
+    simulation = {
+        "first_step": {
+            "max_q_error": a.first_error["max_q_error"],
+            "max_dq_error": a.first_error["max_dq_error"],
+            "guard_state_error": a.first_error.get("guard_state_error"),
+            "period_error_s": a.first_error.get("period_error_s"),
+            "domains": a.first_error["domains"],
+            "admissible": a.first.admissible,
+            "violations": violations_table(a.first),
+            "note": "simulated from the optimised start vs the optimised trajectory (cubic Hermite "
+                    "interpolation of the nodes), in each domain's local time; free coordinates relative",
+        },
+        "perturbed": {
+            "steps": sim.steps,
+            "steps_completed": sim.steps_completed,
+            "status": sim.status,
+            "perturb": a.perturb,
+            "seed": a.seed,
+            "admissible": sim.admissible,
+            "returned_to_orbit": a.returned,
+            "converging_to_orbit": a.converging,
+            "distance_to_fixed_point": [float(d) for d in a.distances],
+            "step_periods_s": [float(v) for v in sim.step_periods()],
+            "violations": violations_table(sim),
+            "friction_demand": friction_demand(a.loop, sim),
+        },
+        "integrator": {"method": "DOP853", "rtol": a.loop.rtol, "atol": a.loop.atol,
+                       "admissibility_tolerance": a.loop.tolerance,
+                       "epsilon": {d.dom.name: d.epsilon_sim for d in a.loop.domains}},
+        "times_s": dict(a.times),
+    }
+    return {"stability": stability, "simulation": simulation}
+
+
+def update_summary(directory: str, blocks: dict, stage_times: dict | None = None) -> dict:
+    """Merge blocks (and stage times) into directory/summary.json, atomically."""
+    from ..gait.results import plain
+
+    path = os.path.join(directory, "summary.json")
+    with open(path) as fh:
+        summary = json.load(fh)
+    summary.update(blocks)
+    if stage_times:
+        st = summary.get("stage_times_s") or {}
+        for k, v in stage_times.items():
+            st[k] = float(v)
+        summary["stage_times_s"] = st
+        if summary.get("wall_time_s") is not None:
+            summary["wall_time_s"] = float(summary["wall_time_s"]) + float(sum(stage_times.values()))
+    atomic_write(path, json.dumps(plain(summary), indent=2, sort_keys=False, default=_json_default) + "\n")
+    return summary
+
+
+def _json_default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    raise TypeError(type(obj).__name__)
+
+
+def save_simulation(path: str, a: Analysis) -> None:
+    """The perturbed simulation as arrays: per segment '<k>/<quantity>', and the transitions."""
+    arrays = {}
+    for k, seg in enumerate(a.perturbed.segments):
+        for name in ("t", "q", "dq", "ddq", "u", "lam", "tau", "y_actual", "y_desired", "admissibility"):
+            arrays[f"segment{k}/{name}"] = getattr(seg, name)
+        arrays[f"segment{k}/domain"] = np.array(seg.name)
+    for k, tr in enumerate(a.perturbed.transitions):
+        for name in ("q_minus", "dq_minus", "q_plus", "dq_plus", "impulse"):
+            arrays[f"transition{k}/{name}"] = getattr(tr, name)
+        arrays[f"transition{k}/t"] = np.array(tr.t)
+        arrays[f"transition{k}/edge"] = np.array(tr.name)
+    arrays["guard_states"] = np.array(a.perturbed.guard_states)
+    arrays["fixed_point"] = a.stability.fixed_point
+    arrays["eigenvalues"] = a.stability.eigenvalues
+    arrays["distance_to_fixed_point"] = np.array(a.distances)
+    arrays["coordinates"] = np.array(a.loop.mb.coordinates)
+    tmp = path + ".tmp.npz"
+    np.savez(tmp, **arrays)
+    os.replace(tmp, path)
+
+
+def describe(a: Analysis) -> list:
+    """Lines for the terminal."""
+    st = a.stability
+    fe = a.first_error
+    sim = a.perturbed
+    lines = [
+        f"first step vs the optimised trajectory: max |Δq| {fe['max_q_error']:.2e}, max |Δdq| "
+        f"{fe['max_dq_error']:.2e}, state on the guard {fe.get('guard_state_error', float('nan')):.2e}, "
+        f"period {fe.get('period_error_s', float('nan')) * 1e3:+.3f} ms",
+        f"Poincaré map on the guard ({st.dimension} coordinates, {st.solved} from the guard, "
+        f"{', '.join(st.free) or 'nothing'} left out): max |eigenvalue| {st.max_eigenvalue:.4f} "
+        f"({'stable' if st.stable else 'NOT stable'}); fixed point {st.distance_from_gait:.2e} from the optimised "
+        f"orbit",
+        "  eigenvalues: " + ", ".join(_complex(v) for v in st.eigenvalues),
+        f"{sim.steps_completed}/{sim.steps} steps from a {100 * a.perturb:g} % perturbation (seed {a.seed}): "
+        f"{sim.status}; distance to the fixed point {a.distances[0]:.2e} -> {a.distances[-1]:.2e} "
+        f"({orbit_words(a)})",
+    ]
+    table = violations_table(sim)
+    if not table:
+        lines.append("admissible all the way (contact forces, friction, unilateral heights, phase variable, "
+                     "torque limits, impacts)")
+    for r in table:
+        steps = r["steps"]
+        span = f"step {steps[0]}" if len(steps) == 1 else f"{len(steps)} steps ({steps[0]}..{steps[-1]})"
+        lines.append(f"NOT admissible: {r['kind']}: {r['row']} reaches {r['worst']:.4g} (bound {r['bound']:g}) "
+                     f"in {span}, {r['duration_s'] * 1e3:.2f} ms in all")
+    for key, f in friction_demand(a.loop, sim).items():
+        lines.append(f"friction needed at {key}: max |λt|/λn = {f['max_ratio']:.4f} (μ = {f['mu']:g}); "
+                     f"min normal force {f['min_normal_force']:.1f} N")
+    return lines
+
+
+def orbit_words(a: Analysis) -> str:
+    if a.returned:
+        return "back on the orbit"
+    if a.converging:
+        return "converging to the orbit, not back within 5 % yet"
+    return "NOT converging to the orbit"
+
+
+def _complex(v) -> str:
+    return f"{v.real:.4f}" if abs(v.imag) < 1e-12 else f"{v.real:.4f}{v.imag:+.4f}j"

@@ -1,0 +1,71 @@
+"""A tape of symbolic assignments, and forward-mode differentiation over it.
+
+Nested expressions of a 23-DOF recursive Newton–Euler pass grow without bound once differentiated; a tape
+keeps them small. Each recursive step stores its results as tape symbols (w = small expression of inputs and
+earlier tape symbols), so the model stays O(n) expressions. Derivatives follow the chain rule along the tape:
+the gradient of a tape symbol is Σ_a ∂f/∂a ∇a over the arguments of its own small expression, and every
+non-trivial gradient entry is itself recorded on the tape. Generated code then writes the tape out in order
+(only what an output needs), and the common subexpressions are shared by construction.
+"""
+from __future__ import annotations
+
+import symengine as se
+
+_ZERO = se.Integer(0)
+_ONE = se.Integer(1)
+
+
+class Tape:
+    def __init__(self, prefix: str = "t"):
+        self.prefix = prefix
+        self.definitions: list = []  # [(symbol, expression)] in evaluation order
+        self.expr: dict = {}  # symbol -> expression
+        self._grad: dict = {}  # symbol -> {input symbol: expression}
+
+    def __len__(self) -> int:
+        return len(self.definitions)
+
+    def let(self, expr):
+        """Record `expr` and return a symbol standing for it (numbers and single symbols are returned as is)."""
+        expr = se.sympify(expr)
+        if expr.is_Number or isinstance(expr, se.Symbol):
+            return expr
+        sym = se.Symbol(f"{self.prefix}{len(self.definitions)}__")
+        self.definitions.append((sym, expr))
+        self.expr[sym] = expr
+        return sym
+
+    def lets(self, exprs) -> list:
+        return [self.let(e) for e in exprs]
+
+    def gradient(self, expr) -> dict:
+        """∂expr/∂x for every leaf symbol x (a symbol not on the tape) it depends on, through the tape."""
+        out: dict = {}
+        for a in sorted(se.sympify(expr).free_symbols, key=str):  # a fixed order keeps the tape deterministic
+            da = se.diff(expr, a)
+            if da == 0:
+                continue
+            if a not in self.expr:
+                out[a] = out.get(a, _ZERO) + da
+                continue
+            for x, g in self._symbol_gradient(a).items():
+                out[x] = out.get(x, _ZERO) + (g if da == 1 else da * g)
+        return {x: v for x, v in out.items() if v != 0}
+
+    def _symbol_gradient(self, sym) -> dict:
+        if sym not in self._grad:
+            raw = self.gradient(self.expr[sym])
+            self._grad[sym] = {x: self.let(v) for x, v in raw.items()}
+        return self._grad[sym]
+
+    def needed(self, exprs) -> list:
+        """The definitions the given expressions depend on, in tape order (dead code removed)."""
+        need = set()
+        stack = [s for e in exprs for s in se.sympify(e).free_symbols if s in self.expr]
+        while stack:
+            s = stack.pop()
+            if s in need:
+                continue
+            need.add(s)
+            stack.extend(a for a in self.expr[s].free_symbols if a in self.expr and a not in need)
+        return [(s, e) for s, e in self.definitions if s in need]

@@ -1,0 +1,97 @@
+"""The report: every figure renders, report.html is self-contained (every image embedded and decodable), and
+the command line's build, simulate and report write what they say."""
+from __future__ import annotations
+
+import base64
+import io
+import json
+import os
+import re
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from hybridc.cli import main
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RABBIT = os.path.join(ROOT, "specs", "rabbit.yaml")
+
+
+@pytest.fixture(scope="module")
+def analysis(rabbit, rabbit_solution):
+    from hybridc.simulate.run import GaitResult, analyse
+    result = GaitResult(rabbit.system, rabbit.problem, rabbit.kernels, rabbit_solution.x, None, {})
+    return result, analyse(result, steps=2, samples=30)
+
+
+def _images(text: str) -> list:
+    return re.findall(r"<img alt='([^']*)' src='data:(image/[a-z]+);base64,([A-Za-z0-9+/=]+)'>", text)
+
+
+def test_report_renders_self_contained(analysis, tmp_path):
+    from hybridc.report.html import write_report
+    from hybridc.report.plots import ALL
+    result, a = analysis
+    path = write_report(result, a, str(tmp_path / "report.html"), fps=8.0, write_gif_file=False)
+    text = open(path).read()
+    assert text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>")
+    imgs = _images(text)
+    assert len(imgs) == text.count("<img ")  # every image is embedded
+    names = {alt for alt, _, _ in imgs}
+    assert names == set(ALL) | {"animation"}
+    for alt, mime, data in imgs:
+        im = Image.open(io.BytesIO(base64.b64decode(data)))
+        assert im.format == {"image/png": "PNG", "image/gif": "GIF"}[mime], alt
+        assert im.size[0] > 200 and im.size[1] > 150
+    gif = Image.open(io.BytesIO(base64.b64decode(next(d for alt, _, d in imgs if alt == "animation"))))
+    assert gif.n_frames > 5
+    assert "http://" not in text and "https://" not in text
+    assert f"{a.stability.max_eigenvalue:.4f}" in text
+
+
+def test_stick_figure_follows_the_links(rabbit, analysis):
+    """Segments join the URDF's link frames: thigh and shin 0.4 m each, the torso drawn to twice its COM."""
+    from hybridc.report.animation import StickFigure
+    fig = StickFigure(rabbit.system.model, rabbit.system.points)
+    segs, pts = fig.drawing(np.zeros(rabbit.system.model.n))
+    lengths = sorted(round(float(np.linalg.norm(b - a)), 6) for a, b, _ in segs)
+    assert lengths.count(0.4) == 4 and 0.48 in lengths
+    assert np.allclose(pts["right_foot"], [0, 0, -0.8])
+
+
+def test_build_simulate_report_commands(rabbit, tmp_path, capsys):
+    """`hybridc build` ends with the simulate and report stages and records the stability in summary.json;
+    `hybridc simulate` and `hybridc report` work on its result directory."""
+    build = os.path.dirname(os.path.dirname(rabbit.library))  # compiled objects cached there already
+    out = tmp_path / "res"
+    assert main(["build", RABBIT, "--out", str(out), "--build-dir", build]) == 0
+    text = capsys.readouterr().out
+    assert re.search(r"\[ simulate\] +[0-9.]+ s  first step", text), text
+    assert re.search(r"\[   report\] +[0-9.]+ s", text), text
+    summary = json.loads((out / "summary.json").read_text())
+    st = summary["stability"]
+    assert 0.0 < st["max_eigenvalue"] < 1.0 and st["stable"] and st["dimension"] == 12
+    assert len(st["eigenvalues"]) == 12
+    assert {"simulate", "report"} <= set(summary["stage_times_s"])
+    assert summary["simulation"]["first_step"]["max_q_error"] < 1e-3
+    assert (out / "report.html").exists() and (out / "animation.gif").exists()
+
+    assert main(["simulate", str(out), "--steps", "3", "--build-dir", build]) == 0
+    text = capsys.readouterr().out
+    assert "Poincaré map on the guard (12 coordinates" in text and "3/3 steps" in text
+    data = np.load(out / "simulation.npz")
+    assert data["guard_states"].shape == (3, 14)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["simulation"]["perturbed"]["steps"] == 3
+
+    os.remove(out / "report.html")
+    assert main(["report", str(out), "--steps", "2", "--no-animation", "--build-dir", build]) == 0
+    assert "wrote" in capsys.readouterr().out
+    html = (out / "report.html").read_text()
+    assert len(_images(html)) == html.count("<img ") == 6
+
+
+def test_simulate_a_directory_that_is_not_a_result(tmp_path, capsys):
+    assert main(["simulate", str(tmp_path)]) == 1
+    assert "is not a result directory" in capsys.readouterr().err
