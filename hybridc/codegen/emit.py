@@ -121,15 +121,19 @@ def _mentions(text: str, token: str) -> bool:
 def kernel_source(dk, spec_name: str, description: str = "", functions=("eval", "jac", "hess")) -> tuple:
     """C sources of one kernel ({'eval', 'jac', 'hess'} -> text) and the size of the work array it needs."""
     k = dk.kernel
-    fns = [
-        _function("eval", "constraint or cost values", k.outputs, [f"out[{i}]" for i in range(len(k.outputs))], k),
-        _function("jac", "Jacobian non-zeros (output, input): " + _pairs([(a, b) for a, b, _ in dk.jac]),
-                  [e for _, _, e in dk.jac], [f"out[m[{i}]]" for i in range(len(dk.jac))], k),
-        _function("hess", "upper Hessian of sum_k lam[k] out[k]: " + _pairs([(a, b) for a, b, _ in dk.hess]),
-                  [e for _, _, e in dk.hess], [f"out[m[{i}]]" for i in range(len(dk.hess))], k,
-                  extra_names={s: f"lam[{i}]" for i, s in enumerate(dk.multipliers)}, accumulate=True),
-    ]
-    fns = [part for f in fns if f.suffix in functions for part in _split(f, k.name)]
+    makers = {
+        "eval": lambda: _function("eval", "constraint or cost values", k.outputs,
+                                  [f"out[{i}]" for i in range(len(k.outputs))], k),
+        "jac": lambda: _function("jac", "Jacobian non-zeros (output, input): " + _pairs([(a, b) for a, b, _ in dk.jac]),
+                                 [e for _, _, e in dk.jac], [f"out[m[{i}]]" for i in range(len(dk.jac))], k),
+        "hess": lambda: _function("hess", "upper Hessian of sum_k lam[k] out[k]: "
+                                  + _pairs([(a, b) for a, b, _ in dk.hess]), [e for _, _, e in dk.hess],
+                                  [f"out[m[{i}]]" for i in range(len(dk.hess))], k,
+                                  extra_names={s: f"lam[{i}]" for i, s in enumerate(dk.multipliers)},
+                                  accumulate=True),
+    }
+    fns = [makers[f]() for f in ("eval", "jac", "hess") if f in functions]  # only what is asked for
+    fns = [part for f in fns for part in _split(f, k.name)]
     blocks = ", ".join(f"{n}[{len(s)}]" for n, s in k.inputs)
     env = _env()
     sources = {}

@@ -118,6 +118,10 @@ def build_problem(system, derived: dict) -> Problem:
         act = [coords[i] for i in dom.actuated]
         u_lo, u_hi = _bound_vector(act, spec.bounds.torque)
         p_lo, p_hi = _parameter_bounds(dom, spec)
+        # a parameter fixed by its bounds is fixed at the first node only: the ties (eqs. 44-45) carry the
+        # value to the other copies, and fixing those too would make every tie row redundant
+        p_lo_rest = [lo if lo != hi else -INF for lo, hi in zip(p_lo, p_hi)]
+        p_hi_rest = [hi if lo != hi else INF for lo, hi in zip(p_lo, p_hi)]
         for i in range(dom.nodes):
             tag = f"{dom.name}[{i}]"
             ql, qh = list(q_lo), list(q_hi)
@@ -130,7 +134,8 @@ def build_problem(system, derived: dict) -> Problem:
                 "ddq": bld.add([f"{tag}.ddq[{c}]" for c in coords], [-INF] * n, [INF] * n),
                 "u": bld.add([f"{tag}.u[{a}]" for a in act], u_lo, u_hi),
                 "lambda": bld.add([f"{tag}.{x}" for x in dom.lambda_names], [-INF] * dom.n_eta, [INF] * dom.n_eta),
-                "P": bld.add([f"{tag}.{x}" for x in dom.param_names], p_lo, p_hi),
+                "P": bld.add([f"{tag}.{x}" for x in dom.param_names], p_lo if i == 0 else p_lo_rest,
+                             p_hi if i == 0 else p_hi_rest),
             }
         eta = bld.add([f"{dom.name}.eta_bar[{e}]" for e in dom.eta_names], [-INF] * dom.n_eta, [INF] * dom.n_eta)
         edge = system.edge_from(dom.index)
