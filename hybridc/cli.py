@@ -21,6 +21,7 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--out", help="result directory (default: results/<name>)")
     b.add_argument("--build-dir", default=".hybridc-build", help="where objects and libraries are cached")
     b.add_argument("--quiet", action="store_true", help="no progress lines")
+    b.add_argument("--no-report", action="store_true", help="skip the closed-loop simulation and the report")
     c = sub.add_parser("check", help="run every check of a spec and print the NLP's size; nothing is written")
     c.add_argument("spec")
     g = sub.add_parser("generate", help="write the generated C of a spec")
@@ -94,7 +95,7 @@ def cmd_build(args) -> int:
     system, problem, lib = p.build()
     spec_solver = system.spec.solver
     x0 = initial_guess(system, problem)
-    sol = p.stage("solve", solve, problem, lib, spec_solver, x0,
+    sol = p.stage("solve", solve, problem, lib, spec_solver, x0, system.spec.initial_guess.type == "file",
                   note=lambda s: f"{s.status} after {s.iterations} iterations, objective {s.objective:.6g} "
                                  f"(IPOPT + MUMPS, {'exact Hessian' if spec_solver.hessian == 'exact' else 'L-BFGS'})")
     tol = system.spec.verify_tolerance
@@ -123,6 +124,7 @@ def cmd_build(args) -> int:
                          **report.to_dict()},
     }
     out = args.out or os.path.join("results", system.name)
+    kept = None if failed else _previous_analysis(out, problem, sol.x)
 
     def write():
         summary["stage_times_s"] = dict(p.stage_times)
@@ -136,10 +138,51 @@ def cmd_build(args) -> int:
         worst = "; ".join(f"{d} ({v:.2e})" for v, d in report.worst[:3])
         raise BuildError(f"no gait: {why}; largest violations: {worst}; last iterate saved in "
                          f"{os.path.relpath(written)} (earlier results untouched)")
-    post_build(p, system, problem, lib, sol.x, written)
+    if kept is not None:  # the same gait as the previous build: its simulation and report still hold
+        _restore_analysis(written, kept)
+        for name in ("simulate", "report"):
+            p.stage(name, lambda: None, note=lambda _: "unchanged gait, kept from the previous build")
+    elif not args.no_report:
+        post_build(p, system, problem, lib, sol.x, written)
     print(f"gait: period {gait['period_s']:.3f} s, step {gait['step_length_m']:.3f} m, "
           f"speed {gait['speed_mps']:.3f} m/s, cost {sol.objective:.4g}; total {time.perf_counter() - t0:.2f} s")
     return 0
+
+
+_ANALYSIS_FILES = ("report.html", "animation.gif", "simulation.npz")
+
+
+def _previous_analysis(out: str, problem, x):
+    """The simulation and report of the previous result in `out` if it holds exactly this gait, else None."""
+    import json
+
+    import numpy as np
+
+    try:
+        data = np.load(os.path.join(out, "solution.npz"))
+        same = (list(map(str, data["x_names"])) == list(problem.x_names) and np.array_equal(data["x"], x))
+        if not same or not os.path.exists(os.path.join(out, "report.html")):
+            return None
+        with open(os.path.join(out, "summary.json")) as fh:
+            summary = json.load(fh)
+        files = {}
+        for name in _ANALYSIS_FILES:
+            path = os.path.join(out, name)
+            if os.path.exists(path):
+                with open(path, "rb") as fh:
+                    files[name] = fh.read()
+        return {"files": files, "blocks": {k: summary[k] for k in ("stability", "simulation") if k in summary}}
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def _restore_analysis(directory: str, kept: dict) -> None:
+    from .fileio import atomic_write
+    from .simulate.run import update_summary
+
+    for name, data in kept["files"].items():
+        atomic_write(os.path.join(directory, name), data, mode="wb")
+    update_summary(directory, kept["blocks"])
 
 
 def cmd_simulate(args) -> int:

@@ -42,6 +42,24 @@ def _source_digest() -> str:
     return h.hexdigest()
 
 
+def _generation_key(spec) -> str:
+    """What the generated code depends on: the spec without its solver options, initial guess and tolerance,
+    and without file positions, so that tuning the solve does not regenerate the C."""
+    import dataclasses
+
+    def canon(obj):
+        if dataclasses.is_dataclass(obj):
+            return {f.name: canon(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                    if f.name not in ("loc", "solver", "initial_guess", "verify_tolerance", "file")}
+        if isinstance(obj, dict):
+            return {str(k): canon(v) for k, v in obj.items()}
+        if isinstance(obj, (list, tuple)):
+            return [canon(v) for v in obj]
+        return str(obj) if isinstance(obj, str) else obj
+
+    return repr(canon(spec))
+
+
 @dataclass
 class Pipeline:
     spec_path: str
@@ -108,9 +126,9 @@ class Pipeline:
         if hessian is None:
             hessian = spec.solver.hessian == "exact"
         h = hashlib.sha256(_source_digest().encode())
-        for path in (spec.file, spec.robot.urdf):
-            with open(path, "rb") as fh:
-                h.update(fh.read())
+        h.update(_generation_key(spec).encode())
+        with open(spec.robot.urdf, "rb") as fh:
+            h.update(fh.read())
         h.update(b"exact" if hessian else b"lbfgs")
         key = h.hexdigest()[:20]
         cache = os.path.join(self.build_root, system.name, f"nlp-{key}.pickle")

@@ -23,8 +23,10 @@ domains:
     actuated: [right_hip, right_knee, left_hip, left_knee]   # the four motors; the base is unactuated
     contacts:
       # Point foot: holds (x, z) of the foot, 2 holonomic constraints, wrench λ = (λx, λz).
-      # Admissibility: λz >= 0 and |λx| <= 0.6 λz (in the plane the pyramid is the exact cone).
-      - {name: stance_foot, point: right_foot, type: point, friction: 0.6}
+      # Admissibility: λz >= 0 and |λx| <= μ λz (in the plane the pyramid is the exact cone), μ = 0.6 for the
+      # ground; the gait is designed with μ - 0.1 so that the closed loop, which follows the collocated
+      # trajectory only up to its discretisation error, does not slip where the optimum rides the limit.
+      - {name: stance_foot, point: right_foot, type: point, friction: 0.6, friction_margin: 0.1}
     unilateral:
       - {name: swing_foot_height, point: left_foot, axis: z, min: 0.0}   # swing foot above the ground
     # Phase variable: absolute angle of the virtual stance leg (hip to foot); it increases as the hip

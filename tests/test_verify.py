@@ -1,13 +1,26 @@
-"""The independent check of a solved gait (pinocchio + numpy) against the solution and the generated code."""
+"""The independent check of a solved gait (pinocchio + numpy) against the solution and the generated code.
+
+RABBIT (one domain, planar, point foot) is checked at its solved gait. Two multi-domain systems are checked row by
+row against the generated constraints at their initial guess and at random perturbations of it: tests/specs/
+walker.yaml (two stance domains with impacts) and DURUS flat-footed walking cut down to 3 cardinal nodes per
+domain (planar feet with cone and torsional friction and ZMP rows, a held coordinate, a velocity output, outputs
+with point terms, one phase variable over two domains, a force guard, an identity edge, path constraints and the
+cost of transport's distance).
+"""
 from __future__ import annotations
 
 import json
+import os
+import re
+import types
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from hybridc.gait.verify import bezier, verify
+from hybridc.gait.verify import Mechanics, bezier, orientation_components, verify
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 FAMILIES = {"collocation", "dynamics", "holonomic_acceleration", "output_dynamics", "admissibility", "initial",
             "terminal", "reset", "impact", "tie", "average_velocity", "variable_bounds"}
@@ -129,3 +142,218 @@ def test_drift_from_the_continuous_invariants_is_small(rabbit, rabbit_solution):
     assert set(rep.drift) == {"holonomic", "outputs"}
     assert rep.drift["holonomic"] < 1e-3  # m
     assert rep.drift["outputs"] < 1e-2  # rad
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Multi-domain systems: row-by-row agreement with the generated constraints
+
+
+def _build_dir(request, tmp_path_factory, name):
+    """Libraries are kept in pytest's cache (keyed by spec, URDF and hybridc's code), so a rerun skips the
+    compiler; without the cache plugin, a fresh temporary directory."""
+    cache = request.config.cache
+    if cache is not None:
+        return str(cache.mkdir(f"hybridc-{name}"))
+    return str(tmp_path_factory.mktemp(f"build-{name}"))
+
+
+def _built(request, tmp_path_factory, name, text):
+    from hybridc.nlp.initial_guess import initial_guess
+    from hybridc.pipeline import Pipeline
+
+    spec_dir = tmp_path_factory.mktemp(f"spec-{name}")
+    spec = spec_dir / f"{name}.yaml"
+    spec.write_text(text)
+    system, problem, library = Pipeline(str(spec), build_root=_build_dir(request, tmp_path_factory, name),
+                                        quiet=True).build()
+    return types.SimpleNamespace(system=system, problem=problem, library=library,
+                                 x0=initial_guess(system, problem))
+
+
+@pytest.fixture(scope="module")
+def walker(request, tmp_path_factory):
+    """tests/specs/walker.yaml: right and left stance, plastic impacts without relabelling, average velocity."""
+    text = open(os.path.join(ROOT, "tests", "specs", "walker.yaml")).read()
+    text = text.replace("urdf: robots/rabbit.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'rabbit.urdf')}")
+    return _built(request, tmp_path_factory, "walker", text)
+
+
+@pytest.fixture(scope="module")
+def durus(request, tmp_path_factory):
+    """specs/durus_flat.yaml with 3 cardinal nodes per domain and the limited-memory Hessian."""
+    text = open(os.path.join(ROOT, "specs", "durus_flat.yaml")).read()
+    text = text.replace("urdf: robots/durus.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'durus.urdf')}")
+    text, n = re.subn(r"cardinal_nodes: \d+", "cardinal_nodes: 3", text)
+    assert n == 2
+    text, n = re.subn(r"hessian: [a-z-]+", "hessian: limited-memory", text)
+    assert n == 1
+    return _built(request, tmp_path_factory, "durus", text)
+
+
+def _g(built, x) -> np.ndarray:
+    return np.array(ca.external("nlp_g", built.library)(x, [])).ravel()
+
+
+def _agreement(built, x) -> tuple:
+    """(largest |violation here - violation of g| and |value here - g| over the rows, both relative to
+    max(1, |g|); the report)."""
+    p = built.problem
+    g = _g(built, x)
+    from_g = np.maximum(np.maximum(p.g_lb - g, g - p.g_ub), 0.0)
+    rep = verify(built.system, p, x)
+    scale = np.maximum(1.0, np.abs(g))
+    violation = np.abs(rep.row_violation - from_g) / scale
+    value = np.abs(rep.row_value - g) / scale
+    assert not np.isnan(violation).any() and not np.isnan(value).any()
+    return float(violation.max()), float(value.max()), rep, from_g
+
+
+@pytest.mark.parametrize("system_name", ["walker", "durus"])
+@pytest.mark.parametrize("scale", [0.0, 1e-3, 3e-2])
+def test_rows_agree_with_the_generated_constraints(request, system_name, scale):
+    """Every row of g(x), violation and value, at the initial guess and at random perturbations of it."""
+    built = request.getfixturevalue(system_name)
+    p = built.problem
+    x = built.x0 + scale * np.random.default_rng(11).standard_normal(p.n_x)
+    violation, value, rep, from_g = _agreement(built, x)
+    assert rep.unverified_rows == 0
+    assert rep.unmatched == []
+    assert rep.n_rows == p.n_g + int((np.isfinite(p.x_lb) | np.isfinite(p.x_ub)).sum())
+    assert violation < 1e-8, violation
+    assert value < 1e-8, value
+    # the bounds re-derived here are the NLP's
+    np.testing.assert_array_equal(rep.row_lower, p.g_lb)
+    np.testing.assert_array_equal(rep.row_upper, p.g_ub)
+    assert from_g.max() > 1e-3  # far from a solution: the rows are exercised, not all zero
+    assert abs(rep.constraint_violation - from_g.max()) <= 1e-8 * max(1.0, from_g.max())
+
+
+DURUS_ROWS = [  # (kernel, label, output) patterns that the DURUS fixture must have, so the agreement covers them
+    ("admissibility_double_support", r"double_support\[\d\]", r"swing_foot\.friction_cone"),
+    ("admissibility_single_support", r"single_support\[\d\]", r"stance_foot\.torsional_friction[+-]"),
+    ("admissibility_single_support", r"single_support\[\d\]", r"stance_foot\.zmp_[xy][+-]"),
+    ("admissibility_single_support", r"single_support\[\d\]", r"unilateral\[swing_toe_height\]"),
+    ("dynamics_double_support", r"double_support\[\d\]", r"holonomic_acceleration\[swing_foot\.(roll|pitch|yaw)\]"),
+    ("dynamics_single_support", r"single_support\[\d\]", r"holonomic_acceleration\[base_yaw\]"),
+    ("dynamics_single_support", r"single_support\[\d\]", r"velocity_output_dynamics\[hip_velocity\]"),
+    ("dynamics_single_support", r"single_support\[\d\]", r"output_dynamics\[swing_foot_pitch\]"),
+    ("initial_double_support", r"double_support\[0\]", r"holonomic_velocity\[stance_foot\.yaw\]"),
+    ("initial_double_support", r"double_support\[0\]", r"phase_start"),
+    ("initial_single_support", r"single_support\[0\]", r"output\[swing_foot_roll\]"),
+    ("terminal_double_support", r"double_support\[4\]", r"guard\[swing_foot\.normal_force\]"),
+    ("terminal_single_support", r"single_support\[4\]", r"guard_rate"),
+    ("terminal_single_support", r"single_support\[4\]", r"phase_end"),
+    ("reset_lift_off", r"lift_off", r"velocity_reset\[BaseRotZ\]"),
+    ("reset_strike", r"strike", r"impact\[BaseRotZ\]"),
+    ("reset_strike", r"strike", r"impulse\.swing_foot\.friction\[1\]-"),
+    ("tie56", r"double_support->single_support", r"tie\[55\]"),
+    ("orientation_WaistPitchLink", r"single_support\[\d\]", r"pitch"),
+    ("point_velocity_left_foot", r"single_support\[4\]", r"vz"),
+    ("output_single_support_swing_leg_roll", r"single_support\[\d\]", r"swing_leg_roll"),
+    ("distance", r"cycle", r"distance"),
+]
+
+
+def test_durus_fixture_has_every_kind_of_row(durus):
+    names = durus.problem.g_names
+    for kernel, label, output in DURUS_ROWS:
+        pattern = re.compile(f"{kernel}:{label}:{output}$")
+        assert any(pattern.match(n) for n in names), (kernel, label, output)
+    # initial conditions carried across the identity edge are not imposed again: single support keeps only
+    # its own outputs (no holonomic rows, no phase start)
+    single = [n.split(":")[2] for n in names if n.startswith("initial_single_support:")]
+    assert single and all(o.startswith(("output[", "output_velocity[")) for o in single), single
+    assert not any(n.startswith("terminal_double_support:") and n.endswith(":phase_end") for n in names)
+
+
+def _index(built, dom, node, block, name=None):
+    s = built.problem.node_slices[(dom.index, node)][block]
+    if name is None:
+        return s.start
+    names = {"lambda": dom.lambda_names, "q": built.system.model.coordinates, "P": dom.param_names}[block]
+    return s.start + names.index(name)
+
+
+def test_torsional_and_zmp_rows_are_named_and_measured(durus):
+    """A yaw moment beyond γ f_z and a pitch moment that puts the centre of pressure past the toe, at one node."""
+    system = durus.system
+    dom = system.domains[1]
+    c = dom.contacts[0]
+    x = durus.x0.copy()
+    fz = 500.0
+    x[_index(durus, dom, 2, "lambda", f"lambda.{c.name}.z")] = fz
+    x[_index(durus, dom, 2, "lambda", f"lambda.{c.name}.yaw")] = c.torsional_friction * fz + 1e5
+    x[_index(durus, dom, 2, "lambda", f"lambda.{c.name}.pitch")] = -c.zmp["x"][1] * fz - 2e5
+    rep = verify(system, durus.problem, x)
+    row = {n: k for k, n in enumerate(durus.problem.g_names)}
+    label = f"admissibility_{dom.name}:{dom.name}[2]:{c.name}"
+    assert rep.row_violation[row[f"{label}.zmp_x+"]] == pytest.approx(2e5, rel=1e-12)
+    assert rep.row_violation[row[f"{label}.zmp_x-"]] == 0.0
+    assert rep.row_violation[row[f"{label}.torsional_friction+"]] == pytest.approx(1e5, rel=1e-12)
+    assert rep.row_violation[row[f"{label}.torsional_friction-"]] == 0.0
+    assert rep.families["admissibility"] == pytest.approx(2e5, rel=1e-12)
+    assert f"admissibility {dom.name}[2] {c.name}.zmp_x+" in [d for _, d in rep.worst]
+
+
+@pytest.mark.parametrize("what, row, family", [
+    # θ- of the last double-support node against the first single-support node (shared phase variable)
+    ("theta_minus", "tie56:double_support->single_support:tie[{k}]", "cross_domain_tie"),
+    ("distance", "distance:cycle:distance", "distance"),  # d - (x_end - x_start) (eq. 49)
+    ("LeftHipRoll", "output_single_support_swing_leg_roll:single_support[2]:swing_leg_roll", "path_constraint"),
+])
+def test_new_families_measure_their_rows(durus, what, row, family):
+    """A variable moved by 10 moves its row by exactly 10, here and in the generated constraints alike."""
+    system, problem = durus.system, durus.problem
+    ds, ss = system.domains
+    if what == "theta_minus":
+        index = _index(durus, ds, ds.intervals, "P", "theta_minus")
+        row = row.format(k=[i for i, _ in _shared_pairs(system)].index(ds.param_index("theta_minus")))
+    elif what == "distance":
+        index = _index(durus, ds, 0, "P", "distance")
+    else:  # swing_leg_roll = RightHipRoll - LeftHipRoll, bounded above by 0 (eq. 52)
+        index = _index(durus, ss, 2, "q", "LeftHipRoll")
+    x = durus.x0.copy()
+    base = verify(system, problem, x)
+    x[index] += -10.0 if what == "LeftHipRoll" else 10.0
+    rep = verify(system, problem, x)
+    k = problem.g_names.index(row)
+    assert rep.row_value[k] - base.row_value[k] == pytest.approx(10.0, abs=1e-9)
+    assert _g(durus, x)[k] - _g(durus, durus.x0)[k] == pytest.approx(10.0, abs=1e-9)
+    assert rep.families[family] >= rep.row_violation[k] >= 10.0 - abs(base.row_value[k]) - 1e-9
+
+
+def _shared_pairs(system):
+    from hybridc.gait.verify import shared_values
+
+    (_, _, pairs, _), = shared_values(system)
+    return pairs
+
+
+def test_holonomic_kinematics_match_finite_differences(durus):
+    """η, J, η̇ and η̈ of planar contacts (orientation components) and a held coordinate from pinocchio's
+    frame velocities and accelerations, against central differences of η along q(t) = q + t q̇ + t² q̈ / 2."""
+    system = durus.system
+    dom = system.domains[0]
+    mech = Mechanics(system)
+    rng = np.random.default_rng(5)
+    s = durus.problem.node_slices[(dom.index, 2)]
+    q, dq, ddq = durus.x0[s["q"]] + 0.1 * rng.standard_normal(system.model.n), \
+        rng.standard_normal(system.model.n), rng.standard_normal(system.model.n)
+    from hybridc.gait.verify import holonomic_9_10
+
+    h = holonomic_9_10(dom, mech.kinematics(q, dq, ddq))
+
+    def eta(t):
+        return mech.holonomic(dom, q + t * dq + 0.5 * t * t * ddq)[0]
+
+    e = 1e-4
+    np.testing.assert_allclose(h.eta, eta(0.0), atol=1e-14)
+    np.testing.assert_allclose(h.eta_dot, (eta(e) - eta(-e)) / (2 * e), atol=1e-6)
+    np.testing.assert_allclose(h.J @ dq, h.eta_dot, atol=1e-12)
+    np.testing.assert_allclose(h.eta_ddot, (eta(e) - 2 * eta(0.0) + eta(-e)) / e ** 2, atol=1e-4)
+    # the orientation rows are (R21, -R20, R10) of the contact link
+    R = mech.pin.link_rotation(q, dom.contacts[0].point.link)
+    np.testing.assert_allclose(h.eta[3:6], orientation_components(R, [0, 1, 2]), atol=1e-15)
+    # and J̇ q̇ is what remains of η̈ without q̈
+    _, J, bias = mech.holonomic(dom, q, dq)
+    np.testing.assert_allclose(J @ ddq + bias, h.eta_ddot, atol=1e-10)

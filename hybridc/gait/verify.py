@@ -1,10 +1,11 @@
 """Independent verification of a solved gait: every constraint of the NLP re-evaluated with pinocchio + numpy.
 
 The NLP's constraints are SymEngine expressions (hybridc.symbolic.kernels) compiled to C; IPOPT only ever saw
-that C. Here each family is written again from the paper's equations, numerically: kinematics, Jacobians,
-J̇q̇ and D(q)q̈ + H(q, q̇) from pinocchio, the virtual constraints (Bézier outputs through τ(q)) by hand. The
-nodes each family applies to are chosen from the hybrid system, not read from the NLP's kernel instances, so
-a layout error shows up too. The two paths share only the variable layout (`problem.node_slices`).
+that C. Here each family is written again from the paper's equations, numerically: positions, velocities and
+accelerations of points and links, their Jacobians and D(q)q̈ + H(q, q̇) from pinocchio, the virtual constraints
+(Bézier outputs through τ(q)) by hand. The nodes each family applies to are chosen from the hybrid system, not
+read from the NLP's kernel instances, so a layout error shows up too. The two paths share only the variable
+layout (`problem.node_slices`, `problem.domain_slices`) and the row names of `problem.g_names`.
 
 Violation of an equality row is |value|; of lower <= value <= upper it is max(lower - value, value - upper, 0).
 """
@@ -14,11 +15,16 @@ from dataclasses import dataclass, field
 from math import comb
 
 import numpy as np
+import pinocchio as pin
 
 from ..model.numeric import PinocchioModel
 
 INF = float("inf")
 N_WORST = 10
+# μ f_z >= sqrt(f_t² + ε²): the smoothed friction cone of the NLP (N); a definition, so it is restated here
+CONE_SMOOTHING = 1e-6
+LOCAL = pin.ReferenceFrame.LOCAL
+WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -31,7 +37,7 @@ class Block:
 
     family: str
     kernel: str  # the NLP kernel these rows mirror (to align with problem.g_names); None for variable bounds
-    label: str  # "domain[node]", the edge name, "cycle"
+    label: str  # "domain[node]", the edge name, "domain->next", "cycle"
     names: list  # the kernel's output names
     values: np.ndarray
     lower: np.ndarray
@@ -74,6 +80,10 @@ class VerificationReport:
     # per NLP constraint row (aligned with problem.g_names): the violation found here, NaN if not re-evaluated
     row_violation: np.ndarray = field(default=None, repr=False)
     unmatched: list = field(default_factory=list)  # rows evaluated here that the NLP does not have
+    # per NLP constraint row: the value and the bounds re-derived here (NaN where not re-evaluated)
+    row_value: np.ndarray = field(default=None, repr=False)
+    row_lower: np.ndarray = field(default=None, repr=False)
+    row_upper: np.ndarray = field(default=None, repr=False)
     # not constraints: how far the discretised gait is from the continuous invariants of Lemma 1 at the nodes
     drift: dict = field(default_factory=dict)
 
@@ -104,12 +114,146 @@ class VerificationReport:
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# Numerical pieces of a domain
+# Kinematics of one state from pinocchio
+
+
+def _skew(v) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+class Kinematics:
+    """Placements, frame velocities and accelerations (q̈ = 0 if not given) and Jacobians at one state (q, q̇, q̈),
+    from one pinocchio forward pass on its own data."""
+
+    def __init__(self, pm: PinocchioModel, q, dq=None, ddq=None):
+        n = pm.mb.n
+        self.pm = pm
+        self.model = pm.model
+        self.data = self.model.createData()
+        self.q = np.asarray(q, dtype=float)
+        self.dq = np.zeros(n) if dq is None else np.asarray(dq, dtype=float)
+        self.ddq = np.zeros(n) if ddq is None else np.asarray(ddq, dtype=float)
+        pq = pm.q(self.q)
+        pin.computeJointJacobians(self.model, self.data, pq)
+        pin.forwardKinematics(self.model, self.data, pq, self.dq, self.ddq)
+        pin.updateFramePlacements(self.model, self.data)
+
+    def _frame(self, link):
+        return self.pm.frame(link)
+
+    def point(self, link, offset) -> tuple:
+        """World position, velocity and classical acceleration of a point given in a link frame."""
+        fid = self._frame(link)
+        m = self.data.oMf[fid]
+        r = m.rotation @ np.asarray(offset, dtype=float)
+        vel = pin.getFrameVelocity(self.model, self.data, fid, WORLD_ALIGNED)
+        acc = pin.getFrameClassicalAcceleration(self.model, self.data, fid, WORLD_ALIGNED)
+        w = vel.angular
+        return (m.translation + r, vel.linear + np.cross(w, r),
+                acc.linear + np.cross(acc.angular, r) + np.cross(w, np.cross(w, r)))
+
+    def point_jacobian(self, link, offset) -> np.ndarray:
+        """3 x n Jacobian of a point's world position."""
+        fid = self._frame(link)
+        jac = pin.getFrameJacobian(self.model, self.data, fid, WORLD_ALIGNED)
+        r = self.data.oMf[fid].rotation @ np.asarray(offset, dtype=float)
+        return jac[:3] - _skew(r) @ jac[3:]
+
+    def rotation(self, link) -> tuple:
+        """R, Ṙ = R W and R̈ = R (W² + Ẇ) of a link, W = [ω]x with ω its angular velocity in its own frame."""
+        fid = self._frame(link)
+        R = self.data.oMf[fid].rotation.copy()
+        w = pin.getFrameVelocity(self.model, self.data, fid, LOCAL).angular
+        dw = pin.getFrameAcceleration(self.model, self.data, fid, LOCAL).angular
+        W = _skew(w)
+        return R, R @ W, R @ (W @ W + _skew(dw))
+
+    def angular_jacobian(self, link) -> np.ndarray:
+        """3 x n map from q̇ to the link's angular velocity in its own frame."""
+        return pin.getFrameJacobian(self.model, self.data, self._frame(link), LOCAL)[3:].copy()
+
+
+def orientation_components(R, which) -> list:
+    """The held orientation of a link (R21, -R20, R10), which are ≈ (roll, pitch, yaw) near a flat pose."""
+    table = {0: R[2, 1], 1: -R[2, 0], 2: R[1, 0]}
+    return [float(table[w]) for w in which]
+
+
+def euler_zyx(R) -> list:
+    """(roll, pitch, yaw) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return [float(np.arctan2(R[2, 1], R[2, 2])), float(np.arcsin(-R[2, 0])), float(np.arctan2(R[1, 0], R[0, 0]))]
+
+
+def linear_motion(expr, kin: Kinematics) -> tuple:
+    """Value, rate and acceleration of Σ c_i q_i + Σ c_k p_k,axis(q) at the state of `kin`."""
+    v, vd, vdd = float(expr.coeffs @ kin.q), float(expr.coeffs @ kin.dq), float(expr.coeffs @ kin.ddq)
+    for point, axis, coeff in expr.points:
+        p, pd, pdd = kin.point(point.link, point.offset)
+        v, vd, vdd = v + coeff * p[axis], vd + coeff * pd[axis], vdd + coeff * pdd[axis]
+    return v, vd, vdd
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Holonomic constraints η_v (eqs. 9–10): contact points along held axes, held orientation components of the
+# contact links, then held coordinates
+
+
+@dataclass
+class Holonomic:
+    eta: np.ndarray
+    eta_dot: np.ndarray
+    eta_ddot: np.ndarray  # from the frame accelerations at the state's q̈: J q̈ + J̇ q̇
+    J: np.ndarray  # n_eta x n
+
+
+def contact_constraints_9(kin: Kinematics, contact) -> tuple:
+    """η of one contact: point position along `axes`, then orientation components of its link; η̇, η̈ and J.
+    The orientation rows of J are d/dq̇ of the components of Ṙ = R [J_ω q̇]x, one column of J_ω at a time."""
+    link, offset = contact.point.link, contact.point.offset
+    p, pd, pdd = kin.point(link, offset)
+    Jp = kin.point_jacobian(link, offset)
+    axes = contact.axes
+    eta, eta_dot, eta_ddot = [p[a] for a in axes], [pd[a] for a in axes], [pdd[a] for a in axes]
+    jac = [Jp[a] for a in axes]
+    if contact.rotations:
+        R, Rd, Rdd = kin.rotation(link)
+        eta += orientation_components(R, contact.rotations)
+        eta_dot += orientation_components(Rd, contact.rotations)
+        eta_ddot += orientation_components(Rdd, contact.rotations)
+        Jw = kin.angular_jacobian(link)
+        cols = np.array([orientation_components(R @ _skew(Jw[:, k]), contact.rotations)
+                         for k in range(Jw.shape[1])]).reshape(Jw.shape[1], len(contact.rotations))
+        jac += list(cols.T)
+    return eta, eta_dot, eta_ddot, jac
+
+
+def holonomic_coordinates_9(dom, kin: Kinematics) -> tuple:
+    """η = q_i for every held coordinate (J = e_i)."""
+    n = len(kin.q)
+    idx = [i for _, i in dom.holonomic_coordinates]
+    return ([kin.q[i] for i in idx], [kin.dq[i] for i in idx], [kin.ddq[i] for i in idx],
+            [np.eye(n)[i] for i in idx])
+
+
+def holonomic_9_10(dom, kin: Kinematics) -> Holonomic:
+    eta, eta_dot, eta_ddot, jac = [], [], [], []
+    for c in dom.contacts:
+        for acc, part in zip((eta, eta_dot, eta_ddot, jac), contact_constraints_9(kin, c)):
+            acc += part
+    for acc, part in zip((eta, eta_dot, eta_ddot, jac), holonomic_coordinates_9(dom, kin)):
+        acc += part
+    n = len(kin.q)
+    return Holonomic(np.array(eta, dtype=float), np.array(eta_dot, dtype=float), np.array(eta_ddot, dtype=float),
+                     np.array(jac, dtype=float).reshape(len(eta), n))
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The variables of a node and what follows from them
 
 
 @dataclass
 class Node:
-    """The variables of one node: q, dq, ddq, u, λ and the node's copy of P = (T, α, θ+, θ-)."""
+    """The variables of one node: q, dq, ddq, u, λ and the node's copy of P = (T, α, [v_d], θ+, θ-, [d])."""
 
     q: np.ndarray
     dq: np.ndarray
@@ -121,6 +265,7 @@ class Node:
     alpha: np.ndarray  # outputs x (bezier order + 1)
     theta_plus: float
     theta_minus: float
+    desired_velocity: float = None
 
 
 def _node(problem, x, dom, i) -> Node:
@@ -128,8 +273,24 @@ def _node(problem, x, dom, i) -> Node:
     P = x[s["P"]]
     m = dom.bezier_order + 1
     alpha = P[[k for o in dom.outputs for k in dom.alpha_indices(o.name)]].reshape(len(dom.outputs), m)
+    vd = None
+    if dom.velocity_output is not None:
+        vd = float(P[dom.param_index(f"desired_velocity[{dom.velocity_output.name}]")])
     return Node(x[s["q"]], x[s["dq"]], x[s["ddq"]], x[s["u"]], x[s["lambda"]], P, float(P[0]), alpha,
-                float(P[dom.param_index("theta_plus")]), float(P[dom.param_index("theta_minus")]))
+                float(P[dom.param_index("theta_plus")]), float(P[dom.param_index("theta_minus")]), vd)
+
+
+@dataclass
+class State:
+    """A node with its kinematics, holonomic constraints, phase variable and outputs evaluated."""
+
+    nd: Node
+    kin: Kinematics
+    hol: Holonomic
+    theta: tuple  # (θ, θ̇, θ̈)
+    tau: tuple  # (τ, τ̇, τ̈)
+    y2: tuple  # (y2, ẏ2, ÿ2) of the position outputs
+    y1: tuple  # (value, rate, acceleration) of the velocity output's actual expression, or None
 
 
 def _bernstein(coef: np.ndarray, tau: float) -> np.ndarray:
@@ -149,6 +310,24 @@ def bezier(alpha: np.ndarray, tau: float) -> tuple:
     return _bernstein(alpha, tau), _bernstein(d1, tau), _bernstein(d2, tau)
 
 
+def phase_variable(dom, nd: Node, kin: Kinematics) -> tuple:
+    """θ(q) (coordinates and point terms) with its rates, and τ = (θ - θ+)/(θ- - θ+) with τ̇, τ̈."""
+    theta = linear_motion(dom.phase, kin)
+    span = nd.theta_minus - nd.theta_plus
+    return theta, ((theta[0] - nd.theta_plus) / span, theta[1] / span, theta[2] / span)
+
+
+def position_outputs_18(dom, nd: Node, kin: Kinematics, tau) -> tuple:
+    """y2 = y2^a(q) - B(τ), ẏ2 = ẏ2^a - B' τ̇, ÿ2 = ÿ2^a - B'' τ̇² - B' τ̈ (eq. 18), point terms included."""
+    if not dom.outputs:
+        z = np.zeros(0)
+        return z, z, z
+    actual = np.array([linear_motion(o.expr, kin) for o in dom.outputs], dtype=float)
+    t, td, tdd = tau
+    b, b1, b2 = bezier(nd.alpha, t)
+    return actual[:, 0] - b, actual[:, 1] - b1 * td, actual[:, 2] - b2 * td ** 2 - b1 * tdd
+
+
 class Mechanics:
     """pinocchio kinematics and dynamics of the system, with the springs added to the inverse dynamics."""
 
@@ -157,6 +336,9 @@ class Mechanics:
         self.mb = system.model
         self.pin = PinocchioModel(system.model, system.gravity)
 
+    def kinematics(self, q, dq=None, ddq=None) -> Kinematics:
+        return Kinematics(self.pin, q, dq, ddq)
+
     def point(self, q, ref) -> np.ndarray:
         return self.pin.point(q, ref.link, ref.offset)
 
@@ -164,22 +346,10 @@ class Mechanics:
         return self.pin.point_jacobian(q, ref.link, ref.offset)
 
     def holonomic(self, dom, q, dq=None) -> tuple:
-        """η_v(q), its Jacobian J_v(q) and (given dq) J̇_v dq: contact points along held axes, then coordinates."""
-        n = self.mb.n
-        eta, jac, bias = [], [], []
-        for c in dom.contacts:
-            p = self.point(q, c.point)
-            J = self.point_jacobian(q, c.point)
-            b = (self.pin.point_acceleration_bias(q, dq, c.point.link, c.point.offset) if dq is not None
-                 else np.zeros(3))
-            eta += [p[a] for a in c.axes]
-            jac += [J[a] for a in c.axes]
-            bias += [b[a] for a in c.axes]
-        for _, i in dom.holonomic_coordinates:
-            eta.append(q[i])
-            jac.append(np.eye(n)[i])
-            bias.append(0.0)
-        return np.array(eta, dtype=float), np.array(jac, dtype=float).reshape(len(eta), n), np.array(bias)
+        """η_v(q), its Jacobian J_v(q) and (given dq) J̇_v dq: contact points along held axes, held orientation
+        components of contact links, then coordinates."""
+        h = holonomic_9_10(dom, self.kinematics(q, dq))
+        return h.eta, h.J, (h.eta_ddot if dq is not None else np.zeros(len(h.eta)))
 
     def inverse_dynamics(self, q, dq, ddq) -> np.ndarray:
         """D(q) ddq + H(q, dq) (eq. 9), H including spring-dampers k (q - rest) + d dq."""
@@ -192,49 +362,76 @@ class Mechanics:
     def mass_matrix(self, q) -> np.ndarray:
         return self.pin.mass_matrix(q)
 
-
-def phase(dom, nd: Node) -> tuple:
-    """θ = c·q and τ, τ̇, τ̈ with τ = (θ - θ+)/(θ- - θ+)."""
-    c = dom.phase.coeffs
-    span = nd.theta_minus - nd.theta_plus
-    theta = float(c @ nd.q)
-    return theta, (theta - nd.theta_plus) / span, float(c @ nd.dq) / span, float(c @ nd.ddq) / span
-
-
-def outputs(dom, nd: Node) -> tuple:
-    """y2 = C q - B(τ), ẏ2 = C dq - B' τ̇, ÿ2 = C ddq - B'' τ̇² - B' τ̈ (eq. 18 and its derivatives)."""
-    if not dom.outputs:
-        z = np.zeros(0)
-        return z, z, z
-    C = np.array([o.expr.coeffs for o in dom.outputs], dtype=float)
-    _, tau, tau_dot, tau_ddot = phase(dom, nd)
-    b, b1, b2 = bezier(nd.alpha, tau)
-    return C @ nd.q - b, C @ nd.dq - b1 * tau_dot, C @ nd.ddq - b2 * tau_dot ** 2 - b1 * tau_ddot
+    def state(self, problem, x, dom, i) -> State:
+        nd = _node(problem, x, dom, i)
+        kin = self.kinematics(nd.q, nd.dq, nd.ddq)
+        theta, tau = phase_variable(dom, nd, kin)
+        y1 = linear_motion(dom.velocity_output.expr, kin) if dom.velocity_output is not None else None
+        return State(nd, kin, holonomic_9_10(dom, kin), theta, tau, position_outputs_18(dom, nd, kin, tau), y1)
 
 
-def wrench_cone(contact, lam_c) -> tuple:
-    """ν λ >= 0 for one contact (eqs. 6–7): normal force, then friction (pyramid, or cone in 3-D)."""
+# ---------------------------------------------------------------------------------------------------------------
+# Contact wrenches (eqs. 6–8)
+
+
+def wrench_admissibility_6_8(contact, lam_c) -> tuple:
+    """ν λ >= 0 for one contact: normal force (6); friction (7) with μ less the friction margin, the smoothed cone
+    μ f_z - sqrt(f_t1² + f_t2² + ε²) where the spec asks for a cone and two tangential forces exist, else the
+    pyramid; torsional friction γ f_z ± m_z (7) where the yaw is held; the centre of pressure
+    (x, y) = (-m_y / f_z, m_x / f_z) inside the sole's extent (8) where pitch / roll are held."""
+    npos = len(contact.axes)
     normal = lam_c[contact.normal]
-    tangential = [lam_c[k] for k in range(len(lam_c)) if k != contact.normal]
-    mu = contact.friction
-    rows, names = [normal], [f"{contact.name}.normal_force"]
+    tangential = [lam_c[k] for k in range(npos) if k != contact.normal]
+    moments = dict(zip(contact.rotations, lam_c[npos:]))
+    mu = contact.design_friction  # μ less the spec's friction margin
+    name = contact.name
+    rows, names = [normal], [f"{name}.normal_force"]
     if contact.friction_model == "cone" and len(tangential) == 2:
-        rows += [mu ** 2 * normal ** 2 - tangential[0] ** 2 - tangential[1] ** 2, mu * normal]
-        names += [f"{contact.name}.friction_cone", f"{contact.name}.friction_cone_side"]
+        rows.append(mu * normal - np.sqrt(tangential[0] ** 2 + tangential[1] ** 2 + CONE_SMOOTHING ** 2))
+        names.append(f"{name}.friction_cone")
     else:
         for k, t in enumerate(tangential):
             rows += [mu * normal - t, mu * normal + t]
-            names += [f"{contact.name}.friction[{k}]+", f"{contact.name}.friction[{k}]-"]
+            names += [f"{name}.friction[{k}]+", f"{name}.friction[{k}]-"]
+    if contact.torsional_friction is not None and 2 in moments:
+        g = contact.torsional_friction
+        rows += [g * normal - moments[2], g * normal + moments[2]]
+        names += [f"{name}.torsional_friction+", f"{name}.torsional_friction-"]
+    if contact.zmp:
+        if 1 in moments:  # -m_y / f_z in [lo, hi]
+            lo, hi = contact.zmp["x"]
+            rows += [hi * normal + moments[1], -lo * normal - moments[1]]
+            names += [f"{name}.zmp_x+", f"{name}.zmp_x-"]
+        if 0 in moments:  # m_x / f_z in [lo, hi]
+            lo, hi = contact.zmp["y"]
+            rows += [hi * normal - moments[0], moments[0] - lo * normal]
+            names += [f"{name}.zmp_y+", f"{name}.zmp_y-"]
     return rows, names
 
 
 def _contact_wrenches(dom, lam) -> tuple:
     rows, names, off = [], [], 0
     for c in dom.contacts:
-        r, nm = wrench_cone(c, lam[off:off + len(c.axes)])
+        r, nm = wrench_admissibility_6_8(c, lam[off:off + c.size])
         rows += r
         names += nm
-        off += len(c.axes)
+        off += c.size
+    return rows, names
+
+
+def impulse_admissibility(target, impulse) -> tuple:
+    """ν δF >= 0 of an impact into `target`: per contact a compressive normal impulse and the friction pyramid
+    on every tangential axis (k = the axis' index in the contact)."""
+    rows, names, off = [], [], 0
+    for c in target.contacts:
+        normal, mu = impulse[off + c.normal], c.design_friction
+        rows.append(normal)
+        names.append(f"impulse.{c.name}.normal_force")
+        for k in range(len(c.axes)):
+            if k != c.normal:
+                rows += [mu * normal - impulse[off + k], mu * normal + impulse[off + k]]
+                names += [f"impulse.{c.name}.friction[{k}]+", f"impulse.{c.name}.friction[{k}]-"]
+        off += c.size
     return rows, names
 
 
@@ -259,64 +456,129 @@ def collocation_defects_30_31(system, problem, x, dom, i) -> list:
                    [f"delta.{s}" for s in state])]
 
 
-def constrained_dynamics_26(mech, dom, nd: Node, label) -> list:
-    """F_v of eq. (26): D ddq + H - B u - J^T λ, J ddq + J̇ dq, ÿ2 + 2ε ẏ2 + ε² y2 (eq. 32 at every node)."""
+def constrained_dynamics_9(mech, dom, st: State, label) -> list:
+    """First row of F_v (eq. 26): D q̈ + H - B u - J_vᵀ λ, J_v with the orientation and coordinate rows."""
     mb = mech.mb
-    _, J, Jdot_dq = mech.holonomic(dom, nd.q, nd.dq)
+    nd = st.nd
     Bu = np.zeros(mb.n)
     Bu[dom.actuated] = nd.u
-    inverse = mech.inverse_dynamics(nd.q, nd.dq, nd.ddq) - Bu - J.T @ nd.lam
-    holonomic_acc = J @ nd.ddq + Jdot_dq
-    y, yd, ydd = outputs(dom, nd)
+    residual = mech.inverse_dynamics(nd.q, nd.dq, nd.ddq) - Bu - st.hol.J.T @ nd.lam
+    return [_equal("dynamics", f"dynamics_{dom.name}", label, [f"inverse_dynamics[{c}]" for c in mb.coordinates],
+                   residual)]
+
+
+def holonomic_acceleration_10(dom, st: State, label) -> list:
+    """J_v q̈ + J̇_v q̇ = 0 (eq. 10): the classical accelerations of the contact points and the components of
+    R̈ = R (W² + Ẇ) of the contact links, from pinocchio's frame accelerations; q̈_i of held coordinates."""
+    return [_equal("holonomic_acceleration", f"dynamics_{dom.name}", label,
+                   [f"holonomic_acceleration[{e}]" for e in dom.eta_names], st.hol.eta_ddot)]
+
+
+def velocity_output_20(dom, st: State, label) -> list:
+    """ẏ1 + ε y1 = 0 (eq. 20) with y1 = ẏ1^a - v_d (eq. 17, constant desired velocity)."""
+    if st.y1 is None:
+        return []
+    _, rate, acc = st.y1
+    value = acc + dom.epsilon * (rate - st.nd.desired_velocity)
+    return [_equal("output_dynamics", f"dynamics_{dom.name}", label,
+                   [f"velocity_output_dynamics[{dom.velocity_output.name}]"], [value])]
+
+
+def position_outputs_21(dom, st: State, label) -> list:
+    """ÿ2 + 2ε ẏ2 + ε² y2 = 0 (eq. 21)."""
+    y, yd, ydd = st.y2
     eps = dom.epsilon
-    out_dyn = ydd + 2.0 * eps * yd + eps ** 2 * y
-    kernel = f"dynamics_{dom.name}"
-    return [_equal("dynamics", kernel, label, [f"inverse_dynamics[{c}]" for c in mb.coordinates], inverse),
-            _equal("holonomic_acceleration", kernel, label, [f"holonomic_acceleration[{e}]" for e in dom.eta_names],
-                   holonomic_acc),
-            _equal("output_dynamics", kernel, label, [f"output_dynamics[{o.name}]" for o in dom.outputs], out_dyn)]
+    return [_equal("output_dynamics", f"dynamics_{dom.name}", label,
+                   [f"output_dynamics[{o.name}]" for o in dom.outputs], ydd + 2.0 * eps * yd + eps ** 2 * y)]
 
 
-def admissibility_33(mech, dom, nd: Node, label) -> list:
-    """A_v >= 0 (eqs. 4–7, 33): contact wrenches, unilateral h_v(q) >= min, monotonic phase variable."""
-    rows, names = _contact_wrenches(dom, nd.lam)
+def dynamics_26(mech, dom, st: State, label) -> list:
+    """F_v = 0 (eq. 26, at every node: eq. 32)."""
+    return (constrained_dynamics_9(mech, dom, st, label) + holonomic_acceleration_10(dom, st, label)
+            + velocity_output_20(dom, st, label) + position_outputs_21(dom, st, label))
+
+
+def admissibility_5(mech, dom, st: State, label) -> list:
+    """A_v >= 0 (eqs. 5, 33): contact wrenches (6–8), unilateral h_v(q) >= min, monotonic phase variable."""
+    rows, names = _contact_wrenches(dom, st.nd.lam)
     lower = [0.0] * len(rows)
     for name, point, axis, minimum in dom.unilateral:
-        rows.append(mech.point(nd.q, point)[axis])
+        rows.append(st.kin.point(point.link, point.offset)[0][axis])
         names.append(f"unilateral[{name}]")
         lower.append(float(minimum))
-    rows.append(dom.phase_direction * float(dom.phase.coeffs @ nd.dq))
+    rows.append(dom.phase_direction * st.theta[1])
     names.append("phase_rate")
     lower.append(0.0)
     return [_between("admissibility", f"admissibility_{dom.name}", label, names, rows, lower, INF)]
 
 
-def initial_conditions_34h_k(mech, problem, x, dom, nd: Node, label) -> list:
-    """η(q0) = η̄ (34h), J q̇0 = 0 (34i), y2 = 0 (34j), ẏ2 = 0 (34k) and τ(q0) = 0."""
+def continued_from(system, dom) -> tuple:
+    """(indices into η, indices of outputs) a domain carries on from its predecessor across an identity edge:
+    holonomic constraints of both domains, and outputs of both under one phase variable. Their initial
+    conditions (27–28) hold already up to collocation error and are not imposed again."""
+    doms = system.domains
+    prev = doms[(dom.index - 1) % len(doms)]
+    edge = system.edge_from(prev.index)
+    if len(doms) == 1 or edge.target != dom.index or not edge.identity:
+        return set(), set()
+    etas = {i for i, e in enumerate(dom.eta_names) if e in set(prev.eta_names)}
+    outs = set()
+    if prev.phase_group == dom.phase_group:
+        outs = {i for i, o in enumerate(dom.outputs) if o.name in {p.name for p in prev.outputs}}
+    return etas, outs
+
+
+def initial_conditions_27_28(system, problem, x, dom, st: State, label) -> list:
+    """η(q0) = η̄ and J q̇0 = 0 (27), y2 = 0 and ẏ2 = 0 (28), and τ(q0) = 0 where the phase variable starts;
+    rows continued across an identity edge are left out."""
     eta_bar = x[problem.domain_slices[dom.index]["eta_bar"]]
-    eta, J, _ = mech.holonomic(dom, nd.q)
-    y, yd, _ = outputs(dom, nd)
-    theta = float(dom.phase.coeffs @ nd.q)
-    values = np.concatenate([eta - eta_bar, J @ nd.dq, y, yd, [theta - nd.theta_plus]])
-    names = ([f"holonomic[{e}]" for e in dom.eta_names] + [f"holonomic_velocity[{e}]" for e in dom.eta_names]
-             + [f"output[{o.name}]" for o in dom.outputs] + [f"output_velocity[{o.name}]" for o in dom.outputs]
-             + ["phase_start"])
+    skip_eta, skip_out = continued_from(system, dom)
+    ke = [i for i in range(dom.n_eta) if i not in skip_eta]
+    ko = [i for i in range(len(dom.outputs)) if i not in skip_out]
+    h = st.hol
+    y, yd, _ = st.y2
+    values = np.concatenate([(h.eta - eta_bar)[ke], (h.J @ st.nd.dq)[ke], y[ko], yd[ko]])
+    names = ([f"holonomic[{dom.eta_names[i]}]" for i in ke] + [f"holonomic_velocity[{dom.eta_names[i]}]" for i in ke]
+             + [f"output[{dom.outputs[i].name}]" for i in ko]
+             + [f"output_velocity[{dom.outputs[i].name}]" for i in ko])
+    if dom.phase_starts:
+        values = np.append(values, st.theta[0] - st.nd.theta_plus)
+        names.append("phase_start")
     return [_equal("initial", f"initial_{dom.name}", label, names, values)]
 
 
-def guard_34e_f(mech, dom, edge, nd: Node, label) -> list:
-    """H_e(q_N) = 0 (34e), direction · Ḣ_e >= min speed (34f, non-strict) and τ(q_N) = 1."""
-    guard = mech.point(nd.q, edge.guard_point)[edge.guard_axis]
-    guard_rate = edge.guard_direction * float(mech.point_jacobian(nd.q, edge.guard_point)[edge.guard_axis] @ nd.dq)
-    theta = float(dom.phase.coeffs @ nd.q)
-    return [_between("terminal", f"terminal_{dom.name}", label, ["guard", "guard_rate", "phase_end"],
-                     [guard, guard_rate, theta - nd.theta_minus], [0.0, float(edge.guard_min_speed), 0.0],
-                     [0.0, INF, 0.0])]
+def force_guard_46(dom, edge, st: State) -> tuple:
+    """H_e = λ^f of the leaving contact's normal force = 0 (eq. 46)."""
+    off = sum(c.size for c in dom.contacts[:edge.guard_contact])
+    c = dom.contacts[edge.guard_contact]
+    return [st.nd.lam[off + c.normal]], [f"guard[{c.name}.normal_force]"], [0.0], [0.0]
+
+
+def position_guard_47(edge, st: State) -> tuple:
+    """H_e = p^axis(q_N) = 0 (eq. 47), crossed in the given direction: direction · Ḣ_e >= min speed (eq. 12,
+    non-strict)."""
+    p, pd, _ = st.kin.point(edge.guard_point.link, edge.guard_point.offset)
+    return ([p[edge.guard_axis], edge.guard_direction * pd[edge.guard_axis]], ["guard", "guard_rate"],
+            [0.0, float(edge.guard_min_speed)], [0.0, INF])
+
+
+def guard_12(dom, edge, st: State, label) -> list:
+    """The guard at the last node (eq. 12 via 46 or 47) and τ(q_N) = 1 where the phase variable ends."""
+    if edge.guard_contact is not None:
+        values, names, lower, upper = force_guard_46(dom, edge, st)
+    else:
+        values, names, lower, upper = position_guard_47(edge, st)
+    if dom.phase_ends:
+        values.append(st.theta[0] - st.nd.theta_minus)
+        names.append("phase_end")
+        lower.append(0.0)
+        upper.append(0.0)
+    return [_between("terminal", f"terminal_{dom.name}", label, names, values, lower, upper)]
 
 
 def reset_map_37(system, edge, minus: Node, plus: Node) -> list:
     """q+ - R q- = 0 (eq. 37) on the coordinates the reset does not leave free; without an impact also
-    dq+ - R dq- = 0."""
+    dq+ - R dq- = 0 (an identity edge, or a relabelling without impact)."""
     mb = system.model
     R = edge.relabel
     keep = [i for i in range(mb.n) if i not in edge.free]
@@ -328,26 +590,109 @@ def reset_map_37(system, edge, minus: Node, plus: Node) -> list:
     return blocks
 
 
-def impact_map_38(mech, problem, x, edge, minus: Node, plus: Node) -> list:
-    """D(q+)(dq+ - R dq-) - J_{v+}^T(q+) δF = 0 (eq. 38), and the impulse δF admissible (ν δF >= 0)."""
+def impact_map_38(mech, problem, x, edge, minus: Node, plus: State) -> list:
+    """D(q+)(dq+ - R dq-) - J_{v+}ᵀ(q+) δF = 0 (eq. 38, plastic impact (13)), J_{v+} the target's holonomic
+    Jacobian (orientation and coordinate rows too); the impulse admissible."""
     if not edge.impact:
         return []
     system = mech.system
     target = system.domains[edge.target]
     impulse = x[problem.domain_slices[edge.source]["impulse"]]
-    _, J, _ = mech.holonomic(target, plus.q)
-    residual = mech.mass_matrix(plus.q) @ (plus.dq - edge.relabel @ minus.dq) - J.T @ impulse
-    rows, names = _contact_wrenches(target, impulse)
+    q_plus = plus.nd.q
+    J = holonomic_9_10(target, mech.kinematics(q_plus)).J
+    residual = mech.mass_matrix(q_plus) @ (plus.nd.dq - edge.relabel @ minus.dq) - J.T @ impulse
+    rows, names = impulse_admissibility(target, impulse)
     kernel = f"reset_{edge.name}"
     return [_equal("impact", kernel, edge.name, [f"impact[{c}]" for c in system.model.coordinates], residual),
-            _between("impact", kernel, edge.name, [f"impulse.{n}" for n in names], rows, 0.0, INF)]
+            _between("impact", kernel, edge.name, names, rows, 0.0, INF)]
 
 
 def parameter_ties_44_45(dom, before: Node, node: Node, label) -> list:
-    """P^(i-1) - P^(i) = 0: T (eq. 44), α (eq. 45) and θ± copied per node."""
+    """P^(i-1) - P^(i) = 0: T (eq. 44), α (eq. 45), v_d, θ± and d copied per node."""
     pn = dom.param_names
     return [_equal("tie", f"tie{len(pn)}", label, [f"tie[{k}]" for k in range(len(pn))], before.P - node.P,
                    [f"tie.{p}" for p in pn])]
+
+
+def shared_values(system) -> list:
+    """(v, v+, [(P index in v, P index in v+)], [(η index in v, η index in v+)]) for every edge but the last:
+    α of the outputs both domains have with one Bézier order (39), the shared desired velocity, θ± of a
+    shared phase variable, the cycle's distance d, and η̄ of the holonomic constraints both have (40)."""
+    out = []
+    for dom in system.domains[:-1]:
+        nxt = system.next_domain(dom.index)
+        pairs = []
+        theirs = {o.name for o in nxt.outputs}
+        if dom.bezier_order == nxt.bezier_order:
+            for o in dom.outputs:
+                if o.name in theirs:
+                    pairs += list(zip(dom.alpha_indices(o.name), nxt.alpha_indices(o.name)))
+        vo, vn = dom.velocity_output, nxt.velocity_output
+        if vo is not None and vn is not None and vo.name == vn.name:
+            name = f"desired_velocity[{vo.name}]"
+            pairs.append((dom.param_index(name), nxt.param_index(name)))
+        if dom.phase_group == nxt.phase_group:
+            pairs += [(dom.param_index(p), nxt.param_index(p)) for p in ("theta_plus", "theta_minus")]
+        if dom.cot:
+            pairs.append((dom.param_index("distance"), nxt.param_index("distance")))
+        etas = [(i, nxt.eta_names.index(e)) for i, e in enumerate(dom.eta_names) if e in nxt.eta_names]
+        if pairs or etas:
+            out.append((dom, nxt, pairs, etas))
+    return out
+
+
+def cross_domain_ties_39_40(problem, x, dom, nxt, pairs, etas) -> list:
+    """α_v[o] - α_v+[o] = 0 (39) and η̄_v[c] - η̄_v+[c] = 0 (40), with the other shared values, between the last
+    node of v and the first node of v+."""
+    pa, pb = x[problem.node_slices[(dom.index, dom.intervals)]["P"]], x[problem.node_slices[(nxt.index, 0)]["P"]]
+    ea, eb = x[problem.domain_slices[dom.index]["eta_bar"]], x[problem.domain_slices[nxt.index]["eta_bar"]]
+    values = [pa[i] - pb[j] for i, j in pairs] + [ea[i] - eb[j] for i, j in etas]
+    display = [f"tie.{dom.param_names[i]}" for i, _ in pairs] + [f"tie.eta_bar[{dom.eta_names[i]}]" for i, _ in etas]
+    return [_equal("cross_domain_tie", f"tie{len(values)}", f"{dom.name}->{nxt.name}",
+                   [f"tie[{k}]" for k in range(len(values))], values, display)]
+
+
+def orientation_50(st: State, constraint, label) -> list:
+    """φ^min <= φ(q) <= φ^max (eq. 50): Z-Y-X Euler angles (roll, pitch, yaw) of a link."""
+    R = st.kin.rotation(constraint.target)[0]
+    return [_between("path_constraint", f"orientation_{constraint.target}", label, ["roll", "pitch", "yaw"],
+                     euler_zyx(R), constraint.lower, constraint.upper)]
+
+
+def point_velocity_51(system, st: State, constraint, label) -> list:
+    """v^min <= ṗ(q, q̇) <= v^max (eq. 51): a point's world velocity."""
+    pt = system.points[constraint.target]
+    v = st.kin.point(pt.link, pt.offset)[1]
+    return [_between("path_constraint", f"point_velocity_{constraint.target}", label, ["vx", "vy", "vz"], v,
+                     constraint.lower, constraint.upper)]
+
+
+def output_value_52(dom, st: State, constraint, label) -> list:
+    """φ^min <= y2^a(q) <= φ^max (eq. 52): the actual value of a position output."""
+    o = next(o for o in dom.outputs if o.name == constraint.target)
+    return [_between("path_constraint", f"output_{dom.name}_{constraint.target}", label, [o.name],
+                     [linear_motion(o.expr, st.kin)[0]], constraint.lower, constraint.upper)]
+
+
+def path_constraints_50_52(system, dom, st: State, constraint, label) -> list:
+    if constraint.type == "orientation":
+        return orientation_50(st, constraint, label)
+    if constraint.type == "point_velocity":
+        return point_velocity_51(system, st, constraint, label)
+    return output_value_52(dom, st, constraint, label)
+
+
+def distance_49(system, problem, x) -> list:
+    """d - (x_end - x_start) = 0: the distance the cost of transport (eq. 49) divides by, the coordinate's
+    travel over the cycle before the last relabelling; d is the first node's copy."""
+    cot = system.cot
+    if cot is None:
+        return []
+    first, last = system.domains[0], system.domains[-1]
+    x_start = x[problem.node_slices[(first.index, 0)]["q"]][cot.distance]
+    x_end = x[problem.node_slices[(last.index, last.intervals)]["q"]][cot.distance]
+    d = x[problem.node_slices[(first.index, 0)]["P"]][first.param_index("distance")]
+    return [_equal("distance", "distance", "cycle", ["distance"], [d - (x_end - x_start)])]
 
 
 def average_velocity(mech, problem, x, constraint) -> list:
@@ -372,61 +717,84 @@ def variable_bounds(problem, x) -> list:
                   problem.x_ub[idx])]
 
 
-def invariant_drift(system, problem, x) -> dict:
-    """max over nodes of |η(q) - η̄| and |y2(q, α)|: the NLP holds them only at the first node (34h, 34j) and
+def invariant_drift(system, problem, x, states=None) -> dict:
+    """max over nodes of |η(q) - η̄| and |y2(q, α)|: the NLP holds them only at the first node (27, 28) and
     their second derivatives elsewhere, so away from it they drift by the collocation error. A diagnostic."""
     mech = Mechanics(system)
     eta_drift = output_error = 0.0
     for dom in system.domains:
         eta_bar = x[problem.domain_slices[dom.index]["eta_bar"]]
         for i in range(dom.nodes):
-            nd = _node(problem, x, dom, i)
+            st = states[(dom.index, i)] if states is not None else mech.state(problem, x, dom, i)
             if dom.n_eta:
-                eta_drift = max(eta_drift, float(np.abs(mech.holonomic(dom, nd.q)[0] - eta_bar).max()))
+                eta_drift = max(eta_drift, float(np.abs(st.hol.eta - eta_bar).max()))
             if dom.outputs:
-                output_error = max(output_error, float(np.abs(outputs(dom, nd)[0]).max()))
+                output_error = max(output_error, float(np.abs(st.y2[0]).max()))
     return {"holonomic": eta_drift, "outputs": output_error}
 
 
 # ---------------------------------------------------------------------------------------------------------------
 
 
-def evaluate(system, problem, x) -> list:
-    """Every constraint row of the gait optimisation (eq. 34 with eqs. 37–38, 44–45), as Blocks."""
+def _states(mech, problem, x) -> dict:
+    return {(dom.index, i): mech.state(problem, x, dom, i) for dom in mech.system.domains for i in range(dom.nodes)}
+
+
+def evaluate(system, problem, x, states=None) -> list:
+    """Every constraint row of the gait optimisation (eq. 34 with eqs. 37–40, 44–45, 49–52), as Blocks."""
+    from ..spec.types import AverageVelocity
+
     x = np.asarray(x, dtype=float)
     mech = Mechanics(system)
+    states = states if states is not None else _states(mech, problem, x)
     blocks = []
     for dom in system.domains:
         N = dom.intervals
         edge = system.edge_from(dom.index)
-        nodes = [_node(problem, x, dom, i) for i in range(dom.nodes)]
-        for i, nd in enumerate(nodes):
+        path = {}
+        for constraint, nodes in dom.constraints:
+            for i in nodes:
+                path.setdefault(i, []).append(constraint)
+        for i in range(dom.nodes):
+            st = states[(dom.index, i)]
             label = f"{dom.name}[{i}]"
             if i == 0:
-                blocks += initial_conditions_34h_k(mech, problem, x, dom, nd, label)
-            blocks += constrained_dynamics_26(mech, dom, nd, label)
-            blocks += admissibility_33(mech, dom, nd, label)
+                blocks += initial_conditions_27_28(system, problem, x, dom, st, label)
+            blocks += dynamics_26(mech, dom, st, label)
+            blocks += admissibility_5(mech, dom, st, label)
+            for constraint in path.get(i, []):
+                blocks += path_constraints_50_52(system, dom, st, constraint, label)
             if i % 2 == 1:
                 blocks += collocation_defects_30_31(system, problem, x, dom, i)
             if i > 0:
-                blocks += parameter_ties_44_45(dom, nodes[i - 1], nd, label)
+                blocks += parameter_ties_44_45(dom, states[(dom.index, i - 1)].nd, st.nd, label)
             if i == N:
-                blocks += guard_34e_f(mech, dom, edge, nd, label)
-        plus = _node(problem, x, system.domains[edge.target], 0)
-        blocks += reset_map_37(system, edge, nodes[N], plus)
-        blocks += impact_map_38(mech, problem, x, edge, nodes[N], plus)
+                blocks += guard_12(dom, edge, st, label)
+        minus, plus = states[(dom.index, N)].nd, states[(edge.target, 0)]
+        blocks += reset_map_37(system, edge, minus, plus.nd)
+        blocks += impact_map_38(mech, problem, x, edge, minus, plus)
+    for dom, nxt, pairs, etas in shared_values(system):
+        blocks += cross_domain_ties_39_40(problem, x, dom, nxt, pairs, etas)
+    blocks += distance_49(system, problem, x)
     for c in system.spec.constraints:
-        blocks += average_velocity(mech, problem, x, c)
+        if isinstance(c, AverageVelocity):
+            blocks += average_velocity(mech, problem, x, c)
     blocks += variable_bounds(problem, x)
     return blocks
 
 
 def verify(system, problem, x) -> VerificationReport:
     """Re-evaluate every constraint at x without the generated code; report the violations."""
-    blocks = evaluate(system, problem, x)
+    x = np.asarray(x, dtype=float)
+    states = _states(Mechanics(system), problem, x)
+    blocks = evaluate(system, problem, x, states)
     families, viols, descs = {}, [], []
-    g_index = {name: k for k, name in enumerate(problem.g_names)}
+    g_index = {}
+    for k, name in enumerate(problem.g_names):  # a name may repeat (two constraints of one kernel at a node)
+        g_index.setdefault(name, []).append(k)
+    taken = {}
     row_violation = np.full(problem.n_g, np.nan)
+    row_value, row_lower, row_upper = (np.full(problem.n_g, np.nan) for _ in range(3))
     unmatched = []
     for b in blocks:
         v = b.violations()
@@ -435,15 +803,20 @@ def verify(system, problem, x) -> VerificationReport:
         viols.append(v)
         descs += b.descriptions()
         if b.kernel is not None:
-            for name, vk in zip(b.g_names(), v):
-                k = g_index.get(name)
-                if k is None:
+            for k, name in enumerate(b.g_names()):
+                rows = g_index.get(name, [])
+                used = taken.get(name, 0)
+                if used >= len(rows):
                     unmatched.append(name)
-                else:
-                    row_violation[k] = vk
+                    continue
+                r = rows[used]
+                taken[name] = used + 1
+                row_violation[r], row_value[r] = v[k], b.values[k]
+                row_lower[r], row_upper[r] = b.lower[k], b.upper[k]
     viols = np.concatenate(viols) if viols else np.zeros(0)
     order = np.argsort(-viols, kind="stable")[:N_WORST]
     worst = [(float(viols[k]), descs[k]) for k in order]
     return VerificationReport(max_violation=float(viols.max()) if len(viols) else 0.0, families=families,
                               worst=worst, n_rows=len(viols), row_violation=row_violation, unmatched=unmatched,
-                              drift=invariant_drift(system, problem, np.asarray(x, dtype=float)))
+                              row_value=row_value, row_lower=row_lower, row_upper=row_upper,
+                              drift=invariant_drift(system, problem, x, states))

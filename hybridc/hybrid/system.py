@@ -49,6 +49,11 @@ class ContactModel:
     friction_model: str
     torsional_friction: float | None = None
     zmp: dict | None = None  # {'x': (lo, hi), 'y': (lo, hi)}
+    friction_margin: float = 0.0  # the NLP uses μ - margin; slipping is judged against μ
+
+    @property
+    def design_friction(self) -> float:
+        return self.friction - self.friction_margin
 
     @property
     def size(self) -> int:
@@ -214,7 +219,7 @@ def _contact_model(c, points, planar_base: bool) -> ContactModel:
         rotations = {"point": [], "line": [0, 2], "planar": [0, 1, 2]}[c.type]
     zmp = {k: (b.lower, b.upper) for k, b in c.zmp.items()} if c.zmp else None
     return ContactModel(c.name, c.type, points[c.point], axes, rotations, len(axes) - 1, c.friction,
-                        c.friction_model, c.torsional_friction, zmp)
+                        c.friction_model, c.torsional_friction, zmp, c.friction_margin)
 
 
 def build_hybrid_system(spec, mb: Multibody) -> HybridSystem:

@@ -245,6 +245,14 @@ class Domain:
         self.adm = _Kernel(loop.library, f"admissibility_{dom.name}")
         self.adm_names = self.adm.output_names
         self.adm_lower, self.adm_upper = _bounds(problem, self.adm.name, self.adm_names)
+        # the NLP designs friction rows with μ - margin; slipping is judged against μ itself: add margin·f_n back
+        self.friction_slack = []  # (row, normal-force row, margin)
+        for c in dom.contacts:
+            if c.friction_margin:
+                normal = self.adm_names.index(f"{c.name}.normal_force")
+                for j, nm in enumerate(self.adm_names):
+                    if nm.startswith(f"{c.name}.friction"):
+                        self.friction_slack.append((j, normal, c.friction_margin))
         self.u_lower = np.array(problem.x_lb[s0["u"]], dtype=float)
         self.u_upper = np.array(problem.x_ub[s0["u"]], dtype=float)
 
@@ -640,9 +648,12 @@ class ClosedLoop:
         out = []
         for seg in sim.segments:
             d = self.domains[seg.domain]
+            physical = seg.admissibility.copy()
+            for j, normal, margin in d.friction_slack:
+                physical[:, j] += margin * seg.admissibility[:, normal]
             for j, name in enumerate(d.adm_names):
                 lo, hi = d.adm_lower[j], d.adm_upper[j]
-                v = seg.admissibility[:, j]
+                v = physical[:, j]
                 bad = (v < lo - tol * max(1.0, abs(lo))) | (v > hi + tol * max(1.0, abs(hi)))
                 if bad.any():
                     i0 = int(np.argmax(bad))

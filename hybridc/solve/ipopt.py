@@ -56,12 +56,18 @@ def _options(solver) -> dict:
     return opts
 
 
-def solve(problem, library: str, solver, x0: np.ndarray) -> Solution:
+def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = False) -> Solution:
+    """Solve from x0; `warm_start` (x0 is an earlier solution) starts the barrier parameter small, so that
+    IPOPT does not first push the point back into the interior."""
     f = ca.external("nlp_f", library)
     g = ca.external("nlp_g", library)
     grad_f = ca.external("nlp_grad_f", library)
     jac_g = ca.external("nlp_jac_g", library)
     opts = _options(solver)
+    if warm_start:
+        opts.setdefault("ipopt.mu_init", 1e-5)
+        opts.setdefault("ipopt.bound_push", 1e-6)
+        opts.setdefault("ipopt.bound_frac", 1e-6)
     opts["grad_f"] = grad_f
     opts["jac_g"] = jac_g
     if solver.hessian == "exact":

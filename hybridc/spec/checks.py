@@ -143,7 +143,7 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
             check_linear(d.phase_variable.linear, d.phase_variable.loc)
         for o in d.outputs.position + ([d.outputs.velocity] if d.outputs.velocity else []):
             check_linear(o.linear, o.loc)
-            output_names.add(o.name)
+        output_names.update(o.name for o in d.outputs.position)  # the ones with Bézier coefficients
 
     for e in spec.edges:
         if e.guard.contact is not None:
@@ -167,7 +167,12 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
             coordinate.check(name, e.reset.loc)
         _no_repeats(e.reset.free, e.reset.loc, "free")
 
+    seen_costs = {}
     for c in spec.cost:
+        if c.type in seen_costs:
+            raise SpecError(c.loc, f"cost type '{c.type}' is given twice (first at {seen_costs[c.type].path}); "
+                                   "give each type once, with its weight")
+        seen_costs[c.type] = c.loc
         if c.distance is not None:
             coordinate.check(c.distance, c.loc)
     for c in spec.constraints:

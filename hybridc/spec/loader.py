@@ -390,7 +390,7 @@ def _robot(n: _Node) -> Robot:
 
 
 def _contact(n: _Node) -> Contact:
-    f = _Fields(n, "name point type friction", "friction_model torsional_friction zmp")
+    f = _Fields(n, "name point type friction", "friction_model friction_margin torsional_friction zmp")
     kind = get_enum(f["type"], CONTACT_TYPES)
     zmp = None
     if "zmp" in f:
@@ -414,7 +414,16 @@ def _contact(n: _Node) -> Contact:
         loc=n.loc,
         torsional_friction=f.get("torsional_friction", get_float, None, minimum=0),
         zmp=zmp,
+        friction_margin=_margin(f),
     )
+
+
+def _margin(f) -> float:
+    margin = f.get("friction_margin", get_float, 0.0, minimum=0)
+    if "friction_margin" in f and margin >= get_float(f["friction"]):
+        raise f.entries["friction_margin"].error(f"friction_margin {margin:g} leaves no friction to design with; "
+                                                 "it must be smaller than friction")
+    return margin
 
 
 def _holonomic(n: _Node) -> Holonomic:

@@ -95,6 +95,7 @@ class Contact:
     loc: Loc
     torsional_friction: Optional[float] = None  # γ of eq. (7); None: no torsional limit
     zmp: Optional[dict] = None  # {'x': Bound, 'y': Bound}: sole extent about the point in the link frame (eq. 8)
+    friction_margin: float = 0.0  # the gait is designed with μ - margin, so that it does not ride the limit
 @dataclass
 class Holonomic:
     """An extra holonomic constraint that holds one generalized coordinate at a constant value."""

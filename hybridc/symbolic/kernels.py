@@ -261,7 +261,7 @@ def wrench_admissibility(contact, lam_c) -> tuple:
     normal = lam_c[contact.normal]
     tangential = [lam_c[k] for k in range(npos) if k != contact.normal]
     moments = dict(zip(contact.rotations, lam_c[npos:]))  # 0 roll (m_x), 1 pitch (m_y), 2 yaw (m_z)
-    mu = M._num(contact.friction)
+    mu = M._num(contact.design_friction)
     rows, names = [normal], [f"{contact.name}.normal_force"]
     if contact.friction_model == "cone" and len(tangential) == 2:
         eps2 = M._num(CONE_SMOOTHING ** 2)
@@ -413,7 +413,7 @@ def reset_kernel(system, edge, target) -> Kernel:
             normal = impulse[off + c.normal]
             outs.append(normal)  # a compressive impulse; its friction as for forces (pyramid in every case)
             names.append(f"impulse.{c.name}.normal_force")
-            mu = M._num(c.friction)
+            mu = M._num(c.design_friction)
             for k in range(len(c.axes)):
                 if k != c.normal:
                     outs += [mu * normal - impulse[off + k], mu * normal + impulse[off + k]]

@@ -27,7 +27,7 @@ void hc_admissibility_right_stance_eval(const double *x, const hc_int *ix, const
   w[3] = (cos(v3)*w[1] + w[0]*sin(v3));
   w[4] = (cos(v4)*w[3] + w[2]*sin(v4));
   w[5] = (-0.4*w[3] + v1);
-  w[6] = 0.6*v15;
+  w[6] = 0.5*v15;
   out[0] = v15;
   out[1] = (-v14 + w[6]);
   out[2] = (v14 + w[6]);

@@ -32,9 +32,9 @@ void hc_admissibility_right_stance_jac(const double *x, const hc_int *ix, const 
   w[14] = -0.4*w[9];
   out[m[0]] = 1.0;
   out[m[1]] = -1.0;
-  out[m[2]] = 0.6;
+  out[m[2]] = 0.5;
   out[m[3]] = 1.0;
-  out[m[4]] = 0.6;
+  out[m[4]] = 0.5;
   out[m[5]] = 1.0;
   out[m[6]] = (-0.4*w[10] + w[13]);
   out[m[7]] = (-0.4*w[11] + w[14]);

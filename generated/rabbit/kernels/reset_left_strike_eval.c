@@ -101,7 +101,7 @@ void hc_reset_left_strike_eval(const double *x, const hc_int *ix, const double *
   w[58] = (-w[54]*sin(v17) + cos(v17)*w[55] + w[52]);
   w[59] = (cos(v16)*w[57] + w[58]*sin(v16));
   w[60] = (-w[57]*sin(v16) + cos(v16)*w[58]);
-  w[61] = 0.6*v29;
+  w[61] = 0.5*v29;
   out[0] = (-v1 + v15);
   out[1] = (-v2 + v16);
   out[2] = (-v5 + v17);

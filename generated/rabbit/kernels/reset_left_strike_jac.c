@@ -645,8 +645,8 @@ void hc_reset_left_strike_jac(const double *x, const hc_int *ix, const double *p
   out[m[130]] = w[419];
   out[m[131]] = 1.0;
   out[m[132]] = -1.0;
-  out[m[133]] = 0.6;
+  out[m[133]] = 0.5;
   out[m[134]] = 1.0;
-  out[m[135]] = 0.6;
+  out[m[135]] = 0.5;
 }
 
