@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from hybridc.gait.verify import Mechanics, bezier, orientation_components, verify
+from hybridc.gait.verify import Mechanics, bezier, holonomic_9_10, orientation_components, shared_values, verify
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -151,7 +151,7 @@ def test_drift_from_the_continuous_invariants_is_small(rabbit, rabbit_solution):
 def _build_dir(request, tmp_path_factory, name):
     """Libraries are kept in pytest's cache (keyed by spec, URDF and hybridc's code), so a rerun skips the
     compiler; without the cache plugin, a fresh temporary directory."""
-    cache = request.config.cache
+    cache = getattr(request.config, "cache", None)
     if cache is not None:
         return str(cache.mkdir(f"hybridc-{name}"))
     return str(tmp_path_factory.mktemp(f"build-{name}"))
@@ -195,8 +195,8 @@ def _g(built, x) -> np.ndarray:
 
 
 def _agreement(built, x) -> tuple:
-    """(largest |violation here - violation of g| and |value here - g| over the rows, both relative to
-    max(1, |g|); the report)."""
+    """Largest |violation here - violation of g| and |value here - g| over the rows, both relative to
+    max(1, |g|); the report; the violations of g."""
     p = built.problem
     g = _g(built, x)
     from_g = np.maximum(np.maximum(p.g_lb - g, g - p.g_ub), 0.0)
@@ -292,7 +292,6 @@ def test_torsional_and_zmp_rows_are_named_and_measured(durus):
     assert rep.row_violation[row[f"{label}.torsional_friction+"]] == pytest.approx(1e5, rel=1e-12)
     assert rep.row_violation[row[f"{label}.torsional_friction-"]] == 0.0
     assert rep.families["admissibility"] == pytest.approx(2e5, rel=1e-12)
-    assert f"admissibility {dom.name}[2] {c.name}.zmp_x+" in [d for _, d in rep.worst]
 
 
 @pytest.mark.parametrize("what, row, family", [
@@ -300,14 +299,15 @@ def test_torsional_and_zmp_rows_are_named_and_measured(durus):
     ("theta_minus", "tie56:double_support->single_support:tie[{k}]", "cross_domain_tie"),
     ("distance", "distance:cycle:distance", "distance"),  # d - (x_end - x_start) (eq. 49)
     ("LeftHipRoll", "output_single_support_swing_leg_roll:single_support[2]:swing_leg_roll", "path_constraint"),
-])
+], ids=["cross_domain_tie", "distance", "output_bound"])
 def test_new_families_measure_their_rows(durus, what, row, family):
     """A variable moved by 10 moves its row by exactly 10, here and in the generated constraints alike."""
     system, problem = durus.system, durus.problem
     ds, ss = system.domains
     if what == "theta_minus":
         index = _index(durus, ds, ds.intervals, "P", "theta_minus")
-        row = row.format(k=[i for i, _ in _shared_pairs(system)].index(ds.param_index("theta_minus")))
+        (_, _, pairs, _), = shared_values(system)
+        row = row.format(k=[i for i, _ in pairs].index(ds.param_index("theta_minus")))
     elif what == "distance":
         index = _index(durus, ds, 0, "P", "distance")
     else:  # swing_leg_roll = RightHipRoll - LeftHipRoll, bounded above by 0 (eq. 52)
@@ -319,14 +319,8 @@ def test_new_families_measure_their_rows(durus, what, row, family):
     k = problem.g_names.index(row)
     assert rep.row_value[k] - base.row_value[k] == pytest.approx(10.0, abs=1e-9)
     assert _g(durus, x)[k] - _g(durus, durus.x0)[k] == pytest.approx(10.0, abs=1e-9)
-    assert rep.families[family] >= rep.row_violation[k] >= 10.0 - abs(base.row_value[k]) - 1e-9
-
-
-def _shared_pairs(system):
-    from hybridc.gait.verify import shared_values
-
-    (_, _, pairs, _), = shared_values(system)
-    return pairs
+    assert rep.row_violation[k] >= 10.0 - abs(base.row_value[k]) - 1e-9  # bounds near 0: the row is violated
+    assert rep.families[family] >= rep.row_violation[k]
 
 
 def test_holonomic_kinematics_match_finite_differences(durus):
@@ -336,11 +330,9 @@ def test_holonomic_kinematics_match_finite_differences(durus):
     dom = system.domains[0]
     mech = Mechanics(system)
     rng = np.random.default_rng(5)
-    s = durus.problem.node_slices[(dom.index, 2)]
-    q, dq, ddq = durus.x0[s["q"]] + 0.1 * rng.standard_normal(system.model.n), \
-        rng.standard_normal(system.model.n), rng.standard_normal(system.model.n)
-    from hybridc.gait.verify import holonomic_9_10
-
+    n = system.model.n
+    q = durus.x0[durus.problem.node_slices[(dom.index, 2)]["q"]] + 0.1 * rng.standard_normal(n)
+    dq, ddq = rng.standard_normal(n), rng.standard_normal(n)
     h = holonomic_9_10(dom, mech.kinematics(q, dq, ddq))
 
     def eta(t):

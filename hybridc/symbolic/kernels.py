@@ -39,6 +39,16 @@ class Kernel:
         return {name: len(syms) for name, syms in self.inputs}
 
 
+# Up to this many coordinates, kernels are plain nested expressions, differentiated directly and then CSE'd:
+# for a small robot that gives less code (RABBIT's dynamics Hessian: 140 kB against 210 kB on a tape). Larger
+# robots record the recursion on a tape, whose size stays linear in the number of bodies.
+TAPE_MIN_COORDINATES = 12
+
+
+def new_tape(system, prefix: str):
+    return Tape(prefix) if system.model.n >= TAPE_MIN_COORDINATES else None
+
+
 def symbols(prefix: str, n: int) -> list:
     return [se.Symbol(f"{prefix}_{i}") for i in range(n)]
 
@@ -149,8 +159,7 @@ def holonomic_motion(system, dom, motion, q, dq, ddq) -> tuple:
         eta.append(q[i])
         eta_dot.append(dq[i])
         eta_ddot.append(ddq[i])
-    tape = motion.tape
-    return eta, tape.lets(eta_dot), tape.lets(eta_ddot)
+    return eta, M._keep(motion.tape, eta_dot), M._keep(motion.tape, eta_ddot)
 
 
 def contact_wrenches(system, dom, motion, lam) -> list:
@@ -178,7 +187,7 @@ def domain_symbols(system, dom) -> DomainSymbols:
     n = system.model.n
     q, dq, ddq = symbols("q", n), symbols("dq", n), symbols("ddq", n)
     P = [se.Symbol(f"P_{k}") for k in range(len(dom.param_names))]
-    tape = Tape(f"d{dom.index}_")
+    tape = new_tape(system, f"d{dom.index}_")
     motion = M.Motion(system.model, q, dq, ddq, tape)
     poses = motion.poses
     eta, eta_dot, eta_ddot = holonomic_motion(system, dom, motion, q, dq, ddq)
@@ -383,7 +392,7 @@ def reset_kernel(system, edge, target) -> Kernel:
     rq = [dot(R[i], qm) for i in range(n)]
     rdq = [dot(R[i], dqm) for i in range(n)]
     outs, names, lower, upper = [], [], [], []
-    tape = Tape(f"e{edge.source}_")
+    tape = new_tape(system, f"e{edge.source}_")
     for i in range(n):
         if i not in edge.free:
             outs.append(qp[i] - rq[i])
@@ -445,7 +454,7 @@ def average_velocity_kernel(system, constraint, n_domains: int) -> Kernel:
     Ts = symbols("T", n_domains)
     point = system.points[constraint.point]
     axis = "xyz".index(constraint.axis)
-    tape = Tape("v_")
+    tape = new_tape(system, "v_")
     ps = M.point_position(mb, M.world_poses(mb, qs, tape), point.link, point.offset)[axis]
     pe = M.point_position(mb, M.world_poses(mb, qe, tape), point.link, point.offset)[axis]
     out = pe - ps - M._num(constraint.value) * sum(Ts, se.Integer(0))

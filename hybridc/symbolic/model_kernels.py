@@ -6,8 +6,7 @@ from __future__ import annotations
 import symengine as se
 
 from . import mechanics as M
-from .kernels import INF, Kernel, symbols
-from .tape import Tape
+from .kernels import INF, Kernel, new_tape, symbols
 
 
 def _kernel(name, inputs, outputs, names, tape):
@@ -19,13 +18,14 @@ def model_kernels(system) -> dict:
     n = mb.n
     q, dq, ddq = symbols("q", n), symbols("dq", n), symbols("ddq", n)
     zero = [se.Integer(0)] * n
-    tape = Tape("m_")
+    tape = new_tape(system, "m_")
     tau = M.inverse_dynamics(mb, q, dq, ddq, system.gravity, system.springs, tape)
     tau_static = M.inverse_dynamics(mb, q, zero, zero, system.gravity, system.springs, tape)
     tau_inertial = M.inverse_dynamics(mb, q, zero, ddq, 0.0, (), tape)
     mass = []
     for i in range(n):
-        g = tape.gradient(tau_inertial[i])
+        g = tape.gradient(tau_inertial[i]) if tape is not None else \
+            {ddq[j]: se.diff(tau_inertial[i], ddq[j]) for j in range(n)}
         mass += [g.get(ddq[j], se.Integer(0)) for j in range(n)]
     bias = M.inverse_dynamics(mb, q, dq, zero, system.gravity, system.springs, tape)
     coords = mb.coordinates

@@ -21,17 +21,16 @@ void hc_admissibility_right_stance_eval(const double *x, const hc_int *ix, const
   const double v13 = x[ix[13]]; /* dq_6 */
   const double v14 = x[ix[14]]; /* lam_0 */
   const double v15 = x[ix[15]]; /* lam_1 */
-  w[0] = -sin(v2);
+  w[0] = 0.5*v15;
   w[1] = cos(v2);
-  w[2] = (-w[1]*sin(v3) + cos(v3)*w[0]);
-  w[3] = (cos(v3)*w[1] + w[0]*sin(v3));
-  w[4] = (cos(v4)*w[3] + w[2]*sin(v4));
-  w[5] = (-0.4*w[3] + v1);
-  w[6] = 0.5*v15;
+  w[2] = cos(v3);
+  w[3] = sin(v3);
+  w[4] = sin(v2);
+  w[5] = (-w[3]*w[4] + w[1]*w[2]);
   out[0] = v15;
-  out[1] = (-v14 + w[6]);
-  out[2] = (v14 + w[6]);
-  out[3] = (-0.4*w[4] + w[5]);
+  out[1] = (-v14 + w[0]);
+  out[2] = (v14 + w[0]);
+  out[3] = (-0.4*((-w[1]*w[3] - w[2]*w[4])*sin(v4) + cos(v4)*w[5]) - 0.4*w[5] + v1);
   out[4] = (0.5*v13 + v9 + v12);
 }
 

@@ -17,20 +17,18 @@ void hc_model_point_right_foot_eval(const double *x, const hc_int *ix, const dou
   const double v2 = x[ix[2]]; /* q_2 */
   const double v5 = x[ix[5]]; /* q_5 */
   const double v6 = x[ix[6]]; /* q_6 */
-  w[0] = cos(v2);
-  w[1] = sin(v2);
-  w[2] = -sin(v2);
-  w[3] = cos(v2);
-  w[4] = (-w[1]*sin(v5) + cos(v5)*w[0]);
-  w[5] = (cos(v5)*w[1] + w[0]*sin(v5));
-  w[6] = (-w[3]*sin(v5) + cos(v5)*w[2]);
-  w[7] = (cos(v5)*w[3] + w[2]*sin(v5));
-  w[8] = (cos(v6)*w[5] + w[4]*sin(v6));
-  w[9] = (cos(v6)*w[7] + w[6]*sin(v6));
-  w[10] = (-0.4*w[5] + v0);
-  w[11] = (-0.4*w[7] + v1);
-  out[0] = (-0.4*w[8] + w[10]);
+  w[0] = sin(v2);
+  w[1] = cos(v5);
+  w[2] = w[0]*w[1];
+  w[3] = sin(v5);
+  w[4] = cos(v2);
+  w[5] = w[3]*w[4];
+  w[6] = (w[2] + w[5]);
+  w[7] = cos(v6);
+  w[8] = (-w[0]*w[3] + w[1]*w[4]);
+  w[9] = sin(v6);
+  out[0] = (-0.4*(w[6]*w[7] + w[8]*w[9]) - 0.4*w[6] + v0);
   out[1] = 0.0;
-  out[2] = (-0.4*w[9] + w[11]);
+  out[2] = (-0.4*((-w[2] - w[5])*w[9] + w[7]*w[8]) - 0.4*w[8] + v1);
 }
 
