@@ -12,6 +12,8 @@ from hybridc.pipeline import Pipeline
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHIPPED = ["rabbit"]
+# specs whose generated code is too large to keep (DURUS: ~10 MB of C): a SHA-256 per file is kept instead
+HASHED = ["durus_flat"]
 
 
 def _read_tree(path: str) -> dict:
@@ -37,6 +39,31 @@ def test_generated_code_matches_golden(name, request):
     assert sorted(files) == sorted(golden), "generated file set differs from the golden copy"
     changed = [rel for rel in sorted(files) if files[rel] != golden[rel]]
     assert not changed, f"generated code differs from generated/{name}/ in {changed[:5]}; " \
+                        "run pytest --update-golden after an intended change"
+
+
+def _sha256(text: str) -> str:
+    import hashlib
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+@pytest.mark.parametrize("name", HASHED)
+def test_generated_code_matches_recorded_hashes(name, request):
+    p = Pipeline(os.path.join(ROOT, "specs", f"{name}.yaml"), quiet=True)
+    system, derived, model, problem = p.problem()
+    files = p.generate(system, derived, model, problem)
+    sums = {rel: _sha256(text) for rel, text in files.items()}
+    path = os.path.join(ROOT, "generated", name, "SHA256SUMS")
+    if request.config.getoption("--update-golden"):
+        write_tree(os.path.dirname(path), {"SHA256SUMS": "".join(f"{h}  {rel}\n" for rel, h in sorted(sums.items()))})
+        pytest.skip(f"rewrote {path}")
+    recorded = {}
+    for line in open(path):
+        h, rel = line.rstrip("\n").split("  ", 1)
+        recorded[rel] = h
+    assert sorted(sums) == sorted(recorded), "generated file set differs from the recorded one"
+    changed = [rel for rel in sorted(sums) if sums[rel] != recorded[rel]]
+    assert not changed, f"generated code of {name} differs from generated/{name}/SHA256SUMS in {changed[:5]}; " \
                         "run pytest --update-golden after an intended change"
 
 
