@@ -1,4 +1,5 @@
-"""`hybridc` command line: build (the whole pipeline), check (spec and NLP size only), generate (C only).
+"""`hybridc` command line: build (the whole pipeline), check (spec and NLP size only), new (a starting spec
+from a URDF), generate (C only), simulate and report (of a solved gait).
 
 Exit codes: 0 success, 1 a failure that is not the user's typo (solver, compiler, verification), 2 a mistake
 in the spec, 130 interrupted.
@@ -24,6 +25,11 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--no-report", action="store_true", help="skip the closed-loop simulation and the report")
     c = sub.add_parser("check", help="run every check of a spec and print the NLP's size; nothing is written")
     c.add_argument("spec")
+    n = sub.add_parser("new", help="write a commented starting spec for a robot from its URDF")
+    n.add_argument("--urdf", required=True, help="the robot's URDF")
+    n.add_argument("--base", choices=("planar", "floating", "fixed"), default="planar",
+                   help="the base coordinates (default planar: x, z and pitch in the sagittal plane)")
+    n.add_argument("--out", help="the spec file to write (default: print the spec)")
     g = sub.add_parser("generate", help="write the generated C of a spec")
     g.add_argument("spec")
     g.add_argument("--out", help="directory to write (default: generated/<name>, the golden copy)")
@@ -48,8 +54,8 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"build": cmd_build, "check": cmd_check, "generate": cmd_generate, "simulate": cmd_simulate,
-                "report": cmd_report}[args.command](args)
+        return {"build": cmd_build, "check": cmd_check, "new": cmd_new, "generate": cmd_generate,
+                "simulate": cmd_simulate, "report": cmd_report}[args.command](args)
     except HybridcError as exc:
         print(f"hybridc: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -59,13 +65,32 @@ def main(argv=None) -> int:
 
 
 def cmd_check(args) -> int:
+    from .nlp.initial_guess import initial_guess
     from .pipeline import Pipeline
 
     p = Pipeline(args.spec)
     system, _, _, problem = p.problem(hessian=False)
+    initial_guess(system, problem)  # a 'file' guess must match the problem
     print(f"{system.name}: spec OK; NLP {problem.n_x} variables, {problem.n_g} constraints, "
           f"{problem.jacobian_nnz} Jacobian non-zeros "
           f"(density {100.0 * problem.jacobian_nnz / max(problem.n_x * problem.n_g, 1):.3f} %)")
+    return 0
+
+
+def cmd_new(args) -> int:
+    from .errors import SpecError
+    from .fileio import atomic_write
+    from .new import new_spec
+
+    if args.out and os.path.exists(args.out):
+        raise SpecError(None, f"'{args.out}' exists; hybridc new does not overwrite a spec, choose another --out")
+    text = new_spec(args.urdf, args.base, args.out)
+    if not args.out:
+        sys.stdout.write(text)
+        return 0
+    atomic_write(args.out, text)
+    print(f"wrote {args.out}: a starting spec for {args.urdf} with a {args.base} base; fill in its TODOs, then "
+          f"run hybridc check {args.out}")
     return 0
 
 
@@ -123,6 +148,8 @@ def cmd_build(args) -> int:
         "verification": {"max_constraint_violation": report.max_violation, "tolerance": tol,
                          **report.to_dict()},
     }
+    if failed:
+        summary["failure"] = _failure(sol, report, tol)
     out = args.out or os.path.join("results", system.name)
     kept = None if failed else _previous_analysis(out, problem, sol.x)
 
@@ -133,11 +160,8 @@ def cmd_build(args) -> int:
 
     written = p.stage("write", write, note=lambda d: os.path.relpath(d))
     if failed:
-        why = (f"IPOPT returned {sol.status}" if not sol.success else
-               f"the verification found a violation of {report.max_violation:.2e} > {tol:g}")
-        worst = "; ".join(f"{d} ({v:.2e})" for v, d in report.worst[:3])
-        raise BuildError(f"no gait: {why}; largest violations: {worst}; last iterate saved in "
-                         f"{os.path.relpath(written)} (earlier results untouched)")
+        raise BuildError(f"no gait: {summary['failure']['message']}; last iterate saved in "
+                         f"{os.path.relpath(written)} (not converged; earlier results untouched)")
     if kept is not None:  # the same gait as the previous build: its simulation and report still hold
         _restore_analysis(written, kept)
         for name in ("simulate", "report"):
@@ -147,6 +171,23 @@ def cmd_build(args) -> int:
     print(f"gait: period {gait['period_s']:.3f} s, step {gait['step_length_m']:.3f} m, "
           f"speed {gait['speed_mps']:.3f} m/s, cost {sol.objective:.4g}; total {time.perf_counter() - t0:.2f} s")
     return 0
+
+
+def _failure(sol, report, tol: float) -> dict:
+    """Why a build produced no gait: the solver's status, the final infeasibility (largest constraint violation,
+    re-evaluated independently), the constraint families and the places (domain[node], edge) that violate most."""
+    families = sorted(((v, f) for f, v in report.families.items() if v > tol), reverse=True)
+    worst = [(v, d) for v, d in report.worst if v > tol][:3]
+    why = (f"IPOPT returned {sol.status} after {sol.iterations} iterations" if not sol.success else
+           f"IPOPT returned {sol.status}, but the verification found violations above {tol:g}")
+    text = f"{why}; max constraint violation {report.max_violation:.2e} (tolerance {tol:g})"
+    if families:
+        text += "; worst families: " + ", ".join(f"{f} {v:.2e}" for v, f in families[:4])
+    if worst:
+        text += "; largest violations: " + ", ".join(f"{d} {v:.2e}" for v, d in worst)
+    return {"status": sol.status, "iterations": sol.iterations, "max_constraint_violation": report.max_violation,
+            "tolerance": tol, "families": {f: v for v, f in families}, "worst": [[v, d] for v, d in worst],
+            "message": text}
 
 
 _ANALYSIS_FILES = ("report.html", "animation.gif", "simulation.npz")

@@ -1,14 +1,72 @@
-"""Atomic writes: a file or a whole directory appears complete or not at all."""
+"""Atomic writes: a file or a whole directory appears complete or not at all. And `captured_output`, which keeps
+what C and C++ libraries print on the process's stdout/stderr out of the user's terminal."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
+import sys
 import tempfile
+
+
+def temporary_prefix() -> str:
+    """Temporary names carry the writer's pid, so that leftovers of a killed process can be told apart from the
+    files a running build is writing (see `sweep_stale`)."""
+    return f".tmp{os.getpid()}-"
+
+
+_STALE = re.compile(r"\.tmp([0-9]+)-")
+
+
+def _left_by_dead_process(name: str) -> bool:
+    m = _STALE.search(name)
+    if not m or int(m.group(1)) == os.getpid():
+        return False
+    try:
+        os.kill(int(m.group(1)), 0)
+        return False  # still running
+    except ProcessLookupError:
+        return True
+    except OSError:
+        return False  # running, as another user
+
+
+def _recover_swap(target: str) -> None:
+    """A process killed between the two renames of `swap_into_place` leaves the previous content of `target`
+    under its '.old' name and no `target`: put it back; once `target` exists again, old copies are removed."""
+    parent, base = os.path.split(target)
+    olds = sorted((n for n in os.listdir(parent) if n.startswith(f".{base}.old.tmp") and _left_by_dead_process(n)),
+                  key=lambda n: os.path.getmtime(os.path.join(parent, n)))
+    if olds and not os.path.exists(target):
+        os.rename(os.path.join(parent, olds.pop()), target)
+    for name in olds:
+        shutil.rmtree(os.path.join(parent, name), ignore_errors=True)
+
+
+def sweep_stale(directory: str, prefix: str = "") -> None:
+    """Remove the temporary files and directories in `directory` (whose names start with `prefix`) left by
+    processes that no longer run: a build killed by SIGKILL cannot clean up after itself. Nothing ever reads a
+    temporary name, so this is only tidying."""
+    try:
+        names = os.listdir(directory)
+    except OSError:
+        return
+    for name in names:
+        if not name.startswith(prefix) or not _left_by_dead_process(name) or ".old.tmp" in name:  # an old result is recovered, not removed
+            continue
+        path = os.path.join(directory, name)
+        if os.path.isdir(path) and not os.path.islink(path):
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            try:
+                os.unlink(path)
+            except OSError:
+                pass
 
 
 def atomic_write(path: str, data, mode: str = "w") -> None:
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path) or ".", prefix=".tmp-")
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path) or ".", prefix=temporary_prefix())
     try:
         with os.fdopen(fd, mode) as fh:
             fh.write(data)
@@ -24,7 +82,9 @@ def new_directory_beside(target: str) -> str:
     """A fresh temporary directory next to `target`, to be filled and then swapped in."""
     parent = os.path.dirname(os.path.abspath(target))
     os.makedirs(parent, exist_ok=True)
-    tmp = tempfile.mkdtemp(prefix=f".{os.path.basename(target)}.tmp-", dir=parent)
+    _recover_swap(os.path.abspath(target))
+    sweep_stale(parent, f".{os.path.basename(target)}")
+    tmp = tempfile.mkdtemp(prefix=f".{os.path.basename(target)}{temporary_prefix()}", dir=parent)
     os.chmod(tmp, 0o755)
     return tmp
 
@@ -34,7 +94,8 @@ def swap_into_place(tmp: str, target: str) -> None:
     target = os.path.abspath(target)
     old = None
     if os.path.exists(target):
-        old = tempfile.mkdtemp(prefix=f".{os.path.basename(target)}.old-", dir=os.path.dirname(target))
+        old = tempfile.mkdtemp(prefix=f".{os.path.basename(target)}.old{temporary_prefix()}",
+                               dir=os.path.dirname(target))
         os.rmdir(old)
         os.rename(target, old)
     os.rename(tmp, target)
@@ -55,3 +116,30 @@ def write_tree(target: str, files: dict) -> None:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+class captured_output:
+    """Collects what is written to the file descriptors `fds` (1 stdout, 2 stderr) inside the block, C code
+    included, into `.text` instead of showing it."""
+
+    def __init__(self, *fds: int):
+        self.fds = fds or (1, 2)
+        self.text = ""
+
+    def __enter__(self):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        self._file = tempfile.TemporaryFile(mode="w+b")
+        self._saved = {fd: os.dup(fd) for fd in self.fds}
+        for fd in self.fds:
+            os.dup2(self._file.fileno(), fd)
+        return self
+
+    def __exit__(self, *exc):
+        for fd, saved in self._saved.items():
+            os.dup2(saved, fd)
+            os.close(saved)
+        self._file.seek(0)
+        self.text = self._file.read().decode("utf-8", "replace")
+        self._file.close()
+        return False

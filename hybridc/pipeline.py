@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass, field
 
 from .spec.loader import load_spec
-from .spec.checks import check_names
+from .spec.checks import check_system, check_names
 from .model.multibody import load_multibody
 from .hybrid.system import build_hybrid_system
 from .symbolic.build import build_kernels, derive_kernels
@@ -93,10 +93,18 @@ class Pipeline:
         check_names(spec, mb.coordinates, mb.actuable, list(mb.links))
         return mb
 
+    @staticmethod
+    def system(spec, mb):
+        """The hybrid system, with the checks that need the model (eq. 16, output rank, phase variable) and the
+        solver options."""
+        system = build_hybrid_system(spec, mb)
+        check_system(system)
+        return system
+
     def problem(self, hessian: bool | None = None):
         """Up to the NLP layout; Hessians are derived when the spec's solver uses them (or `hessian` says)."""
         spec, mb = self.front()
-        system = build_hybrid_system(spec, mb)
+        system = self.system(spec, mb)
         if hessian is None:
             hessian = spec.solver.hessian == "exact"
         return self._symbolic(system, hessian)
@@ -122,7 +130,7 @@ class Pipeline:
         library are cached under a key of the spec, the URDF and hybridc's own code, so an unchanged spec
         skips the symbolic, generate and compile stages."""
         spec, mb = self.front()
-        system = build_hybrid_system(spec, mb)
+        system = self.system(spec, mb)
         if hessian is None:
             hessian = spec.solver.hessian == "exact"
         h = hashlib.sha256(_source_digest().encode())

@@ -229,7 +229,8 @@ def test_missing_spec_file(workdir):
 
 LOAD_ERRORS = [
     ("yaml_syntax", [("  base: planar\n", "  base: planar: yes\n")],
-     "spec.yaml:6: YAML syntax error: mapping values are not allowed here"),
+     "spec.yaml:6: YAML syntax error: mapping values are not allowed here; check this line's indentation, "
+     "or quote a value that contains ': '"),
     ("yaml_unclosed_flow", [("offset: [0, 0, -0.4]}", "offset: [0, 0, -0.4}")],
      "spec.yaml:8: YAML syntax error: expected ',' or ']', but got '}'; while parsing a flow sequence"),
     ("yaml_undefined_alias", [("reset: {impact: plastic, free: [BasePosX]}", "reset: *nope")],

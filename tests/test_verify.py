@@ -239,7 +239,7 @@ DURUS_ROWS = [  # (kernel, label, output) patterns that the DURUS fixture must h
     ("dynamics_single_support", r"single_support\[\d\]", r"output_dynamics\[swing_foot_pitch\]"),
     ("initial_double_support", r"double_support\[0\]", r"holonomic_velocity\[stance_foot\.yaw\]"),
     ("initial_double_support", r"double_support\[0\]", r"phase_start"),
-    ("initial_single_support", r"single_support\[0\]", r"output\[swing_foot_roll\]"),
+    ("initial_single_support", r"single_support\[0\]", r"output_velocity\[swing_slope\]"),
     ("terminal_double_support", r"double_support\[4\]", r"guard\[swing_foot\.normal_force\]"),
     ("terminal_single_support", r"single_support\[4\]", r"guard_rate"),
     ("terminal_single_support", r"single_support\[4\]", r"phase_end"),
@@ -260,9 +260,11 @@ def test_durus_fixture_has_every_kind_of_row(durus):
         pattern = re.compile(f"{kernel}:{label}:{output}$")
         assert any(pattern.match(n) for n in names), (kernel, label, output)
     # initial conditions carried across the identity edge are not imposed again: single support keeps only
-    # its own outputs (no holonomic rows, no phase start)
+    # outputs of its own (no holonomic rows, no phase start), and not those that the double-support contacts
+    # fixed at lift-off (the swing foot's orientation)
     single = [n.split(":")[2] for n in names if n.startswith("initial_single_support:")]
     assert single and all(o.startswith(("output[", "output_velocity[")) for o in single), single
+    assert not any("swing_foot_" in o for o in single), single
     assert not any(n.startswith("terminal_double_support:") and n.endswith(":phase_end") for n in names)
 
 
@@ -349,3 +351,41 @@ def test_holonomic_kinematics_match_finite_differences(durus):
     # and J̇ q̇ is what remains of η̈ without q̈
     _, J, bias = mech.holonomic(dom, q, dq)
     np.testing.assert_allclose(J @ ddq + bias, h.eta_ddot, atol=1e-10)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Properties of the NLP's definition that the paper asks for, checked on the same fixtures
+
+
+def _eta_owner(dom, i):
+    """The contact point (or held coordinate) that η component i of a domain belongs to."""
+    off = 0
+    for c in dom.contacts:
+        if i < off + c.size:
+            return c.point.name
+        off += c.size
+    return dom.holonomic_coordinates[i - off][0]
+
+
+def test_cross_domain_ties_pair_the_same_contact(walker):
+    for dom, nxt, _, etas in shared_values(walker.system):
+        for i, j in etas:
+            assert _eta_owner(dom, i) == _eta_owner(nxt, j), (dom.name, nxt.name, dom.eta_names[i])
+
+
+def test_outputs_with_free_coefficients_start_on_the_zero_dynamics(durus):
+    """An output whose Bézier coefficients are neither fixed by bounds nor tied to the previous domain's keeps
+    its initial conditions (eq. 28)."""
+    system, problem = durus.system, durus.problem
+    names = set(problem.g_names)
+    tied = {}
+    for dom, nxt, pairs, _ in shared_values(system):
+        tied.setdefault(nxt.index, set()).update(j for _, j in pairs)
+    for dom in system.domains:
+        s = problem.node_slices[(dom.index, 0)]["P"]
+        for o in dom.outputs:
+            a0 = dom.alpha_indices(o.name)[0]
+            if a0 in tied.get(dom.index, set()) or problem.x_lb[s.start + a0] == problem.x_ub[s.start + a0]:
+                continue
+            for row in ("output", "output_velocity"):
+                assert f"initial_{dom.name}:{dom.name}[0]:{row}[{o.name}]" in names, (dom.name, o.name)

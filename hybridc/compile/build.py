@@ -10,10 +10,11 @@ import hashlib
 import os
 import shutil
 import subprocess
+import uuid
 from concurrent.futures import ThreadPoolExecutor
 
 from ..errors import BuildError
-from ..fileio import atomic_write
+from ..fileio import atomic_write, sweep_stale, temporary_prefix
 
 CFLAGS = ["-fPIC", "-std=c99", "-Wall", "-Wextra", "-fno-math-errno"]
 # gcc's optimisers are superlinear in the length of a straight-line function: a 140 kB Hessian kernel takes
@@ -33,7 +34,8 @@ def optimisation_flag(source: str, level: str = "auto") -> str:
 def compiler() -> str:
     cc = os.environ.get("CC", "gcc")
     if shutil.which(cc) is None:
-        raise BuildError(f"C compiler '{cc}' not found on PATH; install gcc or set CC to a C compiler")
+        where = "named by the CC environment variable" if "CC" in os.environ else "the default, CC is not set"
+        raise BuildError(f"C compiler '{cc}' not found on PATH ({where}); install gcc or set CC to a C compiler")
     return cc
 
 
@@ -46,11 +48,15 @@ def _digest(*parts) -> str:
 
 
 def _run(cmd, what: str) -> None:
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as exc:
+        raise BuildError(f"cannot run C compiler '{cmd[0]}': {exc.strerror or exc}") from None
     if proc.returncode != 0:
-        lines = [ln for ln in (proc.stderr or proc.stdout).splitlines() if "error" in ln] or \
-            (proc.stderr or proc.stdout).splitlines() or ["(no output)"]
-        raise BuildError(f"{cmd[0]} failed on {what}: {lines[0].strip()}")
+        output = (proc.stderr or "") + (proc.stdout or "")
+        lines = [ln for ln in output.splitlines() if "error" in ln.lower()] or output.splitlines()
+        first = lines[0].strip() if lines else f"exit code {proc.returncode} and no output"
+        raise BuildError(f"C compiler {cmd[0]} failed on {what}: {first}")
 
 
 def _translation_units(files: dict) -> dict:
@@ -88,6 +94,8 @@ def build_library(files: dict, build_dir: str, jobs: int | None = None, optimise
     src_dir = os.path.join(build_dir, "src")
     obj_dir = os.path.join(build_dir, "obj")
     os.makedirs(obj_dir, exist_ok=True)
+    for directory in (build_dir, obj_dir, src_dir):  # leftovers of killed builds; never read, only tidied
+        sweep_stale(directory)
     units = _translation_units(files)
     objects, todo = [], []
     for rel, text in units.items():
@@ -109,13 +117,36 @@ def build_library(files: dict, build_dir: str, jobs: int | None = None, optimise
 
     def compile_one(item):
         rel, obj, flags = item
-        tmp = f"{obj}.tmp{os.getpid()}"
-        _run([cc, *flags, "-I", src_dir, "-c", os.path.join(src_dir, rel), "-o", tmp], rel)
-        os.replace(tmp, obj)
+        tmp = _temporary(obj)
+        try:
+            _run([cc, *flags, "-I", src_dir, "-c", os.path.join(src_dir, rel), "-o", tmp], rel)
+            os.replace(tmp, obj)
+        finally:
+            _remove(tmp)
 
-    with ThreadPoolExecutor(max_workers=jobs or os.cpu_count() or 2) as pool:
-        list(pool.map(compile_one, todo))
-    tmp = f"{lib}.tmp{os.getpid()}"
-    _run([cc, "-shared", "-o", tmp, *objects, "-lm"], "linking")
-    os.replace(tmp, lib)
+    pool = ThreadPoolExecutor(max_workers=jobs or os.cpu_count() or 2)
+    try:
+        for future in [pool.submit(compile_one, item) for item in todo]:
+            future.result()  # the first failure, in the order submitted
+    finally:  # on a failure or an interrupt, do not start the files still waiting
+        pool.shutdown(wait=True, cancel_futures=True)
+    tmp = _temporary(lib)
+    try:
+        _run([cc, "-shared", "-o", tmp, *objects, "-lm"], "linking")
+        os.replace(tmp, lib)
+    finally:
+        _remove(tmp)
     return lib, len(todo), len(units)
+
+
+def _temporary(path: str) -> str:
+    """A name beside `path` that no other build (or a killed one's leftover compiler) writes to: objects and
+    libraries appear under their final name only when complete, by a rename."""
+    return f"{path}{temporary_prefix()}{uuid.uuid4().hex[:8]}"
+
+
+def _remove(path: str) -> None:
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass

@@ -512,27 +512,69 @@ def admissibility_5(mech, dom, st: State, label) -> list:
     return [_between("admissibility", f"admissibility_{dom.name}", label, names, rows, lower, INF)]
 
 
-def continued_from(system, dom) -> tuple:
+def implied_outputs(mech, prev, dom, exclude=()) -> set:
+    """Outputs of `dom` that the holonomic constraints of `prev` fix at the switch: the output's gradient lies
+    in the row space of J_prev (relative residual <= 1e-6 by least squares), both from pinocchio's Jacobians at
+    the nominal configuration (the middle of the coordinate bounds with the spec's posture)."""
+    from ..hybrid.system import nominal_configuration
+
+    if not prev.contacts and not prev.holonomic_coordinates:
+        return set()
+    system, mb = mech.system, mech.mb
+    q0 = nominal_configuration(mb, system.spec)
+    for name, value in system.spec.initial_guess.posture.items():
+        q0[mb.index(name)] = value
+    kin = mech.kinematics(q0)
+    J = holonomic_9_10(prev, kin).J
+    implied = set()
+    fixed = {name for name, b in system.spec.bounds.alpha.items() if b.lower == b.upper}
+    for i, o in enumerate(dom.outputs):
+        if i in exclude or o.name not in fixed:  # with free coefficients y2(0) = 0 is no repetition
+            continue
+        g = o.expr.coeffs.astype(float).copy()
+        for point, axis, coeff in o.expr.points:
+            g += coeff * kin.point_jacobian(point.link, point.offset)[axis]
+        coef, *_ = np.linalg.lstsq(J.T, g, rcond=None)
+        if np.linalg.norm(J.T @ coef - g) <= 1e-6 * max(np.linalg.norm(g), 1e-12):
+            implied.add(i)
+    return implied
+
+
+def _same_held(a, b, eta_name: str) -> bool:
+    """The η entry of this name holds the same thing in both domains: the same point and contact type, or the
+    same coordinate (eq. 40 ties only constraints present in both)."""
+    name = eta_name.split(".", 1)[0]
+    ca = next((c for c in a.contacts if c.name == name), None)
+    cb = next((c for c in b.contacts if c.name == name), None)
+    if ca is not None and cb is not None:
+        return ca.point.name == cb.point.name and ca.type == cb.type
+    ha, hb = dict(a.holonomic_coordinates), dict(b.holonomic_coordinates)
+    return eta_name in ha and eta_name in hb and ha[eta_name] == hb[eta_name]
+
+
+def continued_from(mech, dom) -> tuple:
     """(indices into η, indices of outputs) a domain carries on from its predecessor across an identity edge:
-    holonomic constraints of both domains, and outputs of both under one phase variable. Their initial
-    conditions (27–28) hold already up to collocation error and are not imposed again."""
+    holonomic constraints of both domains, outputs of both under one phase variable, and outputs that the
+    predecessor's holonomic constraints fix. Their initial conditions (27–28) hold already up to collocation
+    error and are not imposed again."""
+    system = mech.system
     doms = system.domains
     prev = doms[(dom.index - 1) % len(doms)]
     edge = system.edge_from(prev.index)
     if len(doms) == 1 or edge.target != dom.index or not edge.identity:
         return set(), set()
-    etas = {i for i, e in enumerate(dom.eta_names) if e in set(prev.eta_names)}
+    etas = {i for i, e in enumerate(dom.eta_names) if e in set(prev.eta_names) and _same_held(prev, dom, e)}
     outs = set()
     if prev.phase_group == dom.phase_group:
         outs = {i for i, o in enumerate(dom.outputs) if o.name in {p.name for p in prev.outputs}}
-    return etas, outs
+    return etas, outs | implied_outputs(mech, prev, dom, exclude=outs)
 
 
-def initial_conditions_27_28(system, problem, x, dom, st: State, label) -> list:
+def initial_conditions_27_28(mech, problem, x, dom, st: State, label) -> list:
     """η(q0) = η̄ and J q̇0 = 0 (27), y2 = 0 and ẏ2 = 0 (28), and τ(q0) = 0 where the phase variable starts;
     rows continued across an identity edge are left out."""
     eta_bar = x[problem.domain_slices[dom.index]["eta_bar"]]
-    skip_eta, skip_out = continued_from(system, dom)
+    skip_eta, skip_out = continued_from(mech, dom)
     ke = [i for i in range(dom.n_eta) if i not in skip_eta]
     ko = [i for i in range(len(dom.outputs)) if i not in skip_out]
     h = st.hol
@@ -598,9 +640,8 @@ def impact_map_38(mech, problem, x, edge, minus: Node, plus: State) -> list:
     system = mech.system
     target = system.domains[edge.target]
     impulse = x[problem.domain_slices[edge.source]["impulse"]]
-    q_plus = plus.nd.q
-    J = holonomic_9_10(target, mech.kinematics(q_plus)).J
-    residual = mech.mass_matrix(q_plus) @ (plus.nd.dq - edge.relabel @ minus.dq) - J.T @ impulse
+    J = plus.hol.J  # the first node of the target domain: its η at q+
+    residual = mech.mass_matrix(plus.nd.q) @ (plus.nd.dq - edge.relabel @ minus.dq) - J.T @ impulse
     rows, names = impulse_admissibility(target, impulse)
     kernel = f"reset_{edge.name}"
     return [_equal("impact", kernel, edge.name, [f"impact[{c}]" for c in system.model.coordinates], residual),
@@ -635,7 +676,8 @@ def shared_values(system) -> list:
             pairs += [(dom.param_index(p), nxt.param_index(p)) for p in ("theta_plus", "theta_minus")]
         if dom.cot:
             pairs.append((dom.param_index("distance"), nxt.param_index("distance")))
-        etas = [(i, nxt.eta_names.index(e)) for i, e in enumerate(dom.eta_names) if e in nxt.eta_names]
+        etas = [(i, nxt.eta_names.index(e)) for i, e in enumerate(dom.eta_names)
+                if e in nxt.eta_names and _same_held(dom, nxt, e)]
         if pairs or etas:
             out.append((dom, nxt, pairs, etas))
     return out
@@ -759,7 +801,7 @@ def evaluate(system, problem, x, states=None) -> list:
             st = states[(dom.index, i)]
             label = f"{dom.name}[{i}]"
             if i == 0:
-                blocks += initial_conditions_27_28(system, problem, x, dom, st, label)
+                blocks += initial_conditions_27_28(mech, problem, x, dom, st, label)
             blocks += dynamics_26(mech, dom, st, label)
             blocks += admissibility_5(mech, dom, st, label)
             for constraint in path.get(i, []):

@@ -1,6 +1,7 @@
 """The robot as a kinematic tree of 1-DOF joints, read from the URDF by pinocchio.
 
-pinocchio parses the URDF (we never read the XML ourselves) and serves as the numerical oracle. The project's
+pinocchio parses the URDF into the model and serves as the numerical oracle (the spec loader only checks the
+file's structure first, so that a broken URDF is a one-line error). The project's
 own tree expands the base into 1-DOF joints (eq. 2): planar base = PX, PZ, RY; floating base = PX, PY, PZ and
 Z-Y-X Euler angles RZ, RY, RX, smooth over a walking gait because the torso never pitches to ±90°. Every
 generalized coordinate is then one revolute or prismatic joint, q and dq have the same size, and q is laid out
@@ -15,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import SpecError
+from ..fileio import captured_output
 
 BASE_COORDINATES = {
     "fixed": [],
@@ -122,10 +124,13 @@ def load_multibody(urdf_path: str, base: str, loc=None) -> Multibody:
     """Build the tree from a URDF; a URDF that pinocchio cannot read is the user's error at `loc`."""
     root = _base_joint(base)
     try:
-        model = pin.buildModelFromUrdf(urdf_path, root) if root is not None else pin.buildModelFromUrdf(urdf_path)
+        with captured_output(2) as console:  # urdfdom reports its parse errors on stderr, several lines each
+            model = pin.buildModelFromUrdf(urdf_path, root) if root is not None else pin.buildModelFromUrdf(urdf_path)
     except (RuntimeError, ValueError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise SpecError(loc, f"cannot read URDF '{urdf_path}': {first}")
+        lines = [ln.strip() for ln in console.text.splitlines() if ln.strip().startswith("Error:")]
+        first = lines[0][len("Error:"):].strip() if lines else \
+            (str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__)
+        raise SpecError(loc, f"cannot read URDF '{urdf_path}': {first}") from None
 
     joints: list[Joint] = []
     pin_to_body: dict[int, int] = {0: -1}  # pinocchio joint id -> index of our body carrying its inertia

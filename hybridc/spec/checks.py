@@ -4,10 +4,15 @@
 `check_names(spec, coordinates, joints, links)`: every name the spec uses refers to something that exists in the
 robot model (generalized coordinates, actuable joints, links) or in the spec itself (points, domains).
 
-Both raise a one-line `SpecError` at the Loc of the offending entry. Names read by the loader are `Name`s that
+`check_system(system)`: checks of the resolved hybrid system that need the model's kinematics (angle bounds
+that look like degrees, a phase variable that its domain's contacts hold constant), and the IPOPT options.
+
+All raise a one-line `SpecError` at the Loc of the offending entry. Names read by the loader are `Name`s that
 carry their own Loc; for names built by hand the Loc of the enclosing node is used.
 """
 from __future__ import annotations
+
+import math
 
 from hybridc.errors import SpecError, did_you_mean
 from hybridc.spec.types import AverageVelocity, Spec, loc_of
@@ -203,3 +208,311 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
         coordinate.check(name, spec.initial_guess.loc)
     for name, bound in bounds.alpha.items():
         _Names("output", output_names).check(name, bound.loc)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Against the model's kinematics
+
+
+def check_system(system) -> None:
+    _check_angle_bounds(system.spec, system.model)
+    _check_phase_moves(system)
+    check_solver_options(system.spec.solver)
+
+
+def _option_problem(opts: dict, key: str, value) -> str | None:
+    """Why IPOPT (or CasADi's nlpsol) refuses `opts`, which set option `key` to `value`, on a one-variable
+    problem; None if it takes them."""
+    import re
+
+    import casadi as ca
+
+    from hybridc.fileio import captured_output
+
+    x = ca.MX.sym("x")
+    error = None
+    with captured_output(1, 2) as console:  # IPOPT prints the option's documentation on stdout
+        try:
+            s = ca.nlpsol("options", "ipopt", {"x": x, "f": x * x}, opts)
+            s(x0=1.0)
+            if s.stats().get("return_status") == "Invalid_Option":
+                error = "Invalid options were detected by Ipopt."
+        except RuntimeError as exc:
+            error = str(exc)
+    if error is None:
+        return None
+    name = key.split(".", 1)[1] if key.startswith("ipopt.") else key
+    if "No such IPOPT option" in error:
+        return f"unknown IPOPT option '{name}'"
+    if "Unknown option" in error:
+        return f"unknown option '{name}' of CasADi's nlpsol (a key with a '.' is passed to nlpsol as it is)"
+    if "Invalid options were detected by Ipopt" in error:
+        lines = [ln.strip() for ln in console.text.splitlines()]
+        if "Valid Settings:" in lines:
+            settings = []
+            for ln in lines[lines.index("Valid Settings:") + 1:]:
+                if not ln or ln.startswith("Default"):
+                    break
+                settings.append(ln.split()[0])
+            return f"'{value}' is not a valid setting of IPOPT option '{name}'; expected {', '.join(settings)}"
+        ranges = [ln for ln in lines if re.fullmatch(r"\S+ <=? \(.*\) <=? \S+", ln)]
+        if ranges:
+            low, high = re.fullmatch(r"(\S+ <=?) \(.*\) (<=? \S+)", ranges[0]).groups()
+            return f"{value} is not a valid setting of IPOPT option '{name}'; expected {low} {name} {high}"
+        return f"{value!r} is not a valid setting of IPOPT option '{name}'"
+    return f"IPOPT refuses option '{name}': {error.strip().splitlines()[-1]}"
+
+
+def check_solver_options(solver) -> None:
+    """Every entry of solver.options is an option IPOPT (or nlpsol) knows, with a value it accepts."""
+    import dataclasses
+
+    from hybridc.solve.ipopt import _options
+
+    if not solver.options:
+        return
+    base = _options(dataclasses.replace(solver, options={}))
+    for key, value in solver.options.items():
+        full = key if "." in key else f"ipopt.{key}"
+        problem = _option_problem({**base, full: value}, full, value)
+        if problem is not None:
+            raise SpecError(loc_of(key, solver.loc), problem)
+
+
+def _check_angle_bounds(spec: Spec, mb) -> None:
+    """A bound on an angle beyond ±2π is almost always written in degrees."""
+    for name, bound in spec.bounds.coordinates.items():
+        if name == "all":
+            continue
+        joint = mb.joints[mb.index(name)]
+        if joint.kind != "revolute" or joint.continuous:
+            continue
+        for value in (bound.lower, bound.upper):
+            if math.isfinite(value) and abs(value) > 2 * math.pi:
+                raise SpecError(bound.loc, f"bound [{bound.lower:g}, {bound.upper:g}] on the angle '{name}' goes "
+                                           f"beyond ±2π", f"angles are in radians: {value:g} deg is "
+                                                          f"{math.radians(value):.4g}")
+
+
+def _held_rows(num, dom, q) -> tuple:
+    """(η(q) of the domain's holonomic constraints, the name of the constraint of each row)."""
+    values, owners = [], []
+    for c in dom.contacts:
+        p = num.point(q, c.point.link, c.point.offset)
+        values += [p[a] for a in c.axes]
+        if c.rotations:
+            R = num.link_rotation(q, c.point.link)
+            values += [{0: R[2, 1], 1: -R[2, 0], 2: R[1, 0]}[r] for r in c.rotations]
+        owners += [f"contact '{c.name}'"] * c.size
+    values += [q[i] for _, i in dom.holonomic_coordinates]
+    owners += [f"holonomic constraint '{h}'" for h, _ in dom.holonomic_coordinates]
+    return values, owners
+
+
+def _check_phase_moves(system) -> None:
+    """θ(q) must be able to change while the domain's contacts and holonomic constraints hold: if ∂θ/∂q is a
+    combination of the rows of J_η, then θ̇ = 0 on the whole domain, τ = (θ - θ+)/(θ- - θ+) is 0/0 and the
+    outputs have no phase to follow. Checked at the nominal configuration and at a perturbed one (a
+    coincidence of one configuration is not an error); for a shared phase variable, in every domain it spans."""
+    import numpy as np
+
+    from hybridc.hybrid.system import nominal_configuration
+    from hybridc.model.numeric import PinocchioModel
+
+    mb = system.model
+    num = PinocchioModel(mb, system.gravity)
+    q_nom = nominal_configuration(mb, system.spec)
+    configurations = [q_nom, q_nom + 0.05 * np.sin(1.0 + np.arange(mb.n))]
+
+    def theta(dom, q):
+        v = float(dom.phase.coeffs @ q)
+        for point, axis, coeff in dom.phase.points:
+            v += coeff * num.point(q, point.link, point.offset)[axis]
+        return v
+
+    def held_by(dom):
+        """The constraints that hold θ constant in `dom` (at every configuration tried), or None."""
+        if dom.n_eta == 0:
+            return None
+        owners = set()
+        for q in configurations:
+            h = 1e-6
+            jac, grad = np.zeros((dom.n_eta, mb.n)), np.zeros(mb.n)
+            for k in range(mb.n):
+                e = np.zeros(mb.n)
+                e[k] = h
+                jac[:, k] = (np.array(_held_rows(num, dom, q + e)[0]) -
+                             np.array(_held_rows(num, dom, q - e)[0])) / (2 * h)
+                grad[k] = (theta(dom, q + e) - theta(dom, q - e)) / (2 * h)
+            y = np.linalg.lstsq(jac.T, grad, rcond=None)[0]
+            if np.linalg.norm(grad - jac.T @ y) > 1e-6 * max(np.linalg.norm(grad), 1e-12):
+                return None
+            names = _held_rows(num, dom, q)[1]
+            owners.update(names[i] for i in np.flatnonzero(np.abs(y) > 1e-8 * np.abs(y).max()))
+        return sorted(owners)
+
+    groups = {}
+    for dom in system.domains:
+        groups.setdefault(dom.phase_group, []).append(dom)
+    for doms in groups.values():
+        held = [held_by(dom) for dom in doms]
+        if any(h is None for h in held):
+            continue
+        dom = doms[0]
+        d = system.spec.domains[dom.name]
+        pv = d.phase_variable
+        where = f"domain '{dom.name}'" if len(doms) == 1 else \
+            f"domains {', '.join(repr(x.name) for x in doms)}"
+        verb = "holds" if len(held[0]) == 1 else "hold"
+        raise SpecError(pv.loc, f"the phase variable cannot change in {where}: {' and '.join(held[0])} {verb} "
+                                "it constant, so θ̇ = 0 and τ(q) is undefined",
+                        "build θ(q) from coordinates the domain moves, e.g. the stance leg's angle")
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The URDF file
+
+_URDF_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+
+
+class _Element:
+    __slots__ = ("tag", "attrib", "line", "children")
+
+    def __init__(self, tag, attrib, line):
+        self.tag, self.attrib, self.line, self.children = tag, attrib, line, []
+
+    def find(self, tag):
+        return next((c for c in self.children if c.tag == tag), None)
+
+
+def parse_xml(path: str) -> _Element:
+    """The XML tree of a file with the line of every element (ElementTree does not keep lines)."""
+    from xml.parsers import expat
+
+    parser = expat.ParserCreate()
+    root, stack = [], []
+
+    def start(tag, attrib):
+        element = _Element(tag, attrib, parser.CurrentLineNumber)
+        (stack[-1].children if stack else root).append(element)
+        stack.append(element)
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = lambda tag: stack.pop()
+    with open(path, "rb") as fh:
+        parser.ParseFile(fh)
+    return root[0]
+
+
+def urdf_problem(path: str) -> str | None:
+    """Why the URDF at `path` cannot be read, in one line (`line N: ...`), or None if it is a well-formed URDF
+    tree: XML, a <robot> with named links and joints whose parent and child are links, limits on revolute and
+    prismatic joints, numeric attributes, and one root link that every link hangs from."""
+    from xml.parsers import expat
+
+    try:
+        robot = parse_xml(path)
+    except expat.ExpatError as exc:
+        return f"not well-formed XML: {expat.ErrorString(exc.code)} at line {exc.lineno}, column {exc.offset + 1}"
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    if robot.tag != "robot":
+        return f"line {robot.line}: the root element is <{robot.tag}>, expected <robot>"
+    if not robot.attrib.get("name"):
+        return f"line {robot.line}: <robot> has no name attribute"
+    links = {}
+    for e in robot.children:
+        if e.tag == "link":
+            name = e.attrib.get("name")
+            if not name:
+                return f"line {e.line}: <link> has no name attribute"
+            if name in links:
+                return f"line {e.line}: duplicate link '{name}' (first at line {links[name].line})"
+            links[name] = e
+    number_attributes = {"origin": ("xyz", "rpy"), "axis": ("xyz",), "mass": ("value",),
+                         "inertia": ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+                         "limit": ("lower", "upper", "effort", "velocity")}
+
+    def bad_number(e):
+        for child in [e] + e.children:
+            for key in number_attributes.get(child.tag, ()):
+                if key in child.attrib:
+                    text = child.attrib[key]
+                    try:
+                        values = [float(v) for v in text.split()]
+                    except ValueError:
+                        values = []
+                    if len(values) != (3 if key in ("xyz", "rpy") else 1):
+                        return f"line {child.line}: <{child.tag} {key}=\"{text}\">: expected " + \
+                               ("3 numbers" if key in ("xyz", "rpy") else "a number")
+            if child is not e:
+                found = bad_number(child)
+                if found:
+                    return found
+        return None
+
+    for e in links.values():
+        found = bad_number(e)
+        if found:
+            return found
+    joints, parent_of = {}, {}
+    for e in robot.children:
+        if e.tag != "joint":
+            continue
+        name = e.attrib.get("name")
+        if not name:
+            return f"line {e.line}: <joint> has no name attribute"
+        if name in joints:
+            return f"line {e.line}: duplicate joint '{name}' (first at line {joints[name].line})"
+        joints[name] = e
+        kind = e.attrib.get("type")
+        if kind not in _URDF_JOINT_TYPES:
+            got = f"type '{kind}'" if kind else "no type"
+            hint = did_you_mean(kind, _URDF_JOINT_TYPES) if kind else None
+            return f"line {e.line}: joint '{name}' has {got}; expected one of {', '.join(_URDF_JOINT_TYPES)}" + \
+                (f"; {hint}" if hint else "")
+        ends = {}
+        for role in ("parent", "child"):
+            ref = e.find(role)
+            link = ref.attrib.get("link") if ref is not None else None
+            if not link:
+                return f"line {e.line}: joint '{name}' has no <{role} link=\"...\"/>"
+            if link not in links:
+                hint = did_you_mean(link, links)
+                return f"line {ref.line}: joint '{name}' names {role} link '{link}', which is not a link of the " \
+                       f"URDF" + (f"; {hint}" if hint else "")
+            ends[role] = link
+        if ends["child"] in parent_of:
+            return f"line {e.line}: link '{ends['child']}' is the child of two joints, '{parent_of[ends['child']]}' " \
+                   f"and '{name}'"
+        parent_of[ends["child"]] = name
+        if kind in ("revolute", "prismatic"):
+            limit = e.find("limit")
+            if limit is None:
+                return f"line {e.line}: {kind} joint '{name}' has no <limit lower=... upper=... effort=... " \
+                       "velocity=.../>"
+            for key in ("effort", "velocity"):
+                if key not in limit.attrib:
+                    return f"line {limit.line}: the <limit> of joint '{name}' has no {key} attribute"
+        found = bad_number(e)
+        if found:
+            return found
+    if not links:
+        return f"line {robot.line}: <robot> has no <link>"
+    roots = [name for name in links if name not in parent_of]
+    if len(roots) != 1:
+        if not roots:
+            return "the joints form a loop: every link is the child of a joint"
+        return f"{len(roots)} links are the child of no joint ({', '.join(roots)}); a URDF is a tree with one root link"
+    children = {}
+    for e in joints.values():
+        children.setdefault(e.find("parent").attrib["link"], []).append(e.find("child").attrib["link"])
+    seen, todo = set(), [roots[0]]
+    while todo:
+        name = todo.pop()
+        seen.add(name)
+        todo += [c for c in children.get(name, []) if c not in seen]
+    lost = [name for name in links if name not in seen]
+    if lost:
+        return f"link '{lost[0]}' is not connected to the root link '{roots[0]}': the joints form a loop"
+    return None

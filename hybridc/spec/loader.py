@@ -15,7 +15,7 @@ import yaml
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode
 
 from hybridc.errors import SpecError, did_you_mean
-from hybridc.spec.checks import check_cycle
+from hybridc.spec.checks import check_cycle, urdf_problem
 from hybridc.spec.types import (
     AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc, Name,
     Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, Spring, Unilateral,
@@ -157,10 +157,25 @@ def _is_scalar(n: _Node, *tags) -> bool:
     return isinstance(n.node, ScalarNode) and n.node.tag in tags
 
 
+_WITH_UNIT = re.compile(r"\s*([-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?)\s*([A-Za-z\u00b0\u00b5%][^\n]*)\Z")
+_degree_units = ("deg", "degs", "degree", "degrees", "\u00b0")
+
+
+def _unit_hint(n: _Node) -> str | None:
+    """For a number written with a unit ('0.5 s', '30 deg'): numbers are bare, in SI units."""
+    m = _WITH_UNIT.match(n.node.value) if _is_scalar(n, _STR) else None
+    if not m:
+        return None
+    value, unit = float(m.group(1)), m.group(2).strip()
+    if unit.lower() in _degree_units:
+        return f"angles are in radians without a unit: {m.group(1)} deg is {math.radians(value):.6g}"
+    return f"write the number alone: hybridc takes SI units (m, kg, s, rad, N, N m) and no unit text"
+
+
 def get_float(n: _Node, *, minimum: float | None = None, positive: bool = False, finite: bool = True) -> float:
     """A number (ints are accepted, booleans are not)."""
     if not _is_scalar(n, _INT, _FLOAT):
-        raise n.error(f"expected a number, got {_describe(n)}")
+        raise n.error(f"expected a number, got {_describe(n)}", _unit_hint(n))
     try:
         value = float(n.construct())
     except OverflowError:
@@ -372,6 +387,9 @@ def _robot(n: _Node) -> Robot:
     resolved = n.ctx.resolve(urdf)
     if not os.path.isfile(resolved):
         raise urdf_n.error(f"URDF file '{urdf}' not found (resolved to {resolved})")
+    problem = urdf_problem(resolved)
+    if problem is not None:
+        raise urdf_n.error(f"cannot read URDF '{urdf}': {problem}")
     base = get_enum(f["base"], BASES)
     gravity = f.get("gravity", get_float, 9.81, minimum=0)
     points = {}
@@ -624,7 +642,7 @@ def _solver(n: _Node) -> Solver:
     for key, child in f.get("options", get_map, {}).items():
         if key in _SOLVER_KEY_OF_OPTION:
             raise child.error(f"'{key}' has its own solver key; set solver.{_SOLVER_KEY_OF_OPTION[key]} instead")
-        options[key] = _solver_option(child)
+        options[child.name(key)] = _solver_option(child)  # the key remembers its line
     return Solver(
         max_iter=f.get("max_iter", get_int, 1000, minimum=0),
         tol=f.get("tol", get_float, 1e-8, positive=True),
@@ -656,8 +674,40 @@ def _initial_guess(n: _Node) -> InitialGuess:
                         posture=f.get("posture", get_linear, {}))
 
 
-def _spec(root: _Node) -> Spec:
+def _included(root: _Node, chain: tuple) -> dict:
+    """The top-level entries of a document with its `include` files merged in: the document's own keys win
+    over included ones, and an earlier include wins over a later one. `chain` is ((real path, shown name), ...)
+    of the documents that include this one, to report an include cycle."""
     entries = get_map(root)
+    if "include" not in entries:
+        return entries
+    merged = {}
+    for item in get_list(entries.pop("include")):
+        relative = get_str(item)
+        path = item.ctx.resolve(relative)
+        shown = os.path.normpath(os.path.join(os.path.dirname(item.ctx.file), os.path.expanduser(relative)))
+        if not os.path.isfile(path):
+            raise item.error(f"included file '{relative}' not found (resolved to {path})")
+        real = os.path.realpath(path)
+        reals = [r for r, _ in chain]
+        if real in reals:
+            names = [name for _, name in chain[reals.index(real):]] + [shown]
+            raise item.error(f"include cycle: {' -> '.join(names)}", "a file cannot include itself, directly or "
+                                                                     "through the files it includes")
+        node, ctx = _read_document(shown, item, path)
+        document = _Node(ctx, node, "") if node is not None else None
+        if document is None or not isinstance(node, MappingNode):
+            got = "an empty file" if document is None else _describe(document)
+            raise item.error(f"included file '{relative}' must be a mapping of top-level keys, got {got}")
+        for key, child in _included(document, chain + ((real, shown),)).items():
+            merged.setdefault(key, child)
+    merged.update(entries)
+    return merged
+
+
+def _spec(root: _Node) -> Spec:
+    chain = ((os.path.realpath(root.ctx.file), os.path.normpath(root.ctx.file)),)
+    entries = _included(root, chain)
     if "hybridc" not in entries:
         raise root.error("missing required key 'hybridc'", "start the spec with 'hybridc: 1' (the language version)")
     version = get_int(entries["hybridc"])
@@ -667,7 +717,8 @@ def _spec(root: _Node) -> Spec:
     # top-level keys starting with 'x-' hold anchors for the rest of the file and are otherwise ignored
     entries = {k: v for k, v in entries.items() if not k.startswith("x-")}
     f = _Fields(root, "hybridc name robot domains edges",
-                "phase_variables cost constraints bounds solver initial_guess verify_tolerance", entries=entries)
+                "include phase_variables cost constraints bounds solver initial_guess verify_tolerance",
+                entries=entries)
     name = get_name(f["name"])
     robot = _robot(f["robot"])
     shared = {}
@@ -715,6 +766,10 @@ def _yaml_error(file: str, text: str, exc: yaml.YAMLError) -> SpecError:
             hint = f"{context.strip()} at line {context_mark.line + 1}"
         elif context:
             hint = context.strip()
+        if "'\\t'" in problem:
+            hint = "indent with spaces: YAML does not allow tabs"
+        elif problem == "mapping values are not allowed here" and hint is None:
+            hint = "check this line's indentation, or quote a value that contains ': '"
         return SpecError(Loc(file, mark.line + 1, "YAML syntax error"), problem, hint)
     if isinstance(exc, yaml.reader.ReaderError):
         line = text.count("\n", 0, exc.position) + 1
@@ -722,18 +777,27 @@ def _yaml_error(file: str, text: str, exc: yaml.YAMLError) -> SpecError:
     return SpecError(None, f"{file}: YAML syntax error: {' '.join(str(exc).split())}")
 
 
-def load_spec(path) -> Spec:
-    """Read, validate and type a spec; every mistake is a `SpecError` at file:line: key.path."""
-    file = os.fspath(path)
+def _read_document(file: str, include=None, path: str | None = None) -> tuple:
+    """(root node or None for an empty document, its _Context) of the YAML file `file` (as shown to the user),
+    read from `path` (default: `file`). `include` is the include entry that names the file, where errors
+    about the file itself are reported."""
+    what = "included file" if include is not None else "spec file"
+
+    def fail(message):
+        return include.error(message) if include is not None else SpecError(None, message)
+
     try:
-        with open(file, encoding="utf-8") as stream:
+        with open(path or file, encoding="utf-8") as stream:
             text = stream.read()
     except FileNotFoundError:
-        raise SpecError(None, f"spec file '{file}' not found") from None
-    except UnicodeDecodeError:
-        raise SpecError(None, f"spec file '{file}' is not UTF-8 text") from None
+        raise fail(f"{what} '{file}' not found") from None
+    except UnicodeDecodeError as exc:
+        with open(path or file, "rb") as stream:
+            line = stream.read()[:exc.start].count(b"\n") + 1
+        raise SpecError(Loc(file, line, TOP), f"the file is not UTF-8 text (byte 0x{exc.object[exc.start]:02x}); "
+                                              "save it as UTF-8") from None
     except OSError as exc:
-        raise SpecError(None, f"cannot read spec file '{file}': {exc.strerror or exc}") from None
+        raise fail(f"cannot read {what} '{file}': {exc.strerror or exc}") from None
     try:
         loader = _Loader(text)
         try:
@@ -743,6 +807,15 @@ def load_spec(path) -> Spec:
     except yaml.YAMLError as exc:
         raise _yaml_error(file, text, exc) from None
     ctx = _Context(file, loader)
+    if path is not None:
+        ctx.dir = os.path.dirname(os.path.abspath(path))
+    return node, ctx
+
+
+def load_spec(path) -> Spec:
+    """Read, validate and type a spec; every mistake is a `SpecError` at file:line: key.path."""
+    file = os.fspath(path)
+    node, ctx = _read_document(file)
     if node is None:
         raise SpecError(Loc(file, 1, TOP), "the spec is empty", "start it with 'hybridc: 1'")
     spec = _spec(_Node(ctx, node, ""))

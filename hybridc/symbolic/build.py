@@ -25,7 +25,8 @@ def cross_domain_ties(system) -> list:
             pairs += [(dom.param_index(x), nxt.param_index(x)) for x in ("theta_plus", "theta_minus")]
         if dom.cot:
             pairs.append((dom.param_index("distance"), nxt.param_index("distance")))
-        etas = [(i, nxt.eta_names.index(e)) for i, e in enumerate(dom.eta_names) if e in nxt.eta_names]
+        etas = [(i, nxt.eta_names.index(e)) for i, e in enumerate(dom.eta_names)
+                if e in nxt.eta_names and K.same_constraint(dom, nxt, e)]
         if pairs or etas:
             out.append((dom, nxt, pairs, etas))
     return out

@@ -320,6 +320,19 @@ def admissibility_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     return Kernel(f"admissibility_{dom.name}", blocks, rows, lower, [INF] * len(rows), names, tape=ds.tape)
 
 
+def same_constraint(dom, nxt, eta_name: str) -> bool:
+    """Two domains' η entries of one name are the same constraint only if they hold the same thing: the same
+    point with the same contact type (a contact named 'stance_foot' on the right foot in one domain and on the
+    left in the next is not), or the same coordinate."""
+    contact = eta_name.split(".", 1)[0]
+    a = next((c for c in dom.contacts if c.name == contact), None)
+    b = next((c for c in nxt.contacts if c.name == contact), None)
+    if a is not None and b is not None:
+        return a.point.name == b.point.name and a.type == b.type
+    ha, hb = dict(dom.holonomic_coordinates), dict(nxt.holonomic_coordinates)
+    return eta_name in ha and eta_name in hb and ha[eta_name] == hb[eta_name]
+
+
 def continued_from(system, dom) -> tuple:
     """What a domain continues from its predecessor across an identity edge (no impact, no relabelling):
     the indices into η of shared holonomic constraints and the indices of outputs shared under one phase
@@ -331,12 +344,67 @@ def continued_from(system, dom) -> tuple:
     if len(system.domains) == 1 or edge.target != k or not edge.identity:
         return set(), set()
     prev_eta = set(prev.eta_names)
-    etas = {i for i, e in enumerate(dom.eta_names) if e in prev_eta}
+    etas = {i for i, e in enumerate(dom.eta_names) if e in prev_eta and same_constraint(prev, dom, e)}
     outs = set()
     if prev.phase_group == dom.phase_group:
         prev_outs = {o.name for o in prev.outputs}
         outs = {i for i, o in enumerate(dom.outputs) if o.name in prev_outs}
+    outs |= implied_outputs(system, prev, dom, exclude=outs)
     return etas, outs
+
+
+def implied_outputs(system, prev, dom, exclude=()) -> set:
+    """Outputs of `dom` with fixed Bézier coefficients that the holonomic constraints of `prev` fix at the
+    switch: their gradients lie in the span of prev's constraint gradients (e.g. a swing foot's orientation,
+    held flat by the contact that just ended). Their initial conditions (34j–k) hold already and would be
+    redundant rows. Decided numerically at
+    the nominal configuration (central differences of pinocchio kinematics; no solve-time numerics)."""
+    import numpy as np
+
+    from ..hybrid.system import nominal_configuration
+    from ..model.numeric import PinocchioModel
+    from ..nlp.initial_guess import linear_value
+
+    mb = system.model
+    num = PinocchioModel(mb, system.gravity)
+    q0 = nominal_configuration(mb, system.spec)
+    for name, value in system.spec.initial_guess.posture.items():
+        q0[mb.index(name)] = value
+
+    def eta(q):
+        out = []
+        for c in prev.contacts:
+            p = num.point(q, c.point.link, c.point.offset)
+            out += [p[a] for a in c.axes]
+            if c.rotations:
+                R = num.link_rotation(q, c.point.link)
+                out += [[R[2, 1], -R[2, 0], R[1, 0]][r] for r in c.rotations]
+        out += [q[i] for _, i in prev.holonomic_coordinates]
+        return np.array(out)
+
+    def grad(f):
+        h = 1e-6
+        rows = []
+        for k in range(mb.n):
+            e = np.zeros(mb.n)
+            e[k] = h
+            rows.append((np.atleast_1d(f(q0 + e)) - np.atleast_1d(f(q0 - e))) / (2 * h))
+        return np.array(rows).T  # outputs x n
+
+    if not prev.contacts and not prev.holonomic_coordinates:
+        return set()
+    J = grad(eta)
+    implied = set()
+    fixed = {name for name, b in system.spec.bounds.alpha.items() if b.lower == b.upper}
+    for i, o in enumerate(dom.outputs):
+        # y2(0) = 0 and its rate fix α_0 and α_1 unless the coefficients are fixed: only then are they redundant
+        if i in exclude or o.name not in fixed:
+            continue
+        g = grad(lambda q: linear_value(num, o.expr, q))[0]
+        coef, *_ = np.linalg.lstsq(J.T, g, rcond=None)
+        if np.linalg.norm(J.T @ coef - g) <= 1e-6 * max(np.linalg.norm(g), 1e-12):
+            implied.add(i)
+    return implied
 
 
 def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:

@@ -1,0 +1,3 @@
+# a list, not a mapping of top-level keys
+- robot
+- domains

@@ -1,0 +1,2 @@
+# included by include_cycle_a.yaml; includes it back
+include: [../include_cycle_a.yaml]

@@ -1,0 +1,9 @@
+# a robot section with a misspelt key
+robot:
+  urdf: ../../../specs/robots/rabbit.urdf
+  bsae: planar
+  points:
+    right_foot: {link: right_shin, offset: [0, 0, -0.4]}
+    left_foot: {link: left_shin, offset: [0, 0, -0.4]}
+    hip: {link: torso, offset: [0, 0, 0]}
+

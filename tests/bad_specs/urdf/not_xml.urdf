@@ -1,0 +1,1 @@
+This is the robot's description, to be written.
