@@ -17,9 +17,12 @@
 # δp_hip = -(La + Lc + Lt) θ_ankle - Lt θ_knee (linearised, eq. 48 in this model's conventions) with
 # La = 0.2195 m (sole to ankle), Lc = 0.34 m (calf), Lt = 0.37 m (thigh).
 #
-# NLP size, next to the paper's 8974 variables / 9893 constraints: `hybridc check specs/durus_flat.yaml`. The
-# differences come from the layout: T, α, θ± (and v_d, d) are copied at every node here (eqs. 44-45), and
-# q, dq, ddq, u, λ exist at every node, interior nodes included.
+# NLP size (`hybridc check specs/durus_flat.yaml`): 9300 variables, 10134 constraints, 119478 Jacobian
+# non-zeros, density 0.127 %; the paper reports 8974, 9893 and 0.13 %. The layout is the paper's (q, dq, ddq,
+# u, λ at all 19 + 39 nodes, T and α copied per node, eqs. 44-45); the differences come from what is copied
+# besides: θ± of the phase variable, the desired velocity v_d and the distance d of the cost of transport are
+# defect variables here too (+4 per node, 232 in all), the impulse δF and η̄ of both domains are variables
+# (33), and the path constraints of Table I add rows at every node (torso orientation: 174 inequality rows).
 #
 # Assumptions (values not published): foot spring stiffness 50 kN/m and damping 400 N s/m, which give a
 # static deflection of 1.6 cm under the robot's weight (788 N) in single support, inside the joint range

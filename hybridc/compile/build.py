@@ -17,17 +17,20 @@ from ..errors import BuildError
 from ..fileio import atomic_write, sweep_stale, temporary_prefix
 
 CFLAGS = ["-fPIC", "-std=c99", "-Wall", "-Wextra", "-fno-math-errno"]
-# gcc's optimisers are superlinear in the length of a straight-line function: a 140 kB Hessian kernel takes
-# 3.8 s at -O1 and 0.7 s at -O0, while kernel evaluation is a few per cent of a solve. 'auto' optimises the
-# files below this size and compiles the long ones without optimisation.
+# Generated kernels are compiled without optimisation by default: gcc's optimisers are superlinear in the
+# length of a straight-line function (RABBIT's dynamics Hessian, 140 kB: 3.8 s at -O1, 0.7 s at -O0), and the
+# kernels are a few per cent of a solve either way (RABBIT: 24 ms of function time at -O0 against 22 ms at
+# -O1, in a 0.41 s solve), while the whole cold compile drops from 3.5 s to 2.1 s. HYBRIDC_OPT=1 (or 2)
+# optimises the short files for long solves; files of AUTO_O1_LIMIT characters or more stay at -O0.
 AUTO_O1_LIMIT = 30_000
 
 
-def optimisation_flag(source: str, level: str = "auto") -> str:
-    if level == "auto" and source.startswith("#include"):
-        return "-O1"  # a bundle of short files
+def optimisation_flag(source: str, level: str | None = None) -> str:
+    level = level or os.environ.get("HYBRIDC_OPT", "0")
+    if level in ("auto", "1", "2") and len(source) >= AUTO_O1_LIMIT and not source.startswith("#include"):
+        return "-O0"
     if level == "auto":
-        return "-O1" if len(source) < AUTO_O1_LIMIT else "-O0"
+        return "-O1"
     return f"-O{level}"
 
 
@@ -85,7 +88,7 @@ def _translation_units(files: dict) -> dict:
     return units
 
 
-def build_library(files: dict, build_dir: str, jobs: int | None = None, optimise: str = "auto") -> tuple:
+def build_library(files: dict, build_dir: str, jobs: int | None = None, optimise: str | None = None) -> tuple:
     """Compile {relative path: source} into a shared library.
 
     Returns (library path, translation units compiled now, translation units in all)."""
