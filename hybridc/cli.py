@@ -64,7 +64,14 @@ def main(argv=None) -> int:
         return 130
 
 
+def _parse_first(path: str) -> None:
+    """Report a mistake in the spec's text before the numerical libraries load (they take a quarter second)."""
+    from .spec.loader import load_spec
+    load_spec(path)
+
+
 def cmd_check(args) -> int:
+    _parse_first(args.spec)
     from .nlp.initial_guess import initial_guess
     from .pipeline import Pipeline
 
@@ -108,6 +115,7 @@ def cmd_generate(args) -> int:
 
 
 def cmd_build(args) -> int:
+    _parse_first(args.spec)
     from .gait.results import gait_description, write_results
     from .gait.verify import verify
     from .nlp.initial_guess import initial_guess

@@ -47,16 +47,33 @@ def _identifier(text: str) -> str:
 
 
 def _tree(urdf: str) -> tuple:
-    """(root link, leaf links in file order) of the URDF's kinematic tree."""
+    """(root link, leaf links in file order, {child link: (joint name, type, axis, parent link)}) of the URDF."""
     robot = parse_xml(urdf)
     links = [e.attrib["name"] for e in robot.children if e.tag == "link"]
-    parents, children = set(), set()
+    parents, up = set(), {}
     for e in robot.children:
         if e.tag == "joint":
-            parents.add(e.find("parent").attrib["link"])
-            children.add(e.find("child").attrib["link"])
-    root = next(name for name in links if name not in children)
-    return root, [name for name in links if name not in parents and name != root]
+            parent, child = e.find("parent").attrib["link"], e.find("child").attrib["link"]
+            axis = e.find("axis").attrib.get("xyz", "1 0 0") if e.find("axis") is not None else "1 0 0"
+            parents.add(parent)
+            up[child] = (e.attrib["name"], e.attrib["type"], tuple(float(v) for v in axis.split()), parent)
+    root = next(name for name in links if name not in up)
+    return root, [name for name in links if name not in parents and name != root], up
+
+
+def _leg_angle(up: dict, foot: str, coordinates) -> str | None:
+    """The absolute angle of the virtual leg from the hip to `foot`, BaseRotY + hip + knee / 2 (exact when the
+    thigh and the shin are as long), if the leg is a hip and a knee pitching about +y; else None."""
+    chain, link = [], foot
+    while link in up:
+        name, kind, axis, link = up[link]
+        if kind != "fixed":
+            chain.insert(0, (name, kind, axis))
+    if "BaseRotY" not in coordinates or len(chain) != 2:
+        return None
+    if any(kind not in ("revolute", "continuous") or axis != (0.0, 1.0, 0.0) for _, kind, axis in chain):
+        return None
+    return f"BaseRotY: 1.0, {chain[0][0]}: 1.0, {chain[1][0]}: 0.5"
 
 
 def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> str:
@@ -73,18 +90,19 @@ def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> s
     if problem is not None:
         raise SpecError(None, f"cannot read URDF '{urdf}': {problem}")
     mb = load_multibody(urdf, base)
-    root, leaves = _tree(urdf)
+    root, leaves, up = _tree(urdf)
     leaves = [name for name in leaves if name in mb.links]
     # the right side first: it is the stance leg, as in specs/rabbit.yaml
     leaves.sort(key=lambda name: (0 if _is_right(name) else 1))
-    point_names = {}
-    for link in leaves:
-        point_names[link] = _identifier(link if link.endswith(("foot", "toe", "sole")) else f"{link}_end")
+    point_names = {link: _identifier(link) for link in leaves}  # a point is named after its link
     points = [{"name": point_names[link], "link": link} for link in leaves]
     hip_point = "hip" if "hip" not in point_names.values() else "base_origin"
     contact = base != "fixed" and points
     stance = points[0] if contact else None
-    swing = points[1] if len(points) > 1 else None
+    swing = None
+    if len(points) > 1:  # the other side's foot, or else the next chain end
+        other = _mirror(points[0]["link"], leaves) or points[1]["link"]
+        swing = next(p for p in points if p["link"] == other)
 
     actuated = list(mb.actuable)
     n, m = mb.n, len(actuated)
@@ -108,15 +126,22 @@ def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> s
     coordinate_bounds = []
     if base != "fixed":
         coordinate_bounds.append(("BasePosZ", f"{0.5 * leg:.2f}", f"{1.05 * leg:.2f}",
-                                  f"   # TODO: the hip height; the legs are {leg:.2f} m long when straight"))
-        coordinate_bounds.append(("BaseRotY", "-0.6", "0.6", "           # the base link's pitch"))
+                                  f"TODO: the hip height; the legs are {leg:.2f} m long when straight"))
+        coordinate_bounds.append(("BaseRotY", "-0.6", "0.6", "the base link's pitch"))
     if base == "floating":
-        coordinate_bounds.append(("BaseRotX", "-0.3", "0.3", "           # the base link's roll"))
+        coordinate_bounds.append(("BaseRotX", "-0.3", "0.3", "the base link's roll"))
     efforts = [float(mb.pin_model.effortLimit[mb.pin_model.joints[j.pin_joint].idx_v]) for j in mb.joints
                if j.name in actuated]
     efforts = [e for e in efforts if math.isfinite(e) and e > 0]
     torque = f"{max(efforts):g}" if efforts else "100"
 
+    leg_angle = _leg_angle(up, stance["link"], mb.coordinates) if stance else None
+    if leg_angle is not None:
+        phase = leg_angle
+    elif base != "fixed":
+        phase = f"{hip_point}.x: 1.0"
+    else:
+        phase = f"{(actuated or mb.coordinates)[0]}: 1.0"
     spec_dir = os.path.dirname(os.path.abspath(spec_file)) if spec_file else os.getcwd()
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), keep_trailing_newline=True,
                              undefined=jinja2.StrictUndefined)
@@ -131,7 +156,7 @@ def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> s
         domain="right_stance" if stance and _is_right(stance["link"]) else "stance",
         actuated=actuated, stance=stance, swing=swing if contact else None,
         contact_holds={"planar": "x and z", "floating": "x, y and z", "fixed": ""}[base],
-        phase=f"{hip_point}.x" if base != "fixed" else actuated[0] if actuated else mb.coordinates[0],
+        phase=phase, leg_angle=leg_angle is not None,
         n_outputs=n_outputs, eq16=eq16, outputs=actuated[:n_outputs],
         guard_point=(swing or (points[0] if points else None) or {"name": hip_point})["name"],
         edge="foot_strike" if swing else "step", impact="plastic" if contact else "none",

@@ -331,9 +331,8 @@ def _check_phase_moves(system) -> None:
         return v
 
     def held_by(dom):
-        """The constraints that hold θ constant in `dom` (at every configuration tried), or None."""
-        if dom.n_eta == 0:
-            return None
+        """The constraints that hold θ constant in `dom` at every configuration tried ([] if θ does not depend
+        on q at all), or None if θ can change."""
         owners = set()
         for q in configurations:
             h = 1e-6
@@ -341,11 +340,16 @@ def _check_phase_moves(system) -> None:
             for k in range(mb.n):
                 e = np.zeros(mb.n)
                 e[k] = h
-                jac[:, k] = (np.array(_held_rows(num, dom, q + e)[0]) -
-                             np.array(_held_rows(num, dom, q - e)[0])) / (2 * h)
+                if dom.n_eta:
+                    jac[:, k] = (np.array(_held_rows(num, dom, q + e)[0]) -
+                                 np.array(_held_rows(num, dom, q - e)[0])) / (2 * h)
                 grad[k] = (theta(dom, q + e) - theta(dom, q - e)) / (2 * h)
+            if np.linalg.norm(grad) < 1e-9:
+                continue  # θ is constant here
+            if dom.n_eta == 0:
+                return None
             y = np.linalg.lstsq(jac.T, grad, rcond=None)[0]
-            if np.linalg.norm(grad - jac.T @ y) > 1e-6 * max(np.linalg.norm(grad), 1e-12):
+            if np.linalg.norm(grad - jac.T @ y) > 1e-6 * np.linalg.norm(grad):
                 return None
             names = _held_rows(num, dom, q)[1]
             owners.update(names[i] for i in np.flatnonzero(np.abs(y) > 1e-8 * np.abs(y).max()))
@@ -363,10 +367,13 @@ def _check_phase_moves(system) -> None:
         pv = d.phase_variable
         where = f"domain '{dom.name}'" if len(doms) == 1 else \
             f"domains {', '.join(repr(x.name) for x in doms)}"
-        verb = "holds" if len(held[0]) == 1 else "hold"
-        raise SpecError(pv.loc, f"the phase variable cannot change in {where}: {' and '.join(held[0])} {verb} "
-                                "it constant, so θ̇ = 0 and τ(q) is undefined",
-                        "build θ(q) from coordinates the domain moves, e.g. the stance leg's angle")
+        owners = sorted({o for h in held for o in h})
+        if owners:
+            why = f"{' and '.join(owners)} {'holds' if len(owners) == 1 else 'hold'} it constant"
+        else:
+            why = "it does not depend on q (the points it uses do not move)"
+        raise SpecError(pv.loc, f"the phase variable cannot change in {where}: {why}, so θ̇ = 0 and τ(q) is "
+                                "undefined", "build θ(q) from coordinates the domain moves, e.g. the stance leg's angle")
 
 
 # ----------------------------------------------------------------------------------------------------------------

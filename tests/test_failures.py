@@ -1,0 +1,232 @@
+"""Failures that are not the user's typo, through the command line: a solve that does not converge, a missing or
+failing C compiler, a build killed or interrupted while it compiles, and two builds at once in one build
+directory. Each exits with one line on stderr and leaves earlier results as they were.
+
+The specs are RABBIT with five cardinal nodes; they share one build directory, so each distinct spec compiles
+once."""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import shutil
+import signal
+import stat
+import subprocess
+import sys
+import time
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RABBIT = os.path.join(ROOT, "specs", "rabbit.yaml")
+RESULT_FILES = {"gait.yaml", "trajectories.npz", "solution.npz", "summary.json"}
+
+
+def _spec(directory, name: str, max_iter: int = 1000, hessian: str = "exact") -> str:
+    text = open(RABBIT).read()
+    for old, new in (("cardinal_nodes: 13", "cardinal_nodes: 5"), ("name: rabbit", f"name: {name}"),
+                     ("max_iter: 1000", f"max_iter: {max_iter}"), ("hessian: exact", f"hessian: {hessian}")):
+        assert old in text, old
+        text = text.replace(old, new)
+    path = os.path.join(directory, f"{name}-{max_iter}.yaml")
+    with open(path, "w") as fh:
+        fh.write(text)
+    return path
+
+
+def _hybridc(*args, env=None, cwd=None):
+    return subprocess.run([sys.executable, "-m", "hybridc.cli", *args], capture_output=True, text=True, env=env,
+                          cwd=cwd, timeout=300)
+
+
+def _contents(directory) -> dict:
+    """{relative path: sha256} of every file under `directory`."""
+    out = {}
+    for base, _, names in os.walk(directory):
+        for name in names:
+            path = os.path.join(base, name)
+            with open(path, "rb") as fh:
+                out[os.path.relpath(path, directory)] = hashlib.sha256(fh.read()).hexdigest()
+    return out
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory):
+    """A directory with the specs' URDF, a build directory shared by every test here, and a good RABBIT gait in
+    `good/`."""
+    root = tmp_path_factory.mktemp("failures")
+    os.makedirs(root / "robots")
+    shutil.copy(os.path.join(ROOT, "specs", "robots", "rabbit.urdf"), root / "robots" / "rabbit.urdf")
+    build = root / "build"
+    spec = _spec(str(root), "rabbit_small")
+    proc = _hybridc("build", spec, "--out", str(root / "good"), "--build-dir", str(build), "--no-report")
+    assert proc.returncode == 0, proc.stderr
+    return root
+
+
+def _one_error_line(proc) -> str:
+    assert "Traceback" not in proc.stderr, proc.stderr
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("hybridc: error: "), lines[0]
+    return lines[0][len("hybridc: error: "):]
+
+
+def test_a_failed_solve_reports_why_and_keeps_the_good_gait(work):
+    out = work / "res"
+    shutil.copytree(work / "good", out)
+    before = _contents(out)
+    spec = _spec(str(work), "rabbit_small", max_iter=3)  # same generated code: the library is cached
+    proc = _hybridc("build", spec, "--out", str(out), "--build-dir", str(work / "build"), "--no-report")
+    assert proc.returncode == 1
+    assert re.search(r"\[  compile\] +[0-9.]+ s  unchanged, cached", proc.stdout), proc.stdout
+    message = _one_error_line(proc)
+    m = re.fullmatch(r"no gait: IPOPT returned Maximum_Iterations_Exceeded after 3 iterations; "
+                     r"max constraint violation (\S+) \(tolerance 1e-06\); worst families: (.+); "
+                     r"largest violations: (.+); last iterate saved in (\S+) "
+                     r"\(not converged; earlier results untouched\)", message)
+    assert m, message
+    assert float(m.group(1)) > 1e-6
+    assert re.search(r"\b(dynamics|collocation|output_dynamics|impact|reset|initial|terminal)\b \d", m.group(2))
+    assert re.search(r"right_stance\[\d+\]", m.group(3)), m.group(3)  # the domain and node
+    assert os.path.abspath(m.group(4)) == str(out) + ".failed"  # relative to the working directory
+
+    assert _contents(out) == before  # the good gait is untouched
+    failed = work / "res.failed"
+    assert RESULT_FILES <= set(os.listdir(failed))
+    assert "converged: false" in (failed / "gait.yaml").read_text()
+    summary = json.loads((failed / "summary.json").read_text())
+    assert summary["success"] is False and summary["status"] == "Maximum_Iterations_Exceeded"
+    failure = summary["failure"]
+    assert failure["status"] == "Maximum_Iterations_Exceeded" and failure["iterations"] == 3
+    assert failure["max_constraint_violation"] == pytest.approx(float(m.group(1)), rel=0.01)
+    assert failure["families"] and failure["worst"]
+    assert failure["message"] in message
+
+
+def test_a_missing_compiler_is_one_line(work, tmp_path):
+    env = dict(os.environ, CC="no-such-cc")
+    spec = _spec(str(work), "rabbit_no_cc", hessian="limited-memory")
+    proc = _hybridc("build", spec, "--out", str(tmp_path / "res"), "--build-dir", str(tmp_path / "build"), env=env)
+    assert proc.returncode == 1
+    assert _one_error_line(proc) == ("C compiler 'no-such-cc' not found on PATH (named by the CC environment "
+                                     "variable); install gcc or set CC to a C compiler")
+    assert not (tmp_path / "res").exists() and not (tmp_path / "res.failed").exists()
+
+
+def test_a_failing_compiler_names_itself_and_its_first_error(work, tmp_path):
+    cc = tmp_path / "broken-cc"
+    cc.write_text('#!/bin/sh\nexec gcc -include /nonexistent/config.h "$@"\n')
+    cc.chmod(cc.stat().st_mode | stat.S_IEXEC)
+    env = dict(os.environ, CC=str(cc))
+    spec = _spec(str(work), "rabbit_broken_cc", hessian="limited-memory")
+    proc = _hybridc("build", spec, "--out", str(tmp_path / "res"), "--build-dir", str(tmp_path / "build"), env=env)
+    assert proc.returncode == 1
+    message = _one_error_line(proc)
+    assert re.fullmatch(rf"C compiler {re.escape(str(cc))} failed on \S+\.c: .*fatal error: /nonexistent/config.h: "
+                        r"No such file or directory", message), message
+    assert not (tmp_path / "res").exists()
+    obj = tmp_path / "build" / "rabbit_broken_cc" / "obj"
+    assert not [n for n in os.listdir(obj)]  # no object, not even a temporary one
+
+
+def _start(spec, out, build):
+    return subprocess.Popen([sys.executable, "-m", "hybridc.cli", "build", spec, "--out", str(out), "--build-dir",
+                             str(build), "--no-report"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+
+
+def _interrupt_during_compile(proc, sig) -> tuple:
+    """Wait for the generate stage's line (the compile stage then runs), send `sig` to the build's process
+    group (the build and its compilers), and return what the build printed (stdout, stderr)."""
+    seen = []
+    for line in proc.stdout:
+        seen.append(line)
+        if re.match(r"\[ generate\]", line):
+            break
+    assert seen and seen[-1].startswith("[ generate]"), "".join(seen)
+    time.sleep(0.3)  # the compilers are running
+    os.killpg(proc.pid, sig)
+    rest, err = proc.communicate(timeout=60)
+    text = "".join(seen) + rest
+    assert "[  compile]" not in text, f"the compile stage finished before the {sig.name}:\n{text}"
+    return text, err
+
+
+def test_an_interrupted_build_leaves_results_and_the_next_build_picks_up(work):
+    out, build = work / "interrupted", work / "build"
+    shutil.copytree(work / "good", out)
+    before = _contents(out)
+    spec = _spec(str(work), "rabbit_interrupted", hessian="limited-memory")  # not compiled yet
+
+    # SIGINT (Ctrl-C) while compiling: exit 130, one line, results untouched
+    proc = _start(spec, out, build)
+    _, err = _interrupt_during_compile(proc, signal.SIGINT)
+    assert proc.returncode == 130, err
+    assert err.splitlines() == ["hybridc: interrupted; earlier results are untouched"], err
+    assert _contents(out) == before
+
+    # SIGKILL while compiling: no chance to clean up
+    proc = _start(spec, out, build)
+    _interrupt_during_compile(proc, signal.SIGKILL)
+    assert proc.returncode == -signal.SIGKILL
+    assert _contents(out) == before
+    obj_dir = build / "rabbit_interrupted" / "obj"
+    for name in os.listdir(obj_dir):  # under its final name an object is complete; the rest are temporaries
+        if name.endswith(".o"):
+            assert (obj_dir / name).read_bytes()[:4] == b"\x7fELF", name
+        else:
+            assert re.search(r"\.o\.tmp\d+-", name), name
+    assert not [n for n in os.listdir(build / "rabbit_interrupted") if n.endswith(".so")]  # never linked
+    # a half-written object as a killed compiler leaves it: under a temporary name, which no build reads
+    (obj_dir / f"bundle00-0123456789abcdef0123.o.tmp{proc.pid}-0badc0de").write_bytes(b"\x7fELF\x02")
+
+    # the next build compiles what is missing, reuses what is complete, and replaces the result
+    proc = _hybridc("build", spec, "--out", str(out), "--build-dir", str(build), "--no-report")
+    assert proc.returncode == 0, proc.stderr
+    m = re.search(r"\[  compile\] +[0-9.]+ s  libhybridc-\w+\.so \((\d+) of (\d+) translation units compiled",
+                  proc.stdout)
+    assert m, proc.stdout
+    assert RESULT_FILES <= set(os.listdir(out))
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] is True and summary["status"] == "Solve_Succeeded"
+    assert summary["spec"] == spec
+    assert not [n for n in os.listdir(obj_dir) if ".tmp" in n]  # the killed build's temporaries are gone
+    assert not [n for n in os.listdir(work) if n.startswith(".interrupted")]
+
+
+def test_two_builds_at_once_share_a_build_directory(work):
+    build = work / "build"
+    specs = [_spec(str(work), name, hessian="limited-memory") for name in ("rabbit_left", "rabbit_right")]
+    procs = [_start(spec, work / f"parallel{k}", build) for k, spec in enumerate(specs)]
+    outputs = [p.communicate(timeout=300) for p in procs]
+    for k, (p, (stdout, stderr)) in enumerate(zip(procs, outputs)):
+        assert p.returncode == 0, stderr
+        assert re.search(r"\[  compile\] +[0-9.]+ s  libhybridc-\w+\.so \((\d+) of \1 translation units", stdout)
+        summary = json.loads((work / f"parallel{k}" / "summary.json").read_text())
+        assert summary["success"] is True and summary["spec"] == specs[k]
+        assert RESULT_FILES <= set(os.listdir(work / f"parallel{k}"))
+
+
+def _reaped() -> int:
+    child = subprocess.Popen(["true"])
+    child.wait()
+    return child.pid
+
+
+def test_a_result_swap_cut_short_is_undone(tmp_path):
+    """A build killed between the two renames of a result directory's swap leaves the old result under a
+    temporary name and none under its own: the next write puts it back before going on."""
+    from hybridc.fileio import new_directory_beside
+
+    target = tmp_path / "res"
+    old = tmp_path / f".res.old.tmp{_reaped()}-abc123"
+    old.mkdir()
+    (old / "gait.yaml").write_text("the previous gait\n")
+    leftover = tmp_path / f".res.tmp{_reaped()}-def456"  # the new result, never swapped in
+    leftover.mkdir()
+    tmp = new_directory_beside(str(target))
+    assert (target / "gait.yaml").read_text() == "the previous gait\n"
+    assert sorted(os.listdir(tmp_path)) == sorted(["res", os.path.basename(tmp)])
