@@ -230,3 +230,27 @@ def test_a_result_swap_cut_short_is_undone(tmp_path):
     tmp = new_directory_beside(str(target))
     assert (target / "gait.yaml").read_text() == "the previous gait\n"
     assert sorted(os.listdir(tmp_path)) == sorted(["res", os.path.basename(tmp)])
+
+
+def test_an_interrupt_during_the_solve_leaves_the_good_gait(work, monkeypatch, capsys):
+    """Ctrl-C while IPOPT runs: exit 130, one line, the earlier result byte for byte, no `.failed` left behind
+    (the solve is too short to hit with a real signal, so the interrupt is raised from inside it)."""
+    import hybridc.solve.ipopt as ipopt
+    from hybridc.cli import main
+
+    out = work / "interrupted"
+    shutil.copytree(work / "good", out)
+    before = _contents(out)
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(ipopt, "solve", interrupted)
+    spec = _spec(str(work), "rabbit_small")
+    rc = main(["build", spec, "--out", str(out), "--build-dir", str(work / "build"), "--no-report"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 130
+    assert len(err) == 1 and err[0].startswith("hybridc: interrupted")
+    assert _contents(out) == before
+    assert not os.path.exists(str(out) + ".failed")
+    assert not [n for n in os.listdir(work) if n.startswith(".interrupted")]  # no temporary result directory

@@ -25,11 +25,16 @@ bounds): normal forces, friction, unilateral heights, the monotonic phase variab
 from __future__ import annotations
 
 import ctypes
+import time
 from dataclasses import dataclass, field
 from math import comb
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+
+class _OutOfTime(Exception):
+    """The integration of one domain exceeded its wall-clock budget."""
 
 from ..model.numeric import PinocchioModel
 
@@ -538,9 +543,20 @@ class ClosedLoop:
         return float(sum(d.T for d in self.domains))
 
     # -- one domain -------------------------------------------------------------------------------------------
+    # wall-clock budget of one domain's integration: a closed loop that turns stiff or runs away must not
+    # hold a build for minutes
+    domain_time_limit = 20.0
+
     def _integrate(self, d: Domain, t0, t1, y0, event, dense):
         event.terminal = True
-        return solve_ivp(d.rhs, (t0, t1), y0, method="DOP853", rtol=self.rtol, atol=self.atol, events=event,
+        deadline = time.perf_counter() + self.domain_time_limit
+
+        def rhs(t, y):
+            if time.perf_counter() > deadline:
+                raise _OutOfTime()
+            return d.rhs(t, y)
+
+        return solve_ivp(rhs, (t0, t1), y0, method="DOP853", rtol=self.rtol, atol=self.atol, events=event,
                          dense_output=dense)
 
     def run_domain(self, k: int, t0: float, y0: np.ndarray, dense: bool = True) -> tuple:
@@ -572,6 +588,9 @@ class ClosedLoop:
                 return pieces, f"no guard crossing within {self.max_duration:g} x the domain's duration", \
                     sol.t[-1], sol.y[:, -1]
             return pieces, "guard", float(sol.t_events[0][0]), sol.y_events[0][0]
+        except _OutOfTime:
+            return pieces, f"the integration took longer than {self.domain_time_limit:g} s of computing time " \
+                           "(a stiff or runaway closed loop)", t0, y0
         except np.linalg.LinAlgError as exc:
             last = pieces[-1] if pieces else None
             return pieces, f"singular closed loop ({exc})", (last.t[-1] if last else t0), \
