@@ -183,8 +183,11 @@ solver:
   linear_solver: mumps
   hessian: limited-memory   # exact Hessians of the 23-DOF kernels are not generated yet (see the notes)
 
+# The nominal guess (a walking ramp around this posture) gets much further than a seeded random one today:
+# from it L-BFGS reaches a constraint violation of about 1e-3 in 3000 iterations; from `type: random` the
+# dual infeasibility stays above 1e10.
 initial_guess:
-  type: random
+  type: nominal
   seed: 1
   posture: {BasePosZ: 0.93, RightKneePitch: 0.3, LeftKneePitch: 0.3, RightHipPitch: -0.15,
             LeftHipPitch: -0.15, RightAnklePitch: -0.15, LeftAnklePitch: -0.15, BasePosY: 0.1,
