@@ -35,6 +35,15 @@ def _linear(mb, expr) -> dict:
     return out
 
 
+def _coordinate_forces(problem, x, dom) -> dict:
+    off = sum(c.size for c in dom.contacts)
+    out = {}
+    for k, (name, _) in enumerate(dom.holonomic_coordinates):
+        vals = [x[problem.node_slices[(dom.index, i)]["lambda"]][off + k] for i in range(dom.nodes)]
+        out[name] = float(np.max(np.abs(vals)))
+    return out
+
+
 def gait_description(system, problem, x) -> dict:
     mb = system.model
     doms = {}
@@ -76,6 +85,9 @@ def gait_description(system, problem, x) -> dict:
             },
             "outputs": outputs,
             "eta_bar": {e: float(v) for e, v in zip(dom.eta_names, eta)},
+            # a held coordinate (e.g. the pelvis yaw) is held by a generalised force no actuator provides:
+            # its largest size over the domain says how much the gait leans on it
+            "holonomic_coordinate_force_max": _coordinate_forces(problem, x, dom),
         }
     first = x[problem.node_slices[(0, 0)]["q"]]
     last_dom = system.domains[-1]
