@@ -238,7 +238,7 @@ def test_an_interrupt_during_the_solve_leaves_the_good_gait(work, monkeypatch, c
     import hybridc.solve.ipopt as ipopt
     from hybridc.cli import main
 
-    out = work / "interrupted"
+    out = work / "interrupted_in_solve"
     shutil.copytree(work / "good", out)
     before = _contents(out)
 
@@ -253,4 +253,4 @@ def test_an_interrupt_during_the_solve_leaves_the_good_gait(work, monkeypatch, c
     assert len(err) == 1 and err[0].startswith("hybridc: interrupted")
     assert _contents(out) == before
     assert not os.path.exists(str(out) + ".failed")
-    assert not [n for n in os.listdir(work) if n.startswith(".interrupted")]  # no temporary result directory
+    assert not [n for n in os.listdir(work) if n.startswith(".interrupted_in_solve")]  # no temporary result directory
