@@ -109,6 +109,13 @@ def cmd_generate(args) -> int:
     system, derived, model, problem = p.problem()
     files = p.generate(system, derived, model, problem)
     out = args.out or os.path.join("generated", system.name)
+    if args.out is None and os.path.exists(os.path.join(out, "SHA256SUMS")):
+        # a golden copy kept as hashes (the code is too large to keep): rewrite the hashes
+        import hashlib
+        sums = "".join(f"{hashlib.sha256(text.encode()).hexdigest()}  {rel}\n" for rel, text in sorted(files.items()))
+        write_tree(out, {"SHA256SUMS": sums})
+        print(f"wrote the SHA-256 of {len(files)} files to {out}/SHA256SUMS (--out DIR writes the code)")
+        return 0
     write_tree(out, files)
     print(f"wrote {len(files)} files to {out}")
     return 0
