@@ -6,6 +6,7 @@ Output is deterministic: kernels in sorted order, inputs in block order, CSE tem
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 
 import jinja2
@@ -69,7 +70,8 @@ def _split(fn: CFunction, kernel_name: str) -> list:
     for k in range(0, len(statements), CHUNK):
         chunk = statements[k:k + CHUNK]
         text = "\n".join(chunk)
-        loads = [ld for ld in fn.loads if _mentions(text, ld.split()[2])]
+        refs = _input_refs(text)
+        loads = [ld for ld in fn.loads if int(ld.split()[2][1:]) in refs]
         unused = [a for a in _ARG_NAMES[fn.suffix] if a not in ("x", "ix") and not _mentions(text, a)]
         if not loads:
             unused = ["x", "ix"] + unused
@@ -89,7 +91,8 @@ def _function(suffix, comment, exprs, targets, kernel, extra_names=None, accumul
     definitions = kernel.tape.needed(exprs) if kernel.tape is not None else []
     temps, printed, n_w = cse_block(exprs, names, definitions=definitions)
     text = "\n".join(temps + printed)
-    used = [j for j, s in enumerate(syms) if _mentions(text, f"v{j}")]
+    refs = _input_refs(text)
+    used = [j for j in range(len(syms)) if j in refs]
     loads = [f"const double v{j} = x[ix[{j}]]; /* {syms[j]} */" for j in used]
     op = "+=" if accumulate else "="
     body = [f"{t} {op} {e};" for t, e in zip(targets, printed)]
@@ -114,8 +117,15 @@ def _function(suffix, comment, exprs, targets, kernel, extra_names=None, accumul
 
 
 def _mentions(text: str, token: str) -> bool:
-    import re
     return re.search(r"(?<![A-Za-z0-9_\[])" + re.escape(token) + r"(?![0-9A-Za-z_])", text) is not None
+
+
+_INPUT_REF = re.compile(r"(?<![A-Za-z0-9_\[])v(\d+)(?![0-9A-Za-z_])")
+
+
+def _input_refs(text: str) -> set:
+    """The indices j of the kernel inputs `vj` a piece of C uses: one scan of the text, not one per input."""
+    return {int(j) for j in _INPUT_REF.findall(text)}
 
 
 def kernel_source(dk, spec_name: str, description: str = "", functions=("eval", "jac", "hess")) -> tuple:
