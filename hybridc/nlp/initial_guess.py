@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import SpecError
+from ..hybrid.numeric import holonomic_values, linear_gradient, linear_value
 from ..model.numeric import PinocchioModel
 
 
@@ -20,21 +21,6 @@ def _mid(lo, hi, fallback=0.0):
     if np.isfinite(hi):
         return min(hi, fallback)
     return fallback
-
-
-def linear_value(num, expr, q) -> float:
-    """Numerical value of a LinearExpr (coordinates and point coordinates) at q."""
-    v = float(expr.coeffs @ q)
-    for point, axis, coeff in expr.points:
-        v += coeff * num.point(q, point.link, point.offset)[axis]
-    return v
-
-
-def linear_gradient(num, expr, q) -> np.ndarray:
-    g = expr.coeffs.copy()
-    for point, axis, coeff in expr.points:
-        g += coeff * num.point_jacobian(q, point.link, point.offset)[axis]
-    return g
 
 
 def nominal_guess(system, problem) -> np.ndarray:
@@ -105,17 +91,7 @@ def nominal_guess(system, problem) -> np.ndarray:
                 off += contact.size
             x[sl["lambda"]] = lam
             x[sl["P"]] = params
-        q0 = q_at(t0)
-        eta = []
-        from ..symbolic.kernels import orientation_components
-        for contact in dom.contacts:
-            p = num.point(q0, contact.point.link, contact.point.offset)
-            eta += [p[a] for a in contact.axes]
-            if contact.rotations:
-                R = num.link_rotation(q0, contact.point.link)
-                eta += [float(v) for v in orientation_components(R, contact.rotations)]
-        eta += [q0[i] for _, i in dom.holonomic_coordinates]
-        x[problem.domain_slices[dom.index]["eta_bar"]] = eta
+        x[problem.domain_slices[dom.index]["eta_bar"]] = holonomic_values(num, dom, q_at(t0))[0]
     return x
 
 

@@ -294,21 +294,6 @@ def _check_angle_bounds(spec: Spec, mb) -> None:
                                                           f"{math.radians(value):.4g}")
 
 
-def _held_rows(num, dom, q) -> tuple:
-    """(η(q) of the domain's holonomic constraints, the name of the constraint of each row)."""
-    values, owners = [], []
-    for c in dom.contacts:
-        p = num.point(q, c.point.link, c.point.offset)
-        values += [p[a] for a in c.axes]
-        if c.rotations:
-            R = num.link_rotation(q, c.point.link)
-            values += [{0: R[2, 1], 1: -R[2, 0], 2: R[1, 0]}[r] for r in c.rotations]
-        owners += [f"contact '{c.name}'"] * c.size
-    values += [q[i] for _, i in dom.holonomic_coordinates]
-    owners += [f"holonomic constraint '{h}'" for h, _ in dom.holonomic_coordinates]
-    return values, owners
-
-
 def _check_phase_moves(system) -> None:
     """θ(q) must be able to change while the domain's contacts and holonomic constraints hold: if ∂θ/∂q is a
     combination of the rows of J_η, then θ̇ = 0 on the whole domain, τ = (θ - θ+)/(θ- - θ+) is 0/0 and the
@@ -316,6 +301,7 @@ def _check_phase_moves(system) -> None:
     coincidence of one configuration is not an error); for a shared phase variable, in every domain it spans."""
     import numpy as np
 
+    from hybridc.hybrid.numeric import central_jacobian, holonomic_values, in_row_space, linear_value
     from hybridc.hybrid.system import nominal_configuration
     from hybridc.model.numeric import PinocchioModel
 
@@ -324,34 +310,21 @@ def _check_phase_moves(system) -> None:
     q_nom = nominal_configuration(mb, system.spec)
     configurations = [q_nom, q_nom + 0.05 * np.sin(1.0 + np.arange(mb.n))]
 
-    def theta(dom, q):
-        v = float(dom.phase.coeffs @ q)
-        for point, axis, coeff in dom.phase.points:
-            v += coeff * num.point(q, point.link, point.offset)[axis]
-        return v
-
     def held_by(dom):
         """The constraints that hold θ constant in `dom` at every configuration tried ([] if θ does not depend
         on q at all), or None if θ can change."""
         owners = set()
         for q in configurations:
-            h = 1e-6
-            jac, grad = np.zeros((dom.n_eta, mb.n)), np.zeros(mb.n)
-            for k in range(mb.n):
-                e = np.zeros(mb.n)
-                e[k] = h
-                if dom.n_eta:
-                    jac[:, k] = (np.array(_held_rows(num, dom, q + e)[0]) -
-                                 np.array(_held_rows(num, dom, q - e)[0])) / (2 * h)
-                grad[k] = (theta(dom, q + e) - theta(dom, q - e)) / (2 * h)
+            grad = central_jacobian(lambda x: linear_value(num, dom.phase, x), q)[0]
             if np.linalg.norm(grad) < 1e-9:
                 continue  # θ is constant here
             if dom.n_eta == 0:
                 return None
-            y = np.linalg.lstsq(jac.T, grad, rcond=None)[0]
-            if np.linalg.norm(grad - jac.T @ y) > 1e-6 * np.linalg.norm(grad):
+            jac = central_jacobian(lambda x: holonomic_values(num, dom, x)[0], q)
+            held, y = in_row_space(jac, grad)
+            if not held:
                 return None
-            names = _held_rows(num, dom, q)[1]
+            names = holonomic_values(num, dom, q)[1]
             owners.update(names[i] for i in np.flatnonzero(np.abs(y) > 1e-8 * np.abs(y).max()))
         return sorted(owners)
 

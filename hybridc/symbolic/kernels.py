@@ -67,7 +67,6 @@ class DomainSymbols:
     dq: list
     ddq: list
     P: list  # the parameter block, laid out as dom.param_names
-    poses: list
     eta: list
     eta_dot: list
     eta_ddot: list
@@ -79,6 +78,10 @@ class DomainSymbols:
     theta_dot: object
     tape: Tape = None
     motion: object = None
+
+    @property
+    def poses(self) -> list:
+        return self.motion.poses
 
     def param(self, dom, name):
         return self.P[dom.param_index(name)]
@@ -130,18 +133,6 @@ def euler_zyx(R) -> list:
     return [se.atan2(R[2][1], R[2][2]), se.asin(-R[2][0]), se.atan2(R[1][0], R[0][0])]
 
 
-def holonomic_expressions(system, dom, q, poses) -> list:
-    """η_v(q): per contact the held position axes then the held orientation components; then coordinates."""
-    eta = []
-    for c in dom.contacts:
-        p = M.point_position(system.model, poses, c.point.link, c.point.offset)
-        eta += [p[a] for a in c.axes]
-        if c.rotations:
-            eta += orientation_components(M.link_rotation(system.model, poses, c.point.link), c.rotations)
-    eta += [q[i] for _, i in dom.holonomic_coordinates]
-    return eta
-
-
 def holonomic_motion(system, dom, motion, q, dq, ddq) -> tuple:
     """η_v, η̇_v = J dq and η̈_v = J ddq + J̇ dq, all from the forward recursion (no differentiation)."""
     eta, eta_dot, eta_ddot = [], [], []
@@ -189,7 +180,6 @@ def domain_symbols(system, dom) -> DomainSymbols:
     P = [se.Symbol(f"P_{k}") for k in range(len(dom.param_names))]
     tape = new_tape(system, f"d{dom.index}_")
     motion = M.Motion(system.model, q, dq, ddq, tape)
-    poses = motion.poses
     eta, eta_dot, eta_ddot = holonomic_motion(system, dom, motion, q, dq, ddq)
     theta, theta_dot, theta_ddot = linear_motion(dom.phase, motion, q, dq, ddq)
     tp, tm = P[dom.param_index("theta_plus")], P[dom.param_index("theta_minus")]
@@ -206,7 +196,7 @@ def domain_symbols(system, dom) -> DomainSymbols:
     y1 = None
     if dom.velocity_output is not None:
         y1 = linear_motion(dom.velocity_output.expr, motion, q, dq, ddq)
-    return DomainSymbols(q, dq, ddq, P, poses, eta, eta_dot, eta_ddot, y1, y2, y2_dot, y2_ddot, theta, theta_dot,
+    return DomainSymbols(q, dq, ddq, P, eta, eta_dot, eta_ddot, y1, y2, y2_dot, y2_ddot, theta, theta_dot,
                          tape, motion)
 
 
@@ -357,52 +347,28 @@ def implied_outputs(system, prev, dom, exclude=()) -> set:
     """Outputs of `dom` with fixed Bézier coefficients that the holonomic constraints of `prev` fix at the
     switch: their gradients lie in the span of prev's constraint gradients (e.g. a swing foot's orientation,
     held flat by the contact that just ended). Their initial conditions (34j–k) hold already and would be
-    redundant rows. Decided numerically at
-    the nominal configuration (central differences of pinocchio kinematics; no solve-time numerics)."""
-    import numpy as np
-
+    redundant rows. Decided numerically at the nominal configuration (central differences of pinocchio
+    kinematics; no solve-time numerics)."""
+    from ..hybrid.numeric import central_jacobian, holonomic_values, in_row_space, linear_value
     from ..hybrid.system import nominal_configuration
     from ..model.numeric import PinocchioModel
-    from ..nlp.initial_guess import linear_value
 
+    if not prev.contacts and not prev.holonomic_coordinates:
+        return set()
     mb = system.model
     num = PinocchioModel(mb, system.gravity)
     q0 = nominal_configuration(mb, system.spec)
     for name, value in system.spec.initial_guess.posture.items():
         q0[mb.index(name)] = value
-
-    def eta(q):
-        out = []
-        for c in prev.contacts:
-            p = num.point(q, c.point.link, c.point.offset)
-            out += [p[a] for a in c.axes]
-            if c.rotations:
-                R = num.link_rotation(q, c.point.link)
-                out += [[R[2, 1], -R[2, 0], R[1, 0]][r] for r in c.rotations]
-        out += [q[i] for _, i in prev.holonomic_coordinates]
-        return np.array(out)
-
-    def grad(f):
-        h = 1e-6
-        rows = []
-        for k in range(mb.n):
-            e = np.zeros(mb.n)
-            e[k] = h
-            rows.append((np.atleast_1d(f(q0 + e)) - np.atleast_1d(f(q0 - e))) / (2 * h))
-        return np.array(rows).T  # outputs x n
-
-    if not prev.contacts and not prev.holonomic_coordinates:
-        return set()
-    J = grad(eta)
+    J = central_jacobian(lambda q: holonomic_values(num, prev, q)[0], q0)
     implied = set()
     fixed = {name for name, b in system.spec.bounds.alpha.items() if b.lower == b.upper}
     for i, o in enumerate(dom.outputs):
         # y2(0) = 0 and its rate fix α_0 and α_1 unless the coefficients are fixed: only then are they redundant
         if i in exclude or o.name not in fixed:
             continue
-        g = grad(lambda q: linear_value(num, o.expr, q))[0]
-        coef, *_ = np.linalg.lstsq(J.T, g, rcond=None)
-        if np.linalg.norm(J.T @ coef - g) <= 1e-6 * max(np.linalg.norm(g), 1e-12):
+        g = central_jacobian(lambda q: linear_value(num, o.expr, q), q0)[0]
+        if in_row_space(J, g)[0]:
             implied.add(i)
     return implied
 

@@ -93,12 +93,13 @@ def _keep_mat(tape, m):
     return [_keep(tape, row) for row in m] if tape is not None else m
 
 
-def world_poses(mb, q, tape=None):
+def world_poses(mb, q, tape=None, transforms=None):
     """World rotation and origin of every body (forward kinematics); with a tape, each body's pose is recorded
-    on it so that the expressions of its descendants stay small."""
+    on it so that the expressions of its descendants stay small. `transforms`: the joint transforms, if
+    already formed."""
     poses = []
     for i, joint in enumerate(mb.joints):
-        r_local, p_local = joint_transform(joint, q[i])
+        r_local, p_local = transforms[i] if transforms is not None else joint_transform(joint, q[i])
         if joint.parent < 0:
             rw, pw = r_local, p_local
         else:
@@ -108,21 +109,19 @@ def world_poses(mb, q, tape=None):
     return poses
 
 
+def link_point(link, offset) -> Vec:
+    """A point given in a link frame, in the frame of the body that carries the link."""
+    return add(const_vec(link.translation), mat_vec(const_mat(link.rotation), const_vec(offset)))
+
+
 def point_position(mb, poses, link_name, offset) -> Vec:
     """World position of a point given in a link frame."""
     link = mb.links[link_name]
-    local = add(const_vec(link.translation), mat_vec(const_mat(link.rotation), const_vec(offset)))
+    local = link_point(link, offset)
     if link.joint < 0:
         return local
     rw, pw = poses[link.joint]
     return add(pw, mat_vec(rw, local))
-
-
-def link_rotation(mb, poses, link_name) -> list:
-    link = mb.links[link_name]
-    if link.joint < 0:
-        return const_mat(link.rotation)
-    return mat_mul(poses[link.joint][0], const_mat(link.rotation))
 
 
 def inverse_dynamics(mb, q, dq, ddq, gravity: float, springs=(), tape=None) -> list:
@@ -151,34 +150,6 @@ def _inertia_force(joint, w, v, dw, dv):
     return add(n_a, add(cross(w, n_v), cross(v, f_v))), add(f_a, cross(w, f_v))
 
 
-def jacobian(exprs, syms, tape=None) -> list:
-    if tape is None:
-        return [[se.diff(e, s) for s in syms] for e in exprs]
-    rows = []
-    for e in exprs:
-        g = tape.gradient(e)
-        rows.append([g.get(s, se.Integer(0)) for s in syms])
-    return rows
-
-
-def time_derivative(exprs, q, dq, ddq=None, tape=None) -> list:
-    """d/dt of expressions in q (and dq if ddq given) by the chain rule (through the tape, if given)."""
-    out = []
-    for e in exprs:
-        if tape is not None:
-            g = tape.gradient(e)
-            d = sum((g[q[k]] * dq[k] for k in range(len(q)) if q[k] in g), se.Integer(0))
-            if ddq is not None:
-                d = d + sum((g[dq[k]] * ddq[k] for k in range(len(dq)) if dq[k] in g), se.Integer(0))
-            out.append(tape.let(d))
-            continue
-        d = sum((se.diff(e, q[k]) * dq[k] for k in range(len(q))), se.Integer(0))
-        if ddq is not None:
-            d = d + sum((se.diff(e, dq[k]) * ddq[k] for k in range(len(dq))), se.Integer(0))
-        out.append(d)
-    return out
-
-
 # ---------------------------------------------------------------------------------------------------------------
 # Motion of every body from one forward recursion: velocities and accelerations of points and link
 # orientations without differentiating positions (so no second derivatives of the kinematic chain appear).
@@ -190,11 +161,12 @@ class Motion:
     def __init__(self, mb, q, dq, ddq=None, tape=None):
         self.mb = mb
         self.tape = tape
-        self.poses = world_poses(mb, q, tape)
+        self.transforms = [joint_transform(joint, q[i]) for i, joint in enumerate(mb.joints)]
+        self.poses = world_poses(mb, q, tape, self.transforms)
         zero = [se.Integer(0)] * 3
         self.vel, self.acc = [], []
         for i, joint in enumerate(mb.joints):
-            r, p = joint_transform(joint, q[i])
+            r, p = self.transforms[i]
             if joint.parent < 0:
                 w_p, v_p, dw_p, dv_p = zero, zero, zero, zero
             else:
@@ -214,14 +186,10 @@ class Motion:
                 self.acc.append((zero, zero))
             self.vel.append((_keep(tape, add(w, sw)), _keep(tape, add(v, sv))))
 
-    def _local(self, link_name, offset):
-        link = self.mb.links[link_name]
-        r = add(const_vec(link.translation), mat_vec(const_mat(link.rotation), const_vec(offset)))
-        return link, r
-
     def point(self, link_name, offset) -> tuple:
         """World position, velocity and (classical) acceleration of a point given in a link frame."""
-        link, r = self._local(link_name, offset)
+        link = self.mb.links[link_name]
+        r = link_point(link, offset)
         if link.joint < 0:
             zero = [se.Integer(0)] * 3
             return r, zero, zero
@@ -277,7 +245,7 @@ def inverse_dynamics_ext(mb, q, dq, ddq, gravity: float, springs=(), tape=None, 
             continue
         i = link.joint
         R = motion.poses[i][0]
-        r = add(const_vec(link.translation), mat_vec(const_mat(link.rotation), const_vec(offset)))
+        r = link_point(link, offset)
         f_b = mat_t_vec(R, f_world)
         n_b = add(cross(r, f_b), mat_vec(const_mat(link.rotation), m_link))
         nf, ff = force[i]
@@ -289,7 +257,7 @@ def inverse_dynamics_ext(mb, q, dq, ddq, gravity: float, springs=(), tape=None, 
         ax = const_vec(joint.axis)
         tau[i] = sum((ax[k] * (nf[k] if joint.kind == "revolute" else ff[k]) for k in range(3)), se.Integer(0))
         if joint.parent >= 0:
-            r, p = joint_transform(joint, q[i])
+            r, p = motion.transforms[i]
             f_par = mat_vec(r, ff)
             n_par = add(mat_vec(r, nf), cross(p, f_par))
             pn, pf = force[joint.parent]
