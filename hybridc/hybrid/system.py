@@ -322,17 +322,11 @@ def nominal_configuration(mb: Multibody, spec) -> np.ndarray:
 
 
 def output_jacobian(mb: Multibody, outputs: list, q: np.ndarray) -> np.ndarray:
-    """∂y^a/∂q of the outputs at q, point terms by pinocchio."""
+    """∂y^a/∂q of the outputs at q, point terms by pinocchio (built only when an output has point terms)."""
     from ..model.numeric import PinocchioModel
-    num = None
-    rows = []
-    for o in outputs:
-        row = o.expr.coeffs.copy()
-        for point, axis, coeff in o.expr.points:
-            num = num or PinocchioModel(mb)
-            row += coeff * num.point_jacobian(q, point.link, point.offset)[axis]
-        rows.append(row)
-    return np.array(rows)
+    from .numeric import linear_gradient
+    num = PinocchioModel(mb) if any(o.expr.points for o in outputs) else None
+    return np.array([linear_gradient(num, o.expr, q) for o in outputs])
 
 
 def _check_outputs(dom: DomainModel, d, mb: Multibody, spec) -> None:
