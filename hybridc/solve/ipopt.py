@@ -75,8 +75,7 @@ def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = Fals
     x = ca.MX.sym("x", problem.n_x)
     nlp = {"x": x, "f": f(x, ca.DM.zeros(0, 1)), "g": g(x, ca.DM.zeros(0, 1))}
     s = ca.nlpsol("hybridc", "ipopt", nlp, opts)
-    lbx = np.where(np.isfinite(problem.x_lb), problem.x_lb, -np.inf)
-    ubx = np.where(np.isfinite(problem.x_ub), problem.x_ub, np.inf)
+    lbx, ubx = problem.x_lb, problem.x_ub  # unbounded entries are ±inf already
     x0 = np.clip(x0, lbx, ubx)
     t0 = time.perf_counter()
     res = s(x0=x0, lbx=lbx, ubx=ubx, lbg=problem.g_lb, ubg=problem.g_ub)
