@@ -5,11 +5,17 @@
 # joints and two passive foot springs. The right leg is the stance leg; left and right are relabelled at impact.
 #
 # Counting outputs with eq. (16), n = 23, m = 15, one velocity output (n1 = 1):
-#   double support: both feet flat (6 + 6) and, as in the published DURUS scripts, the pelvis yaw BaseRotZ held
-#     constant: n_v = 13, n - n_v = 10 < m, so n2 = 10 - 1 = 9 position outputs (the paper's 9). Without the yaw
-#     constraint eq. (16) would ask for 10. Its multiplier acts as a yaw moment on the pelvis; the gait report
-#     lists its size.
-#   single support: the stance foot flat (6) and the yaw held (1): n_v = 7, n - n_v = 16 > m, n2 = 15 - 1 = 14.
+#   double support: both feet flat, n_v = 6 + 6 = 12, n - n_v = 11 < m, so n2 = 11 - 1 = 10 position outputs:
+#     the paper's 9 and the rear (swing) foot spring, which sets how the load moves from the rear foot to the
+#     front one. The paper reaches 9 with one more holonomic constraint, the pelvis yaw BaseRotZ held constant
+#     (as the published DURUS scripts do). That constraint cannot be combined with the paper's outputs: with the
+#     stance foot flat, the pelvis orientation is a function of the stance hip yaw, the torso pitch, the ankle
+#     roll and the torso roll alone, so holding its yaw makes those four outputs dependent (the 23 x 23 matrix of
+#     holonomic and output gradients has rank 22 at every configuration; IPOPT then stalls in restoration), and
+#     its multiplier would be an external yaw moment on the pelvis. The spring output instead is independent of
+#     the rest (that matrix has condition number 13 at the nominal posture).
+#   single support: the stance foot flat, n_v = 6, n - n_v = 17 > m, n2 = 15 - 1 = 14 (the paper's 14); the two
+#     springs are the underactuated coordinates. No yaw constraint here either, for the same reason.
 #
 # Angle conventions (see the URDF header): pitch about +y, knee flexion positive, hip pitch positive = thigh
 # backward, ankle pitch positive = toe down; roll about +x for both legs (not mirrored), yaw about +z.
@@ -17,12 +23,12 @@
 # δp_hip = -(La + Lc + Lt) θ_ankle - Lt θ_knee (linearised, eq. 48 in this model's conventions) with
 # La = 0.2195 m (sole to ankle), Lc = 0.34 m (calf), Lt = 0.37 m (thigh).
 #
-# NLP size (`hybridc check specs/durus_flat.yaml`): 9300 variables, 10134 constraints, 119478 Jacobian
-# non-zeros, density 0.127 %; the paper reports 8974, 9893 and 0.13 %. The layout is the paper's (q, dq, ddq,
-# u, λ at all 19 + 39 nodes, T and α copied per node, eqs. 44-45); the differences come from what is copied
+# NLP size (`hybridc check specs/durus_flat.yaml`): 9334 variables, 10189 constraints, 119867 Jacobian
+# non-zeros, density 0.126 %; the paper reports 8974, 9893 and 0.13 %. The layout is the paper's (q, dq, ddq,
+# u, λ at all 21 + 41 nodes, T and α copied per node, eqs. 44-45); the differences come from what is copied
 # besides: θ± of the phase variable, the desired velocity v_d and the distance d of the cost of transport are
-# defect variables here too (+4 per node, 232 in all), the impulse δF and η̄ of both domains are variables
-# (33), and the path constraints of Table I add rows at every node (torso orientation: 174 inequality rows).
+# defect variables here too (+4 per node), the impulse δF and η̄ of both domains are variables, and the path
+# constraints of Table I add rows at every node (torso orientation: 3 inequality rows per node).
 #
 # Assumptions (values not published): foot spring stiffness 50 kN/m and damping 400 N s/m, which give a
 # static deflection of 1.6 cm under the robot's weight (788 N) in single support, inside the joint range
@@ -63,17 +69,6 @@ x-stance-foot: &stance_foot
   {name: stance_foot, point: right_foot, type: planar, friction: 0.5, friction_model: cone,
    torsional_friction: 0.1, zmp: {x: [-0.1, 0.2], y: [-0.2, 0.1]}}
 
-x-common-outputs: &common_outputs
-  - {name: stance_knee, linear: {RightKneePitch: 1.0}}
-  - {name: stance_torso_pitch, linear: {RightAnklePitch: -1.0, RightKneePitch: -1.0, RightHipPitch: -1.0}}
-  - {name: stance_ankle_roll, linear: {RightAnkleRoll: 1.0}}
-  - {name: stance_torso_roll, linear: {RightAnkleRoll: -1.0, RightHipRoll: -1.0}}
-  - {name: stance_hip_yaw, linear: {RightHipYaw: 1.0}}
-  - {name: waist_roll, linear: {WaistRoll: 1.0}}
-  - {name: waist_pitch, linear: {WaistPitch: 1.0}}
-  - {name: waist_yaw, linear: {WaistYaw: 1.0}}
-  - {name: swing_knee, linear: {LeftKneePitch: 1.0}}
-
 x-hip-velocity: &hip_velocity
   {name: hip_velocity, linear: {RightAnklePitch: -0.9295, RightKneePitch: -0.37}}   # y1 = d/dt δp_hip - v_d
 
@@ -85,22 +80,28 @@ domains:
       - *stance_foot
       - {name: swing_foot, point: left_foot, type: planar, friction: 0.5, friction_model: cone,
          torsional_friction: 0.1, zmp: {x: [-0.1, 0.2], y: [-0.1, 0.2]}}
-    holonomic:
-      - {name: base_yaw, coordinate: BaseRotZ}
     phase_variable: step
     outputs:
       epsilon: 10.0
       bezier_order: 4
       velocity: *hip_velocity
-      position: *common_outputs
+      position:
+        - {name: stance_knee, linear: {RightKneePitch: 1.0}}
+        - {name: stance_torso_pitch, linear: {RightAnklePitch: -1.0, RightKneePitch: -1.0, RightHipPitch: -1.0}}
+        - {name: stance_ankle_roll, linear: {RightAnkleRoll: 1.0}}
+        - {name: stance_torso_roll, linear: {RightAnkleRoll: -1.0, RightHipRoll: -1.0}}
+        - {name: stance_hip_yaw, linear: {RightHipYaw: 1.0}}
+        - {name: waist_roll, linear: {WaistRoll: 1.0}}
+        - {name: waist_pitch, linear: {WaistPitch: 1.0}}
+        - {name: waist_yaw, linear: {WaistYaw: 1.0}}
+        - {name: swing_knee, linear: {LeftKneePitch: 1.0}}
+        - {name: swing_spring, linear: {LeftFootSpring: 1.0}}   # the rear foot's load (see the header)
 
   single_support:
     cardinal_nodes: 20
     actuated: *actuated
     contacts:
       - *stance_foot
-    holonomic:
-      - {name: base_yaw, coordinate: BaseRotZ}
     unilateral:
       - {name: swing_toe_height, point: left_toe, axis: z, min: 0.0}
       - {name: swing_heel_height, point: left_heel, axis: z, min: 0.0}

@@ -159,7 +159,7 @@ def test_an_interrupted_build_leaves_results_and_the_next_build_picks_up(work):
     out, build = work / "interrupted", work / "build"
     shutil.copytree(work / "good", out)
     before = _contents(out)
-    spec = _spec(str(work), "rabbit_interrupted", hessian="limited-memory")  # not compiled yet
+    spec = _spec(str(work), "rabbit_interrupted")  # not compiled yet (a build directory of its own)
 
     # SIGINT (Ctrl-C) while compiling: exit 130, one line, results untouched
     proc = _start(spec, out, build)

@@ -187,6 +187,10 @@ def durus(request, tmp_path_factory):
     assert n == 2
     text, n = re.subn(r"hessian: [a-z-]+", "hessian: limited-memory", text)
     assert n == 1
+    # a held coordinate too (the shipped spec has none), so that its rows are covered
+    text, n = re.subn(r"(    contacts:\n      - \*stance_foot\n)(    unilateral:)",
+                      r"\1    holonomic:\n      - {name: base_yaw, coordinate: BaseRotZ}\n\2", text)
+    assert n == 1
     return _built(request, tmp_path_factory, "durus", text)
 
 
@@ -241,12 +245,13 @@ DURUS_ROWS = [  # (kernel, label, output) patterns that the DURUS fixture must h
     ("initial_double_support", r"double_support\[0\]", r"phase_start"),
     ("initial_single_support", r"single_support\[0\]", r"output_velocity\[swing_slope\]"),
     ("terminal_double_support", r"double_support\[4\]", r"guard\[swing_foot\.normal_force\]"),
+    ("terminal_double_support", r"double_support\[4\]", r"guard\[swing_foot\.yaw\]"),
     ("terminal_single_support", r"single_support\[4\]", r"guard_rate"),
     ("terminal_single_support", r"single_support\[4\]", r"phase_end"),
     ("reset_lift_off", r"lift_off", r"velocity_reset\[BaseRotZ\]"),
     ("reset_strike", r"strike", r"impact\[BaseRotZ\]"),
     ("reset_strike", r"strike", r"impulse\.swing_foot\.friction\[1\]-"),
-    ("tie56", r"double_support->single_support", r"tie\[55\]"),
+    ("tie55", r"double_support->single_support", r"tie\[54\]"),
     ("orientation_WaistPitchLink", r"single_support\[\d\]", r"pitch"),
     ("point_velocity_left_foot", r"single_support\[4\]", r"vz"),
     ("output_single_support_swing_leg_roll", r"single_support\[\d\]", r"swing_leg_roll"),
@@ -260,10 +265,11 @@ def test_durus_fixture_has_every_kind_of_row(durus):
         pattern = re.compile(f"{kernel}:{label}:{output}$")
         assert any(pattern.match(n) for n in names), (kernel, label, output)
     # initial conditions carried across the identity edge are not imposed again: single support keeps only
-    # outputs of its own (no holonomic rows, no phase start), and not those that the double-support contacts
-    # fixed at lift-off (the swing foot's orientation)
+    # outputs and the holonomic constraint of its own (no stance-foot rows, no phase start), and not the outputs
+    # that the double-support contacts fixed at lift-off (the swing foot's orientation)
     single = [n.split(":")[2] for n in names if n.startswith("initial_single_support:")]
-    assert single and all(o.startswith(("output[", "output_velocity[")) for o in single), single
+    assert single and all(o.startswith(("output[", "output_velocity[")) or "[base_yaw]" in o for o in single), \
+        single
     assert not any("swing_foot_" in o for o in single), single
     assert not any(n.startswith("terminal_double_support:") and n.endswith(":phase_end") for n in names)
 
@@ -298,7 +304,7 @@ def test_torsional_and_zmp_rows_are_named_and_measured(durus):
 
 @pytest.mark.parametrize("what, row, family", [
     # θ- of the last double-support node against the first single-support node (shared phase variable)
-    ("theta_minus", "tie56:double_support->single_support:tie[{k}]", "cross_domain_tie"),
+    ("theta_minus", "tie55:double_support->single_support:tie[{k}]", "cross_domain_tie"),
     ("distance", "distance:cycle:distance", "distance"),  # d - (x_end - x_start) (eq. 49)
     ("LeftHipRoll", "output_single_support_swing_leg_roll:single_support[2]:swing_leg_roll", "path_constraint"),
 ], ids=["cross_domain_tie", "distance", "output_bound"])

@@ -21,8 +21,8 @@ from ..model.numeric import PinocchioModel
 
 INF = float("inf")
 N_WORST = 10
-# μ f_z >= sqrt(f_t² + ε²): the smoothed friction cone of the NLP (N); a definition, so it is restated here
-CONE_SMOOTHING = 1e-6
+# μ f_z >= sqrt(f_t² + ε²) - ε: the smoothed friction cone of the NLP (N); a definition, so it is restated here
+CONE_SMOOTHING = 1e-2
 LOCAL = pin.ReferenceFrame.LOCAL
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -376,7 +376,7 @@ class Mechanics:
 
 def wrench_admissibility_6_8(contact, lam_c) -> tuple:
     """ν λ >= 0 for one contact: normal force (6); friction (7) with μ less the friction margin, the smoothed cone
-    μ f_z - sqrt(f_t1² + f_t2² + ε²) where the spec asks for a cone and two tangential forces exist, else the
+    μ f_z - sqrt(f_t1² + f_t2² + ε²) + ε where the spec asks for a cone and two tangential forces exist, else the
     pyramid; torsional friction γ f_z ± m_z (7) where the yaw is held; the centre of pressure
     (x, y) = (-m_y / f_z, m_x / f_z) inside the sole's extent (8) where pitch / roll are held."""
     npos = len(contact.axes)
@@ -387,7 +387,8 @@ def wrench_admissibility_6_8(contact, lam_c) -> tuple:
     name = contact.name
     rows, names = [normal], [f"{name}.normal_force"]
     if contact.friction_model == "cone" and len(tangential) == 2:
-        rows.append(mu * normal - np.sqrt(tangential[0] ** 2 + tangential[1] ** 2 + CONE_SMOOTHING ** 2))
+        rows.append(mu * normal - np.sqrt(tangential[0] ** 2 + tangential[1] ** 2 + CONE_SMOOTHING ** 2)
+                    + CONE_SMOOTHING)
         names.append(f"{name}.friction_cone")
     else:
         for k, t in enumerate(tangential):
@@ -498,14 +499,15 @@ def dynamics_26(mech, dom, st: State, label) -> list:
             + velocity_output_20(dom, st, label) + position_outputs_21(dom, st, label))
 
 
-def admissibility_5(mech, dom, st: State, label) -> list:
-    """A_v >= 0 (eqs. 5, 33): contact wrenches (6–8), unilateral h_v(q) >= min, monotonic phase variable."""
+def admissibility_5(mech, dom, st: State, label, interior: bool = True, leaving=None) -> list:
+    """A_v >= 0 (eqs. 5, 33): contact wrenches (6–8), unilateral h_v(q) >= min at interior nodes, monotonic
+    phase variable. The rows of a `leaving` contact are not imposed (its guard holds its wrench at 0)."""
     rows, names = _contact_wrenches(dom, st.nd.lam)
-    lower = [0.0] * len(rows)
+    lower = [-INF if leaving and n.startswith(leaving + ".") else 0.0 for n in names]
     for name, point, axis, minimum in dom.unilateral:
         rows.append(st.kin.point(point.link, point.offset)[0][axis])
         names.append(f"unilateral[{name}]")
-        lower.append(float(minimum))
+        lower.append(float(minimum) if interior else -INF)
     rows.append(dom.phase_direction * st.theta[1])
     names.append("phase_rate")
     lower.append(0.0)
@@ -590,10 +592,12 @@ def initial_conditions_27_28(mech, problem, x, dom, st: State, label) -> list:
 
 
 def force_guard_46(dom, edge, st: State) -> tuple:
-    """H_e = λ^f of the leaving contact's normal force = 0 (eq. 46)."""
+    """H_e = λ^f of the leaving contact's normal force = 0 (eq. 46), and with it the contact's whole wrench."""
     off = sum(c.size for c in dom.contacts[:edge.guard_contact])
     c = dom.contacts[edge.guard_contact]
-    return [st.nd.lam[off + c.normal]], [f"guard[{c.name}.normal_force]"], [0.0], [0.0]
+    names = [f"guard[{c.name}.normal_force]" if k == c.normal else f"guard[{dom.eta_names[off + k]}]"
+             for k in range(c.size)]
+    return list(st.nd.lam[off:off + c.size]), names, [0.0] * c.size, [0.0] * c.size
 
 
 def position_guard_47(edge, st: State) -> tuple:
@@ -803,7 +807,8 @@ def evaluate(system, problem, x, states=None) -> list:
             if i == 0:
                 blocks += initial_conditions_27_28(mech, problem, x, dom, st, label)
             blocks += dynamics_26(mech, dom, st, label)
-            blocks += admissibility_5(mech, dom, st, label)
+            leaving = dom.contacts[edge.guard_contact].name if edge.guard_contact is not None and i == N else None
+            blocks += admissibility_5(mech, dom, st, label, interior=0 < i < N, leaving=leaving)
             for constraint in path.get(i, []):
                 blocks += path_constraints_50_52(system, dom, st, constraint, label)
             if i % 2 == 1:

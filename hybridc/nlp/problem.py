@@ -68,6 +68,22 @@ class _Builder:
         return slice(start, len(self.names))
 
 
+def _admissibility_lower(kernel, dom, edge, i: int) -> list:
+    """Lower bounds of the admissibility rows at node i. Unilateral conditions hold at the interior nodes: at
+    the first and last node the point is where the previous domain's contact and the guard put it, and the
+    inequality next to those equalities would make the active constraints dependent. At the last node of a
+    contact-force guard the leaving contact's wrench is 0 by the guard (all of it), so its rows are dropped
+    there for the same reason."""
+    leaving = dom.contacts[edge.guard_contact].name + "." if edge.guard_contact is not None else None
+    lower = list(kernel.lower)
+    for k, name in enumerate(kernel.output_names):
+        if name.startswith("unilateral[") and i in (0, dom.intervals):
+            lower[k] = -INF
+        elif leaving and i == dom.intervals and name.startswith(leaving):
+            lower[k] = -INF
+    return lower
+
+
 def _bound_vector(names, table, default=None):
     """Bounds by name from a spec table (with 'all'); else the per-name `default` (URDF joint limits), else free."""
     lo, hi = [], []
@@ -183,7 +199,8 @@ def build_problem(system, derived: dict) -> Problem:
                       + rng(domain_slices[d]["eta_bar"]), label)
             place(f"dynamics_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["ddq"]) + rng(s["u"])
                   + rng(s["lambda"]) + rng(s["P"]), label)
-            place(f"admissibility_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["lambda"]), label)
+            place(f"admissibility_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["lambda"]), label,
+                  lower=_admissibility_lower(uses[f"admissibility_{dom.name}"].derived.kernel, dom, edge, i))
             for constraint in path.get(i, []):
                 kname = _path_kernel_name(dom, constraint)
                 ins = rng(s["q"]) + (rng(s["dq"]) if constraint.type == "point_velocity" else [])

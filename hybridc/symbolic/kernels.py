@@ -16,7 +16,7 @@ from . import mechanics as M
 from .tape import Tape
 
 INF = float("inf")
-CONE_SMOOTHING = 1e-6  # N: μ f_z >= sqrt(f_t² + ε²) implies the exact cone and is differentiable at f_t = 0
+CONE_SMOOTHING = 1e-2  # N: μ f_z >= sqrt(f_t² + ε²) - ε is differentiable at f_t = 0 and feasible at f = 0
 
 
 @dataclass
@@ -264,7 +264,8 @@ def wrench_admissibility(contact, lam_c) -> tuple:
     rows, names = [normal], [f"{contact.name}.normal_force"]
     if contact.friction_model == "cone" and len(tangential) == 2:
         eps2 = M._num(CONE_SMOOTHING ** 2)
-        rows.append(mu * normal - se.sqrt(tangential[0] ** 2 + tangential[1] ** 2 + eps2))
+        # the -ε keeps the apex f = 0 feasible (a leaving foot's force reaches 0 at its guard, eq. 46)
+        rows.append(mu * normal - se.sqrt(tangential[0] ** 2 + tangential[1] ** 2 + eps2) + M._num(CONE_SMOOTHING))
         names.append(f"{contact.name}.friction_cone")
     else:
         for k, t in enumerate(tangential):
@@ -391,17 +392,28 @@ def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     return Kernel(f"initial_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names, tape=ds.tape)
 
 
+def guard_wrench_names(dom, contact) -> list:
+    """Row names of a contact-force guard: the normal force first, as eq. (46) names it, then the rest."""
+    off = sum(c.size for c in dom.contacts[:dom.contacts.index(contact)])
+    names = dom.eta_names[off:off + contact.size]
+    return [f"guard[{contact.name}.normal_force]" if k == contact.normal else f"guard[{names[k]}]"
+            for k in range(contact.size)]
+
+
 def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
     """Guard at the last node (eqs. 34e–f) and τ(qN) = 1 where the phase variable ends."""
     lam = symbols("lam", dom.n_eta)
     outs, names, lower, upper = [], [], [], []
     if edge.guard_contact is not None:  # normal force of a leaving contact (eq. 46)
+        # with f_z = 0 admissibility leaves its whole wrench 0; saying so (and dropping its admissibility rows
+        # at this node, nlp/problem.py) keeps the active constraints independent, where f_z = 0 next to
+        # f_z >= 0 and the ZMP pairs would not be
         off = sum(c.size for c in dom.contacts[:edge.guard_contact])
         c = dom.contacts[edge.guard_contact]
-        outs.append(lam[off + c.normal])
-        names.append(f"guard[{c.name}.normal_force]")
-        lower.append(0.0)
-        upper.append(0.0)
+        outs += [lam[off + k] for k in range(c.size)]
+        names += guard_wrench_names(dom, c)
+        lower += [0.0] * c.size
+        upper += [0.0] * c.size
     else:  # a point's position (eq. 47), crossed in the given direction
         p, pd, _ = ds.motion.point(edge.guard_point.link, edge.guard_point.offset)
         outs += [p[edge.guard_axis], edge.guard_direction * pd[edge.guard_axis]]
