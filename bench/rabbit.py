@@ -102,6 +102,7 @@ def build(spec: str, out: str, build_dir: str) -> dict:
                                 if solve.get("function_time_s") else None),
         "max_constraint_violation": s.get("verification", {}).get("max_constraint_violation"),
         "nlp": s.get("nlp"),
+        "gait": s.get("gait"),
         # an unchanged spec skips these three stages; if hybridc's own code changed between two runs, the key
         # of the cache changes and a 'cached' run is in fact cold
         "cache_hit": sum(stages.get(k, 0.0) for k in ("symbolic", "generate", "compile")) < 0.05,

@@ -158,8 +158,8 @@ def cmd_build(args) -> int:
                 "hessian_nnz": int(len(problem.hess_rows)), "hessian": spec_solver.hessian},
         "solve": {"wall_time_s": sol.wall_time_s, "function_time_s": sol.function_time_s,
                   "function_share": sol.function_time_s / sol.wall_time_s if sol.wall_time_s else 0.0},
-        "gait": {"period_s": gait["period_s"], "step_length_m": gait["step_length_m"],
-                 "speed_mps": gait["speed_mps"]},
+        "gait": {k: gait[k] for k in ("period_s", "step_length_m", "speed_mps", "step_width_m",
+                                      "desired_velocity_mps", "mechanical_cot")},
         "verification": {"max_constraint_violation": report.max_violation, "tolerance": tol,
                          **report.to_dict()},
     }
@@ -183,8 +183,10 @@ def cmd_build(args) -> int:
             p.stage(name, lambda: None, note=lambda _: "unchanged gait, kept from the previous build")
     elif not args.no_report:
         post_build(p, system, problem, lib, sol.x, written)
-    print(f"gait: period {gait['period_s']:.3f} s, step {gait['step_length_m']:.3f} m, "
-          f"speed {gait['speed_mps']:.3f} m/s, cost {sol.objective:.4g}; total {time.perf_counter() - t0:.2f} s")
+    width = f", width {gait['step_width_m']:.3f} m" if gait["step_width_m"] is not None else ""
+    cot = f", mechanical CoT {gait['mechanical_cot']:.3f}" if gait["mechanical_cot"] is not None else ""
+    print(f"gait: period {gait['period_s']:.3f} s, step {gait['step_length_m']:.3f} m{width}, "
+          f"speed {gait['speed_mps']:.3f} m/s{cot}, cost {sol.objective:.4g}; total {time.perf_counter() - t0:.2f} s")
     return 0
 
 

@@ -395,3 +395,22 @@ def test_outputs_with_free_coefficients_start_on_the_zero_dynamics(durus):
                 continue
             for row in ("output", "output_velocity"):
                 assert f"initial_{dom.name}:{dom.name}[0]:{row}[{o.name}]" in names, (dom.name, o.name)
+
+
+def test_mechanical_cost_of_transport_bounds_the_smoothed_cost(durus):
+    """The reported CoT (exact |u q̇|) is at least the NLP's smoothed cost, and at most s per actuator more."""
+    from hybridc.gait.results import _mechanical_cot
+    system, problem = durus.system, durus.problem
+    rng = np.random.default_rng(5)
+    x = durus.x0 + 0.1 * rng.standard_normal(problem.n_x) * np.isfinite(problem.x_lb + problem.x_ub)
+    x = np.clip(x, problem.x_lb, problem.x_ub)
+    ds = system.domains[0]
+    d = float(x[_index(durus, ds, 0, "P", "distance")])
+    f = float(ca.external("nlp_f", durus.library)(x, []))
+    exact = _mechanical_cot(system, problem, x, d)
+    s = system.cot.smoothing
+    slack = sum(float(x[_index(durus, dom, 0, "P")]) * len(dom.actuated) for dom in system.domains) * s
+    slack /= system.model.total_mass * system.gravity * d
+    assert f <= exact + 1e-12
+    assert exact - f <= slack + 1e-12
+    assert exact - f > 0  # the smoothing shows

@@ -95,8 +95,12 @@ def gait_description(system, problem, x) -> dict:
     free = sorted({i for e in system.edges for i in e.free})
     displacement = {mb.coordinates[i]: float(last[i] - first[i]) for i in free}
     step = float(np.linalg.norm(list(displacement.values()))) if displacement else 0.0
+    velocity = next((d["outputs"]["velocity"]["desired"] for d in doms.values() if "velocity" in d["outputs"]), None)
     return {"domains": doms, "period_s": period, "displacement_m": displacement, "step_length_m": step,
             "speed_mps": step / period if period > 0 else 0.0,
+            "step_width_m": _step_width(system, problem, x),
+            "desired_velocity_mps": velocity,  # v_d of the velocity output (eq. 48: the hip's, linearised)
+            "mechanical_cot": _mechanical_cot(system, problem, x, step),
             "cycle": [d.name for d in system.domains], "edges": [_edge(system, e) for e in system.edges],
             "controller": {
                 "coordinates": list(mb.coordinates), "base": mb.base,
@@ -104,6 +108,38 @@ def gait_description(system, problem, x) -> dict:
                        "2018, eq. 19): per domain, outputs[].linear is y^a by joint name, alpha its Bezier "
                        "coefficients, phase_variable.linear theta(q); switch domains at the edges' guards",
             }}
+
+
+def _step_width(system, problem, x):
+    """Lateral (y) distance between the first two contact points at the start of the first domain that has two
+    contacts; None for planar models or without such a domain."""
+    if system.model.base != "floating":
+        return None
+    from ..model.numeric import PinocchioModel
+    num = PinocchioModel(system.model, system.gravity)
+    for dom in system.domains:
+        if len(dom.contacts) >= 2:
+            q = x[problem.node_slices[(dom.index, 0)]["q"]]
+            a, b = (num.point(q, c.point.link, c.point.offset) for c in dom.contacts[:2])
+            return float(abs(a[1] - b[1]))
+    return None
+
+
+def _mechanical_cot(system, problem, x, distance: float):
+    """∫ Σ_j |u_j q̇_j| dt / (m g d) over the cycle (eq. 49 without smoothing, no regeneration), by the NLP's
+    Simpson weights at the nodes; None without actuators or distance."""
+    from ..nlp.problem import _simpson_weight
+    if distance <= 0:
+        return None
+    work = 0.0
+    for dom in system.domains:
+        if not dom.actuated:
+            continue
+        for i in range(dom.nodes):
+            s = problem.node_slices[(dom.index, i)]
+            u, dq, T = x[s["u"]], x[s["dq"]][dom.actuated], float(x[s["P"].start])
+            work += _simpson_weight(i, dom.intervals) * T * float(np.abs(u * dq).sum())
+    return work / (system.model.total_mass * system.gravity * distance)
 
 
 def _value(mb, expr, q) -> float:

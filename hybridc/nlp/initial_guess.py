@@ -95,8 +95,9 @@ def nominal_guess(system, problem) -> np.ndarray:
     return x
 
 
-def random_guess(system, problem, seed: int) -> np.ndarray:
-    """The nominal guess with seeded uniform noise on q, dq, ddq, u (a random start as in Table II)."""
+def random_guess(system, problem, seed: int, noise: float = 1.0) -> np.ndarray:
+    """The nominal guess with seeded uniform noise on q, dq, ddq, u (a random start as in Table II), its
+    amplitudes scaled by `noise`."""
     rng = np.random.default_rng(seed)
     x = nominal_guess(system, problem)
     for (d, i), sl in sorted(problem.node_slices.items()):
@@ -104,7 +105,7 @@ def random_guess(system, problem, seed: int) -> np.ndarray:
             s = sl[block]
             lo, hi = problem.x_lb[s], problem.x_ub[s]
             width = np.where(np.isfinite(hi - lo), hi - lo, 1.0) if block == "q" else 1.0
-            x[s] += amp * width * rng.uniform(-1.0, 1.0, s.stop - s.start)
+            x[s] += noise * amp * width * rng.uniform(-1.0, 1.0, s.stop - s.start)
     return x
 
 
@@ -133,7 +134,7 @@ def file_guess(system, problem, path: str, loc=None) -> np.ndarray:
 def initial_guess(system, problem) -> np.ndarray:
     ig = system.spec.initial_guess
     if ig.type == "random":
-        return random_guess(system, problem, ig.seed)
+        return random_guess(system, problem, ig.seed, ig.noise)
     if ig.type == "file":
         return file_guess(system, problem, ig.path, ig.loc)
     return nominal_guess(system, problem)

@@ -656,7 +656,7 @@ def _solver(n: _Node) -> Solver:
 
 
 def _initial_guess(n: _Node) -> InitialGuess:
-    f = _Fields(n, "", "type seed path posture")
+    f = _Fields(n, "", "type seed path posture noise")
     kind = f.get("type", get_enum, "nominal", choices=INITIAL_GUESS_TYPES)
     path = None
     if kind == "file":
@@ -670,8 +670,10 @@ def _initial_guess(n: _Node) -> InitialGuess:
             raise f.entries["path"].error(f"initial guess file '{relative}' not found (resolved to {path})")
     elif "path" in f:
         raise f.entries["path"].error(f"'path' is only used with initial_guess type 'file', not '{kind}'")
+    if "noise" in f and kind != "random":
+        raise f.entries["noise"].error(f"'noise' is only used with initial_guess type 'random', not '{kind}'")
     return InitialGuess(type=kind, seed=f.get("seed", get_int, 0, minimum=0), path=path, loc=n.loc,
-                        posture=f.get("posture", get_linear, {}))
+                        posture=f.get("posture", get_linear, {}), noise=f.get("noise", get_float, 1.0, minimum=0.0))
 
 
 def _included(root: _Node, chain: tuple) -> dict:

@@ -276,6 +276,7 @@ class InitialGuess:
     path: Optional[str]
     loc: Loc
     posture: dict = field(default_factory=dict)  # coordinate -> value of the nominal configuration
+    noise: float = 1.0  # factor on the amplitudes of the 'random' guess
 
 
 @dataclass

@@ -1,0 +1,124 @@
+#!/usr/bin/env python3
+"""Benchmark of `hybridc build specs/durus_flat.yaml` (paper Sec. VI-B, Table II): one cold build for the stage
+times, then one build per random seed (cached library), with the count that converged.
+
+    python bench/durus.py [--seeds 1 2 3 4 5] [--no-cold] [--max-iter N] [--out bench/results/durus.json]
+
+Each build is a separate `hybridc build` process (bench/rabbit.py's `build`) on a copy of the spec whose
+initial guess is `type: random` with the given seed, in a temporary directory beside a copy of specs/robots.
+The report gives, per seed, IPOPT's status, iterations, solve wall time, the share of it spent in the
+generated functions and the independent verification; then medians, and the gait next to the paper's.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import statistics
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from rabbit import ROOT, build  # noqa: E402
+
+SPEC = os.path.join(ROOT, "specs", "durus_flat.yaml")
+# Sec. V-B / VI-B and Table II of the paper (3-D flat-footed walking, IPOPT + MA57 on a 2.7 GHz laptop)
+PAPER = {"step_length_m": 0.13, "step_width_m": 0.24, "period_s": 0.48, "desired_velocity_mps": 0.3,
+         "mechanical_cot": 0.16}
+PAPER_TABLE_II = "random seed: 856-2811 iterations, 675-2027 s"
+
+
+def seeded_spec(tmp: str, seed: int, max_iter: int | None) -> str:
+    text = open(SPEC).read()
+    text, n = re.subn(r"(?m)^(initial_guess:\n(?:  .*\n)*?  type: )\w+", r"\g<1>random", text)
+    if n != 1:
+        raise SystemExit("bench: could not find initial_guess.type in specs/durus_flat.yaml")
+    text, n = re.subn(r"(?m)^(  seed: )\d+", rf"\g<1>{seed}", text)
+    if n != 1:
+        raise SystemExit("bench: could not find initial_guess.seed in specs/durus_flat.yaml")
+    if max_iter is not None:
+        text = re.sub(r"(?m)^(  max_iter: )\d+", rf"\g<1>{max_iter}", text)
+    spec_dir = os.path.join(tmp, "specs")
+    os.makedirs(spec_dir, exist_ok=True)
+    shutil.copytree(os.path.join(ROOT, "specs", "robots"), os.path.join(spec_dir, "robots"), dirs_exist_ok=True)
+    path = os.path.join(spec_dir, f"durus_seed{seed}.yaml")
+    with open(path, "w") as fh:
+        fh.write(text)
+    return path
+
+
+def run(spec: str, out: str, build_dir: str) -> dict:
+    r = build(spec, out, build_dir)
+    r["gait"] = r.get("gait") or {}
+    return r
+
+
+def median(values):
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
+    ap.add_argument("--no-cold", action="store_true", help="skip the cold build (stage times)")
+    ap.add_argument("--max-iter", type=int, default=None)
+    ap.add_argument("--build-dir", default=None, help="reuse this build directory (default: a fresh one)")
+    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results", "durus.json"))
+    args = ap.parse_args()
+
+    tmp = tempfile.mkdtemp(prefix="hybridc-bench-durus-")
+    build_dir = args.build_dir or os.path.join(tmp, "build")
+    report = {"spec": os.path.relpath(SPEC, ROOT), "seeds": {}, "paper": PAPER}
+    try:
+        if not args.no_cold:
+            spec = seeded_spec(tmp, args.seeds[0], args.max_iter)
+            report["cold"] = run(spec, os.path.join(tmp, "cold"), os.path.join(tmp, "cold-build"))
+            report["cached"] = run(spec, os.path.join(tmp, "cached"), os.path.join(tmp, "cold-build"))
+            build_dir = os.path.join(tmp, "cold-build")
+            report["seeds"][args.seeds[0]] = report["cached"]
+        for seed in args.seeds:
+            if seed in report["seeds"]:
+                continue
+            spec = seeded_spec(tmp, seed, args.max_iter)
+            report["seeds"][seed] = run(spec, os.path.join(tmp, f"seed{seed}"), build_dir)
+            r = report["seeds"][seed]
+            print(f"seed {seed}: {r['status']}, {r['iterations']} iterations, solve {r['solve_wall_time_s']:.1f} s",
+                  file=sys.stderr, flush=True)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+    print(f"DURUS flat-footed walking ({report['spec']}), {len(report['seeds'])} random seeds")
+    for name in ("cold", "cached"):
+        if name in report:
+            st = report[name]["stage_times_s"]
+            print(f"  {name:6s} build: process {report[name]['process_wall_s']:.1f} s; "
+                  + ", ".join(f"{k} {v:.2f}" for k, v in st.items()))
+    print(f"  {'seed':>4} {'status':28} {'iter':>5} {'solve s':>8} {'s/iter':>7} {'fn share':>8} {'max viol':>9}")
+    rows = list(report["seeds"].items())
+    for seed, r in rows:
+        per = r["solve_wall_time_s"] / max(r["iterations"], 1)
+        print(f"  {seed:>4} {r['status']:28} {r['iterations']:>5} {r['solve_wall_time_s']:>8.1f} {per:>7.3f} "
+              f"{r['function_share']:>8.2f} {r['max_constraint_violation']:>9.1e}")
+    ok = [r for _, r in rows if r["success"] and r["exit_code"] == 0]
+    report["converged"] = len(ok)
+    print(f"  converged and verified: {len(ok)} of {len(rows)}")
+    if ok:
+        print(f"  medians over the converged seeds: {median([r['iterations'] for r in ok])} iterations, solve "
+              f"{median([r['solve_wall_time_s'] for r in ok]):.1f} s, function share "
+              f"{median([r['function_share'] for r in ok]):.2f}   (paper, Table II: {PAPER_TABLE_II})")
+        print(f"  {'gait':22} {'median':>8} {'min':>8} {'max':>8} {'paper':>8}")
+        for key, ref in PAPER.items():
+            vals = [r["gait"].get(key) for r in ok if r["gait"].get(key) is not None]
+            if vals:
+                print(f"  {key:22} {statistics.median(vals):>8.3f} {min(vals):>8.3f} {max(vals):>8.3f} {ref:>8.3f}")
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    with open(args.out, "w") as fh:
+        json.dump(report, fh, indent=1, default=str)
+    return 0 if len(ok) == len(rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
