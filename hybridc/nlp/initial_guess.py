@@ -2,7 +2,8 @@
 
 The nominal guess walks: every domain ramps the phase variable θ(q) forward over the step around the middle
 of the coordinate bounds (moving the base at the required average velocity), so τ is well defined, the
-outputs' Bézier coefficients reproduce the guess exactly, and the contacts carry the robot's weight.
+outputs' Bézier coefficients reproduce the guess exactly, and the contact wrenches, spring deflections and
+torques balance the dynamics as far as the contacts allow.
 """
 from __future__ import annotations
 
@@ -84,15 +85,63 @@ def nominal_guess(system, problem) -> np.ndarray:
             sl = problem.node_slices[(dom.index, i)]
             x[sl["q"]] = q_at(t)
             x[sl["dq"]] = delta / period + drift
-            lam = np.zeros(dom.n_eta)
-            off = 0
-            for contact in dom.contacts:
-                lam[off + contact.normal] = weight / max(len(dom.contacts), 1)
-                off += contact.size
-            x[sl["lambda"]] = lam
+            x[sl["lambda"]] = _normal_forces(dom, system.edge_from(dom.index), weight, i / N)
             x[sl["P"]] = params
-        x[problem.domain_slices[dom.index]["eta_bar"]] = holonomic_values(num, dom, q_at(t0))[0]
+    _balance(system, problem, x)
+    for dom in system.domains:
+        q0 = x[problem.node_slices[(dom.index, 0)]["q"]]
+        x[problem.domain_slices[dom.index]["eta_bar"]] = holonomic_values(num, dom, q0)[0]
     return x
+
+
+def _normal_forces(dom, edge, weight: float, s: float) -> np.ndarray:
+    """λ with the weight shared by the contacts; a contact that a force guard ends (eq. 46) hands its share
+    to the others linearly over the domain (s = 0 ... 1), so that its force is 0 at the guard."""
+    lam = np.zeros(dom.n_eta)
+    n = max(len(dom.contacts), 1)
+    leaving = edge.guard_contact if len(dom.contacts) > 1 else None
+    off = 0
+    for k, contact in enumerate(dom.contacts):
+        if leaving is None:
+            share = weight / n
+        elif k == leaving:
+            share = weight / n * (1.0 - s)
+        else:
+            share = weight * (1.0 - (1.0 - s) / n) / (n - 1)
+        lam[off + contact.normal] = share
+        off += contact.size
+    return lam
+
+
+def _balance(system, problem, x) -> None:
+    """Contact wrenches, torques and spring deflections that agree with the guess's motion: per node, a few
+    rounds of: the least change of λ that balances the unactuated rows of D q̈ + H - Jᵀλ (not touching a
+    contact that its force guard has ended), a Newton step on the spring rows for the deflections; then the
+    actuated rows give u."""
+    from ..gait.verify import Mechanics  # pinocchio dynamics with the springs
+
+    mech = Mechanics(system)
+    springs = {mech.mb.index(sp.joint): sp.stiffness for sp in system.springs if sp.stiffness > 0}
+    for dom in system.domains:
+        edge = system.edge_from(dom.index)
+        passive = [j for j in range(mech.mb.n) if j not in dom.actuated and j not in springs]
+        for i in range(dom.nodes):
+            sl = problem.node_slices[(dom.index, i)]
+            q, dq, ddq, lam = (x[sl[b]].copy() for b in ("q", "dq", "ddq", "lambda"))
+            free = np.ones(dom.n_eta, dtype=bool)
+            if edge.guard_contact is not None and i == dom.intervals:
+                off = sum(c.size for c in dom.contacts[:edge.guard_contact])
+                free[off:off + dom.contacts[edge.guard_contact].size] = False
+            for _ in range(3):
+                _, J, _ = mech.holonomic(dom, q)
+                r = mech.inverse_dynamics(q, dq, ddq) - J.T @ lam
+                if passive and free.any():
+                    lam[free] += np.linalg.lstsq(J[:, passive][free].T, r[passive], rcond=None)[0]
+                r = mech.inverse_dynamics(q, dq, ddq) - J.T @ lam
+                for j, k in springs.items():
+                    q[j] -= r[j] / k
+            r = mech.inverse_dynamics(q, dq, ddq) - mech.holonomic(dom, q)[1].T @ lam
+            x[sl["q"]], x[sl["lambda"]], x[sl["u"]] = q, lam, r[dom.actuated]
 
 
 def random_guess(system, problem, seed: int, noise: float = 1.0) -> np.ndarray:
