@@ -30,14 +30,23 @@ PAPER = {"step_length_m": 0.13, "step_width_m": 0.24, "period_s": 0.48, "desired
 PAPER_TABLE_II = "random seed: 856-2811 iterations, 675-2027 s"
 
 
-def seeded_spec(tmp: str, seed: int, max_iter: int | None) -> str:
+def seeded_spec(tmp: str, seed: int, max_iter: int | None, nodes=None, noise=None) -> str:
     text = open(SPEC).read()
+    if nodes:  # a smaller problem: cardinal nodes of the domains, in the spec's order
+        counts = iter(nodes)
+        text, n = re.subn(r"(?m)^(    cardinal_nodes: )\d+", lambda m: f"{m.group(1)}{next(counts)}", text)
+        if n != len(nodes):
+            raise SystemExit(f"bench: the spec has {n} domains, --nodes gives {len(nodes)} counts")
     text, n = re.subn(r"(?m)^(initial_guess:\n(?:  .*\n)*?  type: )\w+", r"\g<1>random", text)
     if n != 1:
         raise SystemExit("bench: could not find initial_guess.type in specs/durus_flat.yaml")
     text, n = re.subn(r"(?m)^(  seed: )\d+", rf"\g<1>{seed}", text)
     if n != 1:
         raise SystemExit("bench: could not find initial_guess.seed in specs/durus_flat.yaml")
+    if noise is not None:
+        text, n = re.subn(r"(?m)^(  noise: )[0-9.e+-]+", rf"\g<1>{noise}", text)
+        if n == 0:
+            text = re.sub(r"(?m)^(  seed: \d+\n)", rf"\1  noise: {noise}\n", text, count=1)
     if max_iter is not None:
         text = re.sub(r"(?m)^(  max_iter: )\d+", rf"\g<1>{max_iter}", text)
     spec_dir = os.path.join(tmp, "specs")
@@ -65,16 +74,20 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
     ap.add_argument("--no-cold", action="store_true", help="skip the cold build (stage times)")
     ap.add_argument("--max-iter", type=int, default=None)
+    ap.add_argument("--nodes", type=int, nargs="+", default=None,
+                    help="cardinal nodes per domain instead of the spec's (a smaller problem)")
+    ap.add_argument("--noise", type=float, default=None, help="initial_guess.noise instead of the spec's")
     ap.add_argument("--build-dir", default=None, help="reuse this build directory (default: a fresh one)")
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results", "durus.json"))
     args = ap.parse_args()
 
     tmp = tempfile.mkdtemp(prefix="hybridc-bench-durus-")
     build_dir = args.build_dir or os.path.join(tmp, "build")
-    report = {"spec": os.path.relpath(SPEC, ROOT), "seeds": {}, "paper": PAPER}
+    report = {"spec": os.path.relpath(SPEC, ROOT), "seeds": {}, "paper": PAPER, "nodes": args.nodes,
+              "noise": args.noise}
     try:
         if not args.no_cold:
-            spec = seeded_spec(tmp, args.seeds[0], args.max_iter)
+            spec = seeded_spec(tmp, args.seeds[0], args.max_iter, args.nodes, args.noise)
             report["cold"] = run(spec, os.path.join(tmp, "cold"), os.path.join(tmp, "cold-build"))
             report["cached"] = run(spec, os.path.join(tmp, "cached"), os.path.join(tmp, "cold-build"))
             build_dir = os.path.join(tmp, "cold-build")
@@ -82,7 +95,7 @@ def main() -> int:
         for seed in args.seeds:
             if seed in report["seeds"]:
                 continue
-            spec = seeded_spec(tmp, seed, args.max_iter)
+            spec = seeded_spec(tmp, seed, args.max_iter, args.nodes, args.noise)
             report["seeds"][seed] = run(spec, os.path.join(tmp, f"seed{seed}"), build_dir)
             r = report["seeds"][seed]
             print(f"seed {seed}: {r['status']}, {r['iterations']} iterations, solve {r['solve_wall_time_s']:.1f} s",
@@ -90,7 +103,8 @@ def main() -> int:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
-    print(f"DURUS flat-footed walking ({report['spec']}), {len(report['seeds'])} random seeds")
+    size = f", cardinal nodes {args.nodes}" if args.nodes else ""
+    print(f"DURUS flat-footed walking ({report['spec']}{size}), {len(report['seeds'])} random seeds")
     for name in ("cold", "cached"):
         if name in report:
             st = report[name]["stage_times_s"]

@@ -182,14 +182,14 @@ solver:
   tol: 1.0e-6
   constr_viol_tol: 1.0e-8
   linear_solver: mumps
-  hessian: limited-memory   # exact Hessians of the 23-DOF kernels are not generated yet (see the notes)
+  hessian: exact
 
-# The nominal guess (a walking ramp around this posture) gets much further than a seeded random one today:
-# from it L-BFGS reaches a constraint violation of about 1e-3 in 3000 iterations; from `type: random` the
-# dual infeasibility stays above 1e10.
+# A seeded random start (Table II): the nominal walking ramp (balanced contact forces, springs and torques) with
+# node-by-node noise at 0.2 of the default amplitudes.
 initial_guess:
-  type: nominal
+  type: random
   seed: 1
+  noise: 0.2
   posture: {BasePosZ: 0.93, RightKneePitch: 0.3, LeftKneePitch: 0.3, RightHipPitch: -0.15,
             LeftHipPitch: -0.15, RightAnklePitch: -0.15, LeftAnklePitch: -0.15, BasePosY: 0.1,
             RightHipRoll: 0.0, LeftHipRoll: 0.0}
