@@ -402,7 +402,7 @@ def test_mechanical_cost_of_transport_bounds_the_smoothed_cost(durus):
     from hybridc.gait.results import _mechanical_cot
     system, problem = durus.system, durus.problem
     rng = np.random.default_rng(5)
-    x = durus.x0 + 0.1 * rng.standard_normal(problem.n_x) * np.isfinite(problem.x_lb + problem.x_ub)
+    x = durus.x0 + 0.1 * rng.standard_normal(problem.n_x) * (np.isfinite(problem.x_lb) & np.isfinite(problem.x_ub))
     x = np.clip(x, problem.x_lb, problem.x_ub)
     ds = system.domains[0]
     d = float(x[_index(durus, ds, 0, "P", "distance")])
