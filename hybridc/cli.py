@@ -52,6 +52,11 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    # one BLAS thread unless the user says otherwise: MUMPS's OpenBLAS threads spin on 2 cores (DURUS, 150
+    # iterations: 63 s of system time and 83 s wall with them, 3 s and 73 s without); set before numpy and
+    # CasADi load their BLAS
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     args = _parser().parse_args(argv)
     try:
         return {"build": cmd_build, "check": cmd_check, "new": cmd_new, "generate": cmd_generate,
