@@ -16,12 +16,11 @@ import json
 import os
 import re
 import shutil
-import statistics
 import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from rabbit import ROOT, build  # noqa: E402
+from rabbit import ROOT, build, stats  # noqa: E402
 
 SPEC = os.path.join(ROOT, "specs", "durus_flat.yaml")
 # Sec. V-B / VI-B and Table II of the paper (3-D flat-footed walking, IPOPT + MA57 on a 2.7 GHz laptop)
@@ -58,17 +57,6 @@ def seeded_spec(tmp: str, seed: int, max_iter: int | None, nodes=None, noise=Non
     return path
 
 
-def run(spec: str, out: str, build_dir: str) -> dict:
-    r = build(spec, out, build_dir)
-    r["gait"] = r.get("gait") or {}
-    return r
-
-
-def median(values):
-    values = [v for v in values if v is not None]
-    return statistics.median(values) if values else None
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
@@ -88,15 +76,15 @@ def main() -> int:
     try:
         if not args.no_cold:
             spec = seeded_spec(tmp, args.seeds[0], args.max_iter, args.nodes, args.noise)
-            report["cold"] = run(spec, os.path.join(tmp, "cold"), os.path.join(tmp, "cold-build"))
-            report["cached"] = run(spec, os.path.join(tmp, "cached"), os.path.join(tmp, "cold-build"))
+            report["cold"] = build(spec, os.path.join(tmp, "cold"), os.path.join(tmp, "cold-build"))
+            report["cached"] = build(spec, os.path.join(tmp, "cached"), os.path.join(tmp, "cold-build"))
             build_dir = os.path.join(tmp, "cold-build")
             report["seeds"][args.seeds[0]] = report["cached"]
         for seed in args.seeds:
             if seed in report["seeds"]:
                 continue
             spec = seeded_spec(tmp, seed, args.max_iter, args.nodes, args.noise)
-            report["seeds"][seed] = run(spec, os.path.join(tmp, f"seed{seed}"), build_dir)
+            report["seeds"][seed] = build(spec, os.path.join(tmp, f"seed{seed}"), build_dir)
             r = report["seeds"][seed]
             print(f"seed {seed}: {r['status']}, {r['iterations']} iterations, solve {r['solve_wall_time_s']:.1f} s",
                   file=sys.stderr, flush=True)
@@ -120,14 +108,14 @@ def main() -> int:
     report["converged"] = len(ok)
     print(f"  converged and verified: {len(ok)} of {len(rows)}")
     if ok:
-        print(f"  medians over the converged seeds: {median([r['iterations'] for r in ok])} iterations, solve "
-              f"{median([r['solve_wall_time_s'] for r in ok]):.1f} s, function share "
-              f"{median([r['function_share'] for r in ok]):.2f}   (paper, Table II: {PAPER_TABLE_II})")
+        print(f"  medians over the converged seeds: {stats([r['iterations'] for r in ok])['median']} iterations, "
+              f"solve {stats([r['solve_wall_time_s'] for r in ok])['median']:.1f} s, function share "
+              f"{stats([r['function_share'] for r in ok])['median']:.2f}   (paper, Table II: {PAPER_TABLE_II})")
         print(f"  {'gait':22} {'median':>8} {'min':>8} {'max':>8} {'paper':>8}")
         for key, ref in PAPER.items():
-            vals = [r["gait"].get(key) for r in ok if r["gait"].get(key) is not None]
-            if vals:
-                print(f"  {key:22} {statistics.median(vals):>8.3f} {min(vals):>8.3f} {max(vals):>8.3f} {ref:>8.3f}")
+            st = stats([(r["gait"] or {}).get(key) for r in ok])
+            if st:
+                print(f"  {key:22} {st['median']:>8.3f} {st['min']:>8.3f} {st['max']:>8.3f} {ref:>8.3f}")
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as fh:
         json.dump(report, fh, indent=1, default=str)

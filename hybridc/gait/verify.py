@@ -593,11 +593,11 @@ def initial_conditions_27_28(mech, problem, x, dom, st: State, label) -> list:
 
 def force_guard_46(dom, edge, st: State) -> tuple:
     """H_e = λ^f of the leaving contact's normal force = 0 (eq. 46), and with it the contact's whole wrench."""
-    off = sum(c.size for c in dom.contacts[:edge.guard_contact])
     c = dom.contacts[edge.guard_contact]
-    names = [f"guard[{c.name}.normal_force]" if k == c.normal else f"guard[{dom.eta_names[off + k]}]"
-             for k in range(c.size)]
-    return list(st.nd.lam[off:off + c.size]), names, [0.0] * c.size, [0.0] * c.size
+    block = dom.wrench_slice(edge.guard_contact)
+    names = [f"guard[{c.name}.normal_force]" if k == c.normal else f"guard[{e}]"
+             for k, e in enumerate(dom.eta_names[block])]
+    return list(st.nd.lam[block]), names, [0.0] * c.size, [0.0] * c.size
 
 
 def position_guard_47(edge, st: State) -> tuple:

@@ -105,6 +105,11 @@ class DomainModel:
         names = [f"{c.name}.{x}" for c in self.contacts for x in c.component_names]
         return names + [f"{h}" for h, _ in self.holonomic_coordinates]
 
+    def wrench_slice(self, k: int) -> slice:
+        """Where contact k's rows sit in η (and its wrench in λ)."""
+        start = sum(c.size for c in self.contacts[:k])
+        return slice(start, start + self.contacts[k].size)
+
     @property
     def n_eta(self) -> int:
         return len(self.eta_names)

@@ -130,8 +130,7 @@ def _balance(system, problem, x) -> None:
             q, dq, ddq, lam = (x[sl[b]].copy() for b in ("q", "dq", "ddq", "lambda"))
             free = np.ones(dom.n_eta, dtype=bool)
             if edge.guard_contact is not None and i == dom.intervals:
-                off = sum(c.size for c in dom.contacts[:edge.guard_contact])
-                free[off:off + dom.contacts[edge.guard_contact].size] = False
+                free[dom.wrench_slice(edge.guard_contact)] = False
             for _ in range(3):
                 _, J, _ = mech.holonomic(dom, q)
                 r = mech.inverse_dynamics(q, dq, ddq) - J.T @ lam

@@ -392,14 +392,6 @@ def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     return Kernel(f"initial_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names, tape=ds.tape)
 
 
-def guard_wrench_names(dom, contact) -> list:
-    """Row names of a contact-force guard: the normal force first, as eq. (46) names it, then the rest."""
-    off = sum(c.size for c in dom.contacts[:dom.contacts.index(contact)])
-    names = dom.eta_names[off:off + contact.size]
-    return [f"guard[{contact.name}.normal_force]" if k == contact.normal else f"guard[{names[k]}]"
-            for k in range(contact.size)]
-
-
 def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
     """Guard at the last node (eqs. 34e–f) and τ(qN) = 1 where the phase variable ends."""
     lam = symbols("lam", dom.n_eta)
@@ -408,10 +400,11 @@ def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
         # with f_z = 0 admissibility leaves its whole wrench 0; saying so (and dropping its admissibility rows
         # at this node, nlp/problem.py) keeps the active constraints independent, where f_z = 0 next to
         # f_z >= 0 and the ZMP pairs would not be
-        off = sum(c.size for c in dom.contacts[:edge.guard_contact])
         c = dom.contacts[edge.guard_contact]
-        outs += [lam[off + k] for k in range(c.size)]
-        names += guard_wrench_names(dom, c)
+        block = dom.wrench_slice(edge.guard_contact)
+        outs += lam[block]
+        names += [f"guard[{c.name}.normal_force]" if k == c.normal else f"guard[{e}]"
+                  for k, e in enumerate(dom.eta_names[block])]
         lower += [0.0] * c.size
         upper += [0.0] * c.size
     else:  # a point's position (eq. 47), crossed in the given direction
