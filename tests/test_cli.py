@@ -66,6 +66,42 @@ def test_previous_solution_as_initial_guess(tmp_path, capsys):
     assert abs(summary["objective"] - first["objective"]) < 1e-6 * first["objective"]
 
 
+def test_solution_on_a_coarser_mesh_starts_a_finer_one(tmp_path):
+    """A file guess with other node counts is resampled in normalised time (mesh refinement)."""
+    import numpy as np
+    coarse, build = tmp_path / "coarse", tmp_path / "build"
+    spec = _spec_copy(tmp_path, ("cardinal_nodes: 13", "cardinal_nodes: 7"), name="coarse.yaml")
+    assert main(["build", spec, "--out", str(coarse), "--build-dir", str(build), "--quiet", "--no-report"]) == 0
+    text = open(RABBIT).read().replace("cardinal_nodes: 13", "cardinal_nodes: 19").replace(
+        "initial_guess: {type: nominal, seed: 0}", f"initial_guess: {{type: file, path: {coarse}}}")
+    fine_spec = tmp_path / "fine.yaml"
+    fine_spec.write_text(text)
+    fine = tmp_path / "fine"
+    assert main(["build", str(fine_spec), "--out", str(fine), "--build-dir", str(build), "--quiet",
+                 "--no-report"]) == 0
+    a = json.loads((coarse / "summary.json").read_text())
+    b = json.loads((fine / "summary.json").read_text())
+    assert b["status"] == "Solve_Succeeded" and b["iterations"] < a["iterations"]
+    assert abs(b["objective"] - a["objective"]) < 0.05 * a["objective"]  # the same gait, finer discretisation
+
+    from hybridc.nlp.initial_guess import _resample
+    from hybridc.pipeline import Pipeline
+    pl = Pipeline(str(fine_spec), quiet=True)
+    system = pl.system(*pl.front())
+    old = np.load(coarse / "solution.npz")
+    table = dict(zip([str(n) for n in old["x_names"]], old["x"]))
+    new = _resample(table, system)
+    dom = system.domains[0]
+    assert dom.nodes == 37
+    for name, v in table.items():
+        if name.startswith(f"{dom.name}[0].") or ".eta_bar[" in name:
+            assert new[name] == v  # the first node and the per-domain variables are kept
+    last_old, last_new = f"{dom.name}[12].", f"{dom.name}[36]."
+    assert all(new[last_new + k[len(last_old):]] == v for k, v in table.items() if k.startswith(last_old))
+    mid = [k for k in table if k.startswith(f"{dom.name}[3].q[")][0]  # coarse node 3 of 13 = fine node 9 of 37
+    assert abs(new[mid.replace("[3].", "[9].", 1)] - table[mid]) < 1e-12
+
+
 def test_spec_error_exits_2_with_one_line_and_writes_nothing(tmp_path):
     spec = _spec_copy(tmp_path, ("actuated: [right_hip, right_knee, left_hip, left_knee]",
                                  "actuated: [right_hip, right_kne, left_hip, left_knee]"))

@@ -7,6 +7,8 @@ torques balance the dynamics as far as the contacts allow.
 """
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from ..errors import SpecError
@@ -157,8 +159,37 @@ def random_guess(system, problem, seed: int, noise: float = 1.0) -> np.ndarray:
     return x
 
 
+_NODE_NAME = re.compile(r"^(?P<domain>[^.\[]+)\[(?P<node>\d+)\]\.(?P<rest>.+)$")
+
+
+def _resample(table: dict, system) -> dict:
+    """Per-node values of a solution with another number of nodes in a domain, carried onto this problem's nodes
+    by linear interpolation in normalised time (the nodes of a domain are equally spaced in [0, T]): a solution
+    on a coarse mesh then starts a finer one (mesh refinement). Names of other variables pass unchanged."""
+    series, out = {}, {}
+    for name, value in table.items():
+        m = _NODE_NAME.match(name)
+        if m:
+            series.setdefault(m["domain"], {}).setdefault(m["rest"], {})[int(m["node"])] = value
+        else:
+            out[name] = value
+    for dom in system.domains:
+        blocks = series.get(dom.name, {})
+        for rest, by_node in blocks.items():
+            n_old = max(by_node) + 1
+            if len(by_node) != n_old:
+                continue  # not a complete series: leave these names to the nominal guess
+            old = np.array([by_node[i] for i in range(n_old)])
+            s = np.linspace(0.0, 1.0, dom.nodes)
+            new = old if n_old == dom.nodes else np.interp(s, np.linspace(0.0, 1.0, n_old), old)
+            for i, v in enumerate(new):
+                out[f"{dom.name}[{i}].{rest}"] = v
+    return out
+
+
 def file_guess(system, problem, path: str, loc=None) -> np.ndarray:
-    """Start from a previous solution (`solution.npz` of a result directory), matched by variable name."""
+    """Start from a previous solution (`solution.npz` of a result directory), matched by variable name; a domain
+    solved with another number of nodes is resampled onto this problem's nodes."""
     import os
     if os.path.isdir(path):
         path = os.path.join(path, "solution.npz")
@@ -168,7 +199,7 @@ def file_guess(system, problem, path: str, loc=None) -> np.ndarray:
     except (OSError, KeyError, ValueError) as exc:
         raise SpecError(loc, f"cannot read initial guess '{path}': {exc}")
     x = nominal_guess(system, problem)
-    table = dict(zip(names, values))
+    table = _resample(dict(zip(names, values)), system)
     hits = 0
     for k, name in enumerate(problem.x_names):
         if name in table:
