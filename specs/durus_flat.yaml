@@ -5,17 +5,17 @@
 # joints and two passive foot springs. The right leg is the stance leg; left and right are relabelled at impact.
 #
 # Counting outputs with eq. (16), n = 23, m = 15, one velocity output (n1 = 1):
-#   double support: both feet flat, n_v = 6 + 6 = 12, n - n_v = 11 < m, so n2 = 11 - 1 = 10 position outputs:
-#     the paper's 9 and the rear (swing) foot spring, which sets how the load moves from the rear foot to the
-#     front one. The paper reaches 9 with one more holonomic constraint, the pelvis yaw BaseRotZ held constant
-#     (as the published DURUS scripts do). That constraint cannot be combined with the paper's outputs: with the
-#     stance foot flat, the pelvis orientation is a function of the stance hip yaw, the torso pitch, the ankle
-#     roll and the torso roll alone, so holding its yaw makes those four outputs dependent (the 23 x 23 matrix of
-#     holonomic and output gradients has rank 22 at every configuration; IPOPT then stalls in restoration), and
-#     its multiplier would be an external yaw moment on the pelvis. The spring output instead is independent of
-#     the rest (that matrix has condition number 13 at the nominal posture).
+#   double support: both feet flat, n_v = 6 + 6 = 12, n - n_v = 11 < m, so eq. (16) would ask for 10 position
+#     outputs. But one of the 11 admissible directions of motion is passive: raising the pelvis while both foot
+#     springs extend keeps the feet in place and moves no actuated joint (rank [B Jᵀ] = 22, not 23). That spring
+#     mode is the domain's zero dynamics, so 11 - 1 - 1 = 9 position outputs: the paper's 9 (an output on a
+#     spring would make one equation of motion hold twice, and the NLP's constraint Jacobian singular up to
+#     collocation error). No further holonomic constraint is needed. The published DURUS scripts also hold the
+#     pelvis yaw BaseRotZ; that cannot be combined with the paper's outputs: with the stance foot flat, the pelvis
+#     orientation is a function of the stance hip yaw, the torso pitch, the ankle roll and the torso roll alone,
+#     so holding its yaw makes those four outputs dependent, and its multiplier would be an external yaw moment.
 #   single support: the stance foot flat, n_v = 6, n - n_v = 17 > m, n2 = 15 - 1 = 14 (the paper's 14); the two
-#     springs are the underactuated coordinates. No yaw constraint here either, for the same reason.
+#     springs are the underactuated coordinates (rank [B Jᵀ] = 21 = m + n_v, as eq. (16) assumes).
 #
 # Angle conventions (see the URDF header): pitch about +y, knee flexion positive, hip pitch positive = thigh
 # backward, ankle pitch positive = toe down; roll about +x for both legs (not mirrored), yaw about +z.
@@ -23,9 +23,9 @@
 # δp_hip = -(La + Lc + Lt) θ_ankle - Lt θ_knee (linearised, eq. 48 in this model's conventions) with
 # La = 0.2195 m (sole to ankle), Lc = 0.34 m (calf), Lt = 0.37 m (thigh).
 #
-# NLP size (`hybridc check specs/durus_flat.yaml`): 9334 variables, 10189 constraints, 119867 Jacobian
-# non-zeros, density 0.126 %; the paper reports 8974, 9893 and 0.13 %. The layout is the paper's (q, dq, ddq,
-# u, λ at all 21 + 41 nodes, T and α copied per node, eqs. 44-45); the differences come from what is copied
+# NLP size (`hybridc check specs/durus_flat.yaml`): 9239 variables, 10078 constraints, 119361 Jacobian
+# non-zeros, density 0.128 %; the paper reports 8974, 9893 and 0.13 %. The layout is the paper's (q, dq, ddq,
+# u, λ at all 19 + 39 nodes, T and α copied per node, eqs. 44-45); the differences come from what is copied
 # besides: θ± of the phase variable, the desired velocity v_d and the distance d of the cost of transport are
 # defect variables here too (+4 per node), the impulse δF and η̄ of both domains are variables, and the path
 # constraints of Table I add rows at every node (torso orientation: 3 inequality rows per node).
@@ -95,7 +95,6 @@ domains:
         - {name: waist_pitch, linear: {WaistPitch: 1.0}}
         - {name: waist_yaw, linear: {WaistYaw: 1.0}}
         - {name: swing_knee, linear: {LeftKneePitch: 1.0}}
-        - {name: swing_spring, linear: {LeftFootSpring: 1.0}}   # the rear foot's load (see the header)
 
   single_support:
     cardinal_nodes: 20

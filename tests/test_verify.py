@@ -191,6 +191,12 @@ def durus(request, tmp_path_factory):
     text, n = re.subn(r"(    contacts:\n      - \*stance_foot\n)(    unilateral:)",
                       r"\1    holonomic:\n      - {name: base_yaw, coordinate: BaseRotZ}\n\2", text)
     assert n == 1
+    # with the pelvis yaw and the stance foot held, the stance hip yaw cannot move: single support then has one
+    # output fewer (rank [B Jᵀ] = 21 = m + n_v - 1)
+    line = "        - {name: stance_hip_yaw, linear: {RightHipYaw: 1.0}}\n"
+    assert text.count(line) == 2
+    head, tail = text.rsplit(line, 1)
+    text = head + tail
     return _built(request, tmp_path_factory, "durus", text)
 
 
@@ -251,7 +257,7 @@ DURUS_ROWS = [  # (kernel, label, output) patterns that the DURUS fixture must h
     ("reset_lift_off", r"lift_off", r"velocity_reset\[BaseRotZ\]"),
     ("reset_strike", r"strike", r"impact\[BaseRotZ\]"),
     ("reset_strike", r"strike", r"impulse\.swing_foot\.friction\[1\]-"),
-    ("tie55", r"double_support->single_support", r"tie\[54\]"),
+    (r"tie\d+", r"double_support->single_support", r"tie\[4\d\]"),
     ("orientation_WaistPitchLink", r"single_support\[\d\]", r"pitch"),
     ("point_velocity_left_foot", r"single_support\[4\]", r"vz"),
     ("output_single_support_swing_leg_roll", r"single_support\[\d\]", r"swing_leg_roll"),
@@ -304,7 +310,7 @@ def test_torsional_and_zmp_rows_are_named_and_measured(durus):
 
 @pytest.mark.parametrize("what, row, family", [
     # θ- of the last double-support node against the first single-support node (shared phase variable)
-    ("theta_minus", "tie55:double_support->single_support:tie[{k}]", "cross_domain_tie"),
+    ("theta_minus", "tie{n}:double_support->single_support:tie[{k}]", "cross_domain_tie"),
     ("distance", "distance:cycle:distance", "distance"),  # d - (x_end - x_start) (eq. 49)
     ("LeftHipRoll", "output_single_support_swing_leg_roll:single_support[2]:swing_leg_roll", "path_constraint"),
 ], ids=["cross_domain_tie", "distance", "output_bound"])
@@ -314,8 +320,8 @@ def test_new_families_measure_their_rows(durus, what, row, family):
     ds, ss = system.domains
     if what == "theta_minus":
         index = _index(durus, ds, ds.intervals, "P", "theta_minus")
-        (_, _, pairs, _), = shared_values(system)
-        row = row.format(k=[i for i, _ in pairs].index(ds.param_index("theta_minus")))
+        (_, _, pairs, etas), = shared_values(system)
+        row = row.format(n=len(pairs) + len(etas), k=[i for i, _ in pairs].index(ds.param_index("theta_minus")))
     elif what == "distance":
         index = _index(durus, ds, 0, "P", "distance")
     else:  # swing_leg_roll = RightHipRoll - LeftHipRoll, bounded above by 0 (eq. 52)

@@ -334,15 +334,46 @@ def output_jacobian(mb: Multibody, outputs: list, q: np.ndarray) -> np.ndarray:
     return np.array([linear_gradient(num, o.expr, q) for o in outputs])
 
 
+def forced_directions(mb: Multibody, dom: DomainModel, spec) -> int:
+    """rank [B_v  J_vᵀ] at the nominal configuration: how many directions of the equations of motion the
+    actuators and the contact wrenches reach. It is min(n, m + n_v) unless a passive coordinate is loaded only
+    through the contacts in a way the floating base repeats: with both feet flat, the vertical forces of two
+    foot springs add up to the base's vertical force, so one combination of the equations holds neither u nor
+    λ and constrains the motion itself (a passive mode that no output may claim)."""
+    from ..model.numeric import PinocchioModel
+    from .numeric import central_jacobian, holonomic_values
+
+    B = np.zeros((mb.n, len(dom.actuated)))
+    B[dom.actuated, np.arange(len(dom.actuated))] = 1.0
+    if dom.n_eta == 0:
+        return np.linalg.matrix_rank(B)
+    num = PinocchioModel(mb)
+    q0 = nominal_configuration(mb, spec)
+    for name, value in spec.initial_guess.posture.items():
+        q0[mb.index(name)] = value
+    J = central_jacobian(lambda q: holonomic_values(num, dom, q)[0], q0)
+    s = np.linalg.svd(np.hstack([B, J.T]), compute_uv=False)
+    return int(np.sum(s > 1e-6 * s[0]))
+
+
 def _check_outputs(dom: DomainModel, d, mb: Multibody, spec) -> None:
-    """Eq. (16): the number of position outputs, and Def. 3: the outputs are independent."""
+    """Eq. (16): the number of position outputs, and Def. 3: the outputs are independent. Eq. (16) counts the
+    directions the actuators can drive, min(m, n - n_v); in general that is rank [B Jᵀ] - n_v, which is less
+    where a passive coordinate is left to its own dynamics (`forced_directions`)."""
     n, m, nv = mb.n, len(dom.actuated), dom.n_eta
     n1 = 1 if dom.velocity_output is not None else 0
-    expected = m - n1 if m <= n - nv else n - nv - n1
+    classic = m - n1 if m <= n - nv else n - nv - n1
+    rank = forced_directions(mb, dom, spec)
+    expected = rank - nv - n1
     got = len(dom.outputs)
     if got != expected:
         how = f"m = {m} actuators <= n - n_v = {n} - {nv}" if m <= n - nv else \
             f"m = {m} actuators > n - n_v = {n} - {nv}"
+        if expected != classic:
+            passive = min(n, m + nv) - rank
+            how = (f"of the n - n_v = {n} - {nv} admissible directions of motion {passive} "
+                   f"{'is' if passive == 1 else 'are'} driven by no actuator (rank [B Jᵀ] = {rank}: a passive "
+                   f"coordinate such as a spring, left to the zero dynamics), so {rank - nv} outputs in all")
         raise SpecError(d.outputs.loc, f"domain '{dom.name}' has {got} position outputs but eq. (16) requires "
                                        f"{expected} ({how}, {n1} velocity outputs)")
     outs = ([dom.velocity_output] if dom.velocity_output else []) + dom.outputs
