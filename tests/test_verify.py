@@ -164,10 +164,10 @@ def _built(request, tmp_path_factory, name, text):
     spec_dir = tmp_path_factory.mktemp(f"spec-{name}")
     spec = spec_dir / f"{name}.yaml"
     spec.write_text(text)
-    system, problem, library = Pipeline(str(spec), build_root=_build_dir(request, tmp_path_factory, name),
-                                        quiet=True).build()
+    pipeline = Pipeline(str(spec), build_root=_build_dir(request, tmp_path_factory, name), quiet=True)
+    system, problem, library = pipeline.build()
     return types.SimpleNamespace(system=system, problem=problem, library=library,
-                                 x0=initial_guess(system, problem))
+                                 x0=initial_guess(system, problem), kernel_info=pipeline.kernel_info)
 
 
 @pytest.fixture(scope="module")
@@ -422,3 +422,21 @@ def test_mechanical_cost_of_transport_bounds_the_smoothed_cost(durus):
     assert f <= exact + 1e-12
     assert exact - f <= slack + 1e-12
     assert exact - f > 0  # the smoothing shows
+
+
+def test_lateral_position_is_a_ground_symmetry_of_durus_only(durus, walker):
+    """DURUS's outputs measure the swing foot by differences of y, so its closed loop is invariant to a lateral
+    shift, which the mirroring reset flips: the Poincaré chart leaves it out with the reset's free BasePosX. The
+    planar walker has no lateral coordinate."""
+    from hybridc.compile.library import KernelLibrary
+    from hybridc.simulate.closed_loop import ClosedLoop
+    from hybridc.simulate.poincare import gait_flow, ground_symmetries
+
+    def loop(built):
+        return ClosedLoop(built.system, built.problem, KernelLibrary(built.library, built.kernel_info), built.x0)
+
+    d = loop(durus)
+    mb = durus.system.model
+    assert ground_symmetries(d) == [mb.index("BasePosY")]
+    assert gait_flow(d)[3] == sorted([mb.index("BasePosX"), mb.index("BasePosY")])
+    assert ground_symmetries(loop(walker)) == []

@@ -263,6 +263,9 @@ class Domain:
 
         th = np.array([self.theta(q, dq)[0] for q, dq in zip(self.nodes_q[[0, -1]], self.nodes_dq[[0, -1]])])
         self.theta_first, self.theta_last = float(th[0]), float(th[1])
+        # the optimised torques against the phase: with redundant actuation they pick the contact forces
+        self.nodes_u = np.array([x[problem.node_slices[(dom.index, i)]["u"]] for i in range(dom.nodes)])
+        self.nodes_progress = np.array([self.progress(q) for q in self.nodes_q])
         self.epsilon = float(dom.epsilon)
         self.epsilon_sim = self.epsilon if loop.epsilon is None else float(
             loop.epsilon.get(dom.name, dom.epsilon) if isinstance(loop.epsilon, dict) else loop.epsilon)
@@ -310,14 +313,24 @@ class Domain:
             F0 = F0 + self._gain_change(q, dq)
         if A.shape[0] == A.shape[1]:
             sol = np.linalg.solve(A, -F0)
-        else:  # redundant actuation: least ||u|| among the solutions
+        else:  # redundant actuation: the solution whose u is nearest the optimised torques at this phase, so
+            # that on the orbit the contact forces (and a force guard) are the gait's, not a minimum-norm split
             w = np.full(A.shape[1], 1e-9)
             off = self.sizes["ddq"]
             w[off:off + self.n_u] = 1.0
+            ref = np.zeros(A.shape[1])
+            ref[off:off + self.n_u] = self.torque_reference(q)
             kkt = np.block([[np.diag(w), A.T], [A, np.zeros((A.shape[0], A.shape[0]))]])
-            sol = np.linalg.lstsq(kkt, np.concatenate([np.zeros(A.shape[1]), -F0]), rcond=None)[0][:A.shape[1]]
+            sol = np.linalg.lstsq(kkt, np.concatenate([w * ref, -F0]), rcond=None)[0][:A.shape[1]]
         a, b = self.sizes["ddq"], self.sizes["ddq"] + self.n_u
         return sol[:a], sol[a:b], sol[b:]
+
+    def torque_reference(self, q) -> np.ndarray:
+        """The optimised u interpolated at the phase progress of q (clipped to the gait's range)."""
+        s = float(np.clip(self.progress(q), 0.0, 1.0))
+        order = np.argsort(self.nodes_progress)
+        return np.array([np.interp(s, self.nodes_progress[order], self.nodes_u[order, j])
+                         for j in range(self.nodes_u.shape[1])])
 
     def _gain_change(self, q, dq) -> np.ndarray:
         """Row change of the output dynamics when simulating with a gain ε' other than the gait's ε."""

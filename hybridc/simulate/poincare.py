@@ -4,7 +4,8 @@ The Poincaré section is the guard S of the last domain's edge, just before its 
 the state where the flow next reaches S, one period of the directed cycle later. Coordinates on S: the full
 state x = (q, dq) has 2n components; the guard g(x) = 0 removes one (the component g depends on most, solved
 for by Newton's method), and the free coordinates of the reset (the horizontal position, to which the dynamics
-are invariant) are left out, because P does not depend on them and they only drift from step to step. That
+are invariant) are left out, as is a floating base's lateral position when the controller does not measure it
+(`ground_symmetries`), because P does not depend on them and they only drift from step to step. That
 leaves 2n - 1 - n_free coordinates (12 for a planar five-link biped). The Jacobian of P is taken by central
 differences in those coordinates; the orbit is locally exponentially stable when every eigenvalue lies inside
 the unit circle.
@@ -22,6 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from ..errors import BuildError
 
 
 @dataclass
@@ -194,14 +197,41 @@ def gait_flow(loop):
     def flow(x):
         sim = loop.simulate(x[:n], x[n:], 1, from_guard=True, record=False)
         if not sim.guard_states:
-            raise RuntimeError(f"the return map is not defined here: {sim.status}")
+            raise BuildError(f"the closed-loop return map is not defined near the gait's fixed point: {sim.status}")
         return sim.guard_states[0]
 
     def guard(x):
         return last.value(x[:n], x[n:])
 
     q, dq = loop.gait_guard_state()
-    return flow, guard, np.concatenate([q, dq]), list(loop.free), state_names(loop.mb)
+    free = sorted(set(loop.free) | set(ground_symmetries(loop)))
+    return flow, guard, np.concatenate([q, dq]), free, state_names(loop.mb)
+
+
+def ground_symmetries(loop) -> list:
+    """Base positions besides the reset's free ones to which the closed loop is invariant on flat ground: a
+    floating base's lateral position when nothing the controller or a guard measures depends on it (no output,
+    phase variable or held coordinate has a BasePosY term, point terms only as differences of y). A reset that
+    mirrors y -> -y would otherwise show it as an eigenvalue -1 that says nothing about the gait's stability."""
+    from .closed_loop import expr_coeffs, expr_points, output_expr
+
+    mb = loop.mb
+    if mb.base != "floating" or "BasePosY" not in mb.coordinates:
+        return []
+    iy = mb.index("BasePosY")
+    for d in loop.domains:
+        if any(i == iy for _, i in d.dom.holonomic_coordinates):
+            return []
+        exprs = [e for _, e in d.outputs] + [d.dom.phase]
+        if d.velocity_output is not None:
+            exprs.append(output_expr(d.velocity_output))
+        for e in exprs:
+            if expr_coeffs(e)[iy] != 0.0 or abs(sum(c for _, axis, c in expr_points(e) if axis == 1)) > 1e-12:
+                return []
+    for e in loop.system.edges:
+        if getattr(e, "guard_point", None) is not None and e.guard_axis == 1:
+            return []
+    return [iy]
 
 
 def gait_stability(loop, step: float = 1e-5) -> Stability:
