@@ -518,15 +518,12 @@ def implied_outputs(mech, prev, dom, exclude=()) -> set:
     """Outputs of `dom` that the holonomic constraints of `prev` fix at the switch: the output's gradient lies
     in the row space of J_prev (relative residual <= 1e-6 by least squares), both from pinocchio's Jacobians at
     the nominal configuration (the middle of the coordinate bounds with the spec's posture)."""
-    from ..hybrid.system import nominal_configuration
+    from ..hybrid.system import posed_configuration
 
     if not prev.contacts and not prev.holonomic_coordinates:
         return set()
     system, mb = mech.system, mech.mb
-    q0 = nominal_configuration(mb, system.spec)
-    for name, value in system.spec.initial_guess.posture.items():
-        q0[mb.index(name)] = value
-    kin = mech.kinematics(q0)
+    kin = mech.kinematics(posed_configuration(mb, system.spec))
     J = holonomic_9_10(prev, kin).J
     implied = set()
     fixed = {name for name, b in system.spec.bounds.alpha.items() if b.lower == b.upper}

@@ -38,6 +38,11 @@ def holonomic_values(num, dom, q) -> tuple:
     return [float(v) for v in values], owners
 
 
+def holonomic_jacobian(num, dom, q) -> np.ndarray:
+    """∂η_v/∂q at q by central differences of `holonomic_values`."""
+    return central_jacobian(lambda x: holonomic_values(num, dom, x)[0], q)
+
+
 def central_jacobian(f, q, h: float = 1e-6) -> np.ndarray:
     """∂f/∂q by central differences (rows: outputs of f)."""
     cols = []

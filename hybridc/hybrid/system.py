@@ -326,6 +326,15 @@ def nominal_configuration(mb: Multibody, spec) -> np.ndarray:
     return q
 
 
+def posed_configuration(mb: Multibody, spec) -> np.ndarray:
+    """The nominal configuration with the `initial_guess.posture` values: where the checks that depend on the
+    contacts' geometry (both feet flat) are made."""
+    q = nominal_configuration(mb, spec)
+    for name, value in spec.initial_guess.posture.items():
+        q[mb.index(name)] = value
+    return q
+
+
 def output_jacobian(mb: Multibody, outputs: list, q: np.ndarray) -> np.ndarray:
     """∂y^a/∂q of the outputs at q, point terms by pinocchio (built only when an output has point terms)."""
     from ..model.numeric import PinocchioModel
@@ -335,23 +344,18 @@ def output_jacobian(mb: Multibody, outputs: list, q: np.ndarray) -> np.ndarray:
 
 
 def forced_directions(mb: Multibody, dom: DomainModel, spec) -> int:
-    """rank [B_v  J_vᵀ] at the nominal configuration: how many directions of the equations of motion the
-    actuators and the contact wrenches reach. It is min(n, m + n_v) unless a passive coordinate is loaded only
-    through the contacts in a way the floating base repeats: with both feet flat, the vertical forces of two
-    foot springs add up to the base's vertical force, so one combination of the equations holds neither u nor
-    λ and constrains the motion itself (a passive mode that no output may claim)."""
+    """rank [B_v  J_vᵀ] at the nominal configuration with the posture: how many directions of the equations of
+    motion the actuators and the contact wrenches reach. It is min(n, m + n_v) unless some admissible motion v
+    (J_v v = 0) moves no actuated coordinate (B_vᵀ v = 0): with both feet flat, the pelvis rising while both foot
+    springs extend. Such a passive mode is left to the zero dynamics, and no output may claim it."""
     from ..model.numeric import PinocchioModel
-    from .numeric import central_jacobian, holonomic_values
+    from .numeric import holonomic_jacobian
 
     B = np.zeros((mb.n, len(dom.actuated)))
     B[dom.actuated, np.arange(len(dom.actuated))] = 1.0
     if dom.n_eta == 0:
         return np.linalg.matrix_rank(B)
-    num = PinocchioModel(mb)
-    q0 = nominal_configuration(mb, spec)
-    for name, value in spec.initial_guess.posture.items():
-        q0[mb.index(name)] = value
-    J = central_jacobian(lambda q: holonomic_values(num, dom, q)[0], q0)
+    J = holonomic_jacobian(PinocchioModel(mb), dom, posed_configuration(mb, spec))
     s = np.linalg.svd(np.hstack([B, J.T]), compute_uv=False)
     return int(np.sum(s > 1e-6 * s[0]))
 

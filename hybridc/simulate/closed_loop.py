@@ -264,8 +264,10 @@ class Domain:
         th = np.array([self.theta(q, dq)[0] for q, dq in zip(self.nodes_q[[0, -1]], self.nodes_dq[[0, -1]])])
         self.theta_first, self.theta_last = float(th[0]), float(th[1])
         # the optimised torques against the phase: with redundant actuation they pick the contact forces
-        self.nodes_u = np.array([x[problem.node_slices[(dom.index, i)]["u"]] for i in range(dom.nodes)])
-        self.nodes_progress = np.array([self.progress(q) for q in self.nodes_q])
+        progress = np.array([self.progress(q) for q in self.nodes_q])
+        order = np.argsort(progress)
+        self.nodes_progress = progress[order]
+        self.nodes_u = np.array([x[problem.node_slices[(dom.index, i)]["u"]] for i in order])
         self.epsilon = float(dom.epsilon)
         self.epsilon_sim = self.epsilon if loop.epsilon is None else float(
             loop.epsilon.get(dom.name, dom.epsilon) if isinstance(loop.epsilon, dict) else loop.epsilon)
@@ -328,9 +330,7 @@ class Domain:
     def torque_reference(self, q) -> np.ndarray:
         """The optimised u interpolated at the phase progress of q (clipped to the gait's range)."""
         s = float(np.clip(self.progress(q), 0.0, 1.0))
-        order = np.argsort(self.nodes_progress)
-        return np.array([np.interp(s, self.nodes_progress[order], self.nodes_u[order, j])
-                         for j in range(self.nodes_u.shape[1])])
+        return np.array([np.interp(s, self.nodes_progress, u) for u in self.nodes_u.T])
 
     def _gain_change(self, q, dq) -> np.ndarray:
         """Row change of the output dynamics when simulating with a gain ε' other than the gait's ε."""

@@ -350,18 +350,16 @@ def implied_outputs(system, prev, dom, exclude=()) -> set:
     held flat by the contact that just ended). Their initial conditions (34j–k) hold already and would be
     redundant rows. Decided numerically at the nominal configuration (central differences of pinocchio
     kinematics; no solve-time numerics)."""
-    from ..hybrid.numeric import central_jacobian, holonomic_values, in_row_space, linear_value
-    from ..hybrid.system import nominal_configuration
+    from ..hybrid.numeric import central_jacobian, holonomic_jacobian, in_row_space, linear_value
+    from ..hybrid.system import posed_configuration
     from ..model.numeric import PinocchioModel
 
     if not prev.contacts and not prev.holonomic_coordinates:
         return set()
     mb = system.model
     num = PinocchioModel(mb, system.gravity)
-    q0 = nominal_configuration(mb, system.spec)
-    for name, value in system.spec.initial_guess.posture.items():
-        q0[mb.index(name)] = value
-    J = central_jacobian(lambda q: holonomic_values(num, prev, q)[0], q0)
+    q0 = posed_configuration(mb, system.spec)
+    J = holonomic_jacobian(num, prev, q0)
     implied = set()
     fixed = {name for name, b in system.spec.bounds.alpha.items() if b.lower == b.upper}
     for i, o in enumerate(dom.outputs):
