@@ -1,5 +1,5 @@
-"""Golden files: the generated C of every shipped spec is regenerated and compared byte for byte with
-generated/<name>/. After an intended change, rewrite them with `pytest tests/test_golden.py --update-golden`
+"""Golden files: the generated C of every shipped spec, and of the test walker tests/specs/springfoot.yaml (every
+constraint family of flat-footed walking), is regenerated and compared byte for byte with generated/<name>/. After an intended change, rewrite them with `pytest tests/test_golden.py --update-golden`
 (or `hybridc generate specs/<name>.yaml`) and review the diff."""
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from hybridc.fileio import write_tree
 from hybridc.pipeline import Pipeline
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SHIPPED = ["rabbit"]
+# name -> spec: the shipped RABBIT and the test walker with every family of flat-footed walking
+SHIPPED = {"rabbit": "specs/rabbit.yaml", "springfoot": "tests/specs/springfoot.yaml"}
 # specs whose generated code is too large to keep (DURUS: ~10 MB of C): a SHA-256 per file is kept instead
 HASHED = ["durus_flat"]
 
@@ -26,9 +27,9 @@ def _read_tree(path: str) -> dict:
     return out
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_generated_code_matches_golden(name, request):
-    p = Pipeline(os.path.join(ROOT, "specs", f"{name}.yaml"), quiet=True)
+    p = Pipeline(os.path.join(ROOT, SHIPPED[name]), quiet=True)
     system, derived, model, problem = p.problem()
     files = p.generate(system, derived, model, problem)
     golden_dir = os.path.join(ROOT, "generated", name)

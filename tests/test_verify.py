@@ -148,38 +148,16 @@ def test_drift_from_the_continuous_invariants_is_small(rabbit, rabbit_solution):
 # Multi-domain systems: row-by-row agreement with the generated constraints
 
 
-def _build_dir(request, tmp_path_factory, name):
-    """Libraries are kept in pytest's cache (keyed by spec, URDF and hybridc's code), so a rerun skips the
-    compiler; without the cache plugin, a fresh temporary directory."""
-    cache = getattr(request.config, "cache", None)
-    if cache is not None:
-        return str(cache.mkdir(f"hybridc-{name}"))
-    return str(tmp_path_factory.mktemp(f"build-{name}"))
-
-
-def _built(request, tmp_path_factory, name, text):
-    from hybridc.nlp.initial_guess import initial_guess
-    from hybridc.pipeline import Pipeline
-
-    spec_dir = tmp_path_factory.mktemp(f"spec-{name}")
-    spec = spec_dir / f"{name}.yaml"
-    spec.write_text(text)
-    pipeline = Pipeline(str(spec), build_root=_build_dir(request, tmp_path_factory, name), quiet=True)
-    system, problem, library = pipeline.build()
-    return types.SimpleNamespace(system=system, problem=problem, library=library,
-                                 x0=initial_guess(system, problem), kernel_info=pipeline.kernel_info)
-
-
 @pytest.fixture(scope="module")
-def walker(request, tmp_path_factory):
+def walker(build_spec):
     """tests/specs/walker.yaml: right and left stance, plastic impacts without relabelling, average velocity."""
     text = open(os.path.join(ROOT, "tests", "specs", "walker.yaml")).read()
     text = text.replace("urdf: robots/rabbit.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'rabbit.urdf')}")
-    return _built(request, tmp_path_factory, "walker", text)
+    return build_spec("walker", text)
 
 
 @pytest.fixture(scope="module")
-def durus(request, tmp_path_factory):
+def durus(build_spec):
     """specs/durus_flat.yaml with 3 cardinal nodes per domain and the limited-memory Hessian."""
     text = open(os.path.join(ROOT, "specs", "durus_flat.yaml")).read()
     text = text.replace("urdf: robots/durus.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'durus.urdf')}")
@@ -197,7 +175,7 @@ def durus(request, tmp_path_factory):
     assert text.count(line) == 2
     head, tail = text.rsplit(line, 1)
     text = head + tail
-    return _built(request, tmp_path_factory, "durus", text)
+    return build_spec("durus", text)
 
 
 def _g(built, x) -> np.ndarray:

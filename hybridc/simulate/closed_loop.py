@@ -377,8 +377,11 @@ class Edge:
         self.term = _Kernel(loop.library, f"terminal_{self.source.dom.name}")
         if self.term.has("P"):
             self.term.set("P", self.source.P)
-        self.guard_row = next(k for k, nm in enumerate(self.term.output_names)
-                              if nm.startswith("guard") and not nm.startswith("guard_rate"))
+        # a force guard's terminal rows hold the leaving contact's whole wrench at 0 (symbolic/kernels.py);
+        # the guard itself is the normal force (eq. 46), a position guard the point's height (eq. 47)
+        names = self.term.output_names
+        self.guard_row = next((k for k, nm in enumerate(names) if nm.endswith(".normal_force]")),
+                              names.index("guard") if "guard" in names else None)
         self.direction = int(edge.guard_direction)
         self.R = np.asarray(edge.relabel, dtype=float)
         self.reset_kernel = _Kernel(loop.library, f"reset_{edge.name}")

@@ -1,0 +1,116 @@
+"""End to end on a small flat-footed walker with the constraint families of DURUS's formulation:
+tests/specs/springfoot.yaml (planar, 11 coordinates, passive foot springs; double support -> single support ->
+plastic impact with relabelling). Built with the exact Hessian, solved from its seeded random start, checked by
+the independent verification (pinocchio + numpy) and simulated in closed loop.
+
+Measured on this spec (seeds 1-6): all six reach Solve_Succeeded in 220-490 iterations, five of them the same
+optimum (objective 0.08647), with violations 2e-12 ... 6e-10.
+"""
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+import pytest
+
+from hybridc.compile.library import KernelLibrary
+from hybridc.gait.results import gait_description
+from hybridc.gait.verify import Mechanics, verify
+from hybridc.simulate.closed_loop import ClosedLoop
+from hybridc.solve.ipopt import solve
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SPEC = os.path.join(ROOT, "tests", "specs", "springfoot.yaml")
+
+# (kernel, node label, row) patterns of g that a flat-footed two-domain cycle must have, one per constraint family
+ROWS = [
+    ("dynamics_double_support", r"double_support\[\d\]", r"inverse_dynamics\[left_spring\]"),      # springs
+    ("dynamics_single_support", r"single_support\[\d\]", r"velocity_output_dynamics\[hip_velocity\]"),  # y1
+    ("dynamics_single_support", r"single_support\[\d\]", r"output_dynamics\[swing_foot_pitch\]"),   # point terms
+    ("admissibility_double_support", r"double_support\[\d\]", r"swing_foot\.friction\[0\]\+"),      # pyramid
+    ("admissibility_single_support", r"single_support\[\d\]", r"stance_foot\.friction\[0\]-"),      # cone
+    ("admissibility_single_support", r"single_support\[\d\]", r"stance_foot\.zmp_x\+"),
+    ("admissibility_single_support", r"single_support\[\d\]", r"unilateral\[swing_heel_height\]"),
+    ("terminal_double_support", r"double_support\[\d\]", r"guard\[swing_foot\.normal_force\]"),   # eq. (46)
+    ("terminal_single_support", r"single_support\[\d\]", r"guard_rate"),                          # eq. (47)
+    ("reset_lift_off", r"lift_off", r"velocity_reset\[right_spring\]"),                           # identity
+    ("reset_strike", r"strike", r"impact\[left_spring\]"),                                        # plastic
+    ("reset_strike", r"strike", r"impulse\.swing_foot\.normal_force"),
+    (r"tie\d+", r"double_support->single_support", r"tie\[\d+\]"),                                # eqs. 39-40
+    ("orientation_torso", r"single_support\[\d\]", r"pitch"),                                     # eq. (50)
+    ("point_velocity_left_foot", r"single_support\[8\]", r"vz"),                                   # eq. (51)
+    ("output_single_support_swing_slope", r"single_support\[\d\]", r"swing_slope"),               # eq. (52)
+    ("distance", r"cycle", r"distance"),                                                          # eq. (49)
+]
+
+
+@pytest.fixture(scope="module")
+def springfoot(build_spec):
+    built = build_spec("springfoot", path=SPEC)
+    built.solution = solve(built.problem, built.library, built.system.spec.solver, built.x0)
+    return built
+
+
+def test_every_constraint_family_has_rows(springfoot):
+    names = springfoot.problem.g_names
+    for kernel, label, row in ROWS:
+        pattern = re.compile(f"{kernel}:{label}:{row}$")
+        assert any(pattern.match(n) for n in names), (kernel, label, row)
+
+
+def test_solves_from_its_random_start_and_verifies(springfoot):
+    sol = springfoot.solution
+    assert sol.success, sol.status
+    assert sol.iterations < 1000
+    rep = verify(springfoot.system, springfoot.problem, sol.x)
+    assert rep.max_violation <= springfoot.system.spec.verify_tolerance, rep.worst
+    assert {"admissibility", "collocation", "cross_domain_tie", "distance", "dynamics", "holonomic_acceleration",
+            "impact", "initial", "output_dynamics", "path_constraint", "reset", "terminal",
+            "tie"} <= set(rep.families)
+
+
+def test_gait_is_a_walk_on_loaded_springs(springfoot):
+    """Physical sense of the optimum, from pinocchio: the stance spring carries the robot's weight, the rear foot
+    unloads to lift off, the swing foot lands flat, and the cycle moves forward."""
+    system, problem, x = springfoot.system, springfoot.problem, springfoot.solution.x
+    gait = gait_description(system, problem, x)
+    assert gait["step_length_m"] > 0.05 and gait["speed_mps"] > 0.05
+    assert 0.24 <= gait["period_s"] <= 0.9
+    assert gait["mechanical_cot"] > 0
+    mb = system.model
+    spring = mb.coordinates.index("right_spring")
+    ss = system.domains[1]
+    deflection = [x[problem.node_slices[(1, k)]["q"]][spring] for k in range(ss.intervals + 1)]
+    weight = 22.0 * 9.81
+    # 20 kN/m under 216 N: 1.1 cm static; the gait's vertical accelerations move it around that
+    assert 0.3 * weight / 20000.0 < np.mean(deflection) < 3.0 * weight / 20000.0
+    # at lift-off the rear foot's whole wrench is 0; at the strike the front foot is on the ground and flat
+    ds = system.domains[0]
+    lam = x[problem.node_slices[(0, ds.intervals)]["lambda"]]
+    assert np.abs(lam[ds.wrench_slice(1)]).max() < 1e-6
+    mech = Mechanics(system)
+    q_end = x[problem.node_slices[(1, ss.intervals)]["q"]]
+    toe, heel, foot = (mech.point(q_end, system.spec.robot.points[p]) for p in ("left_toe", "left_heel", "left_foot"))
+    assert abs(foot[2]) < 1e-6 and abs(toe[2] - heel[2]) < 1e-6
+
+
+def test_closed_loop_follows_the_gait(springfoot):
+    """The controller of eq. (26) on the optimised Bézier outputs walks one step within the collocation error:
+    across the force guard, the identity edge and the impact with relabelling. At lift-off f_z and the rear
+    foot's tangential force and moment reach 0 together in the NLP; the closed loop's own force distribution
+    does not make them vanish at exactly the same instant, so the friction and centre-of-pressure rows of the
+    leaving foot may dip below 0 by millinewtons in the last millisecond, and nowhere else."""
+    lib = KernelLibrary(springfoot.library, springfoot.kernel_info)
+    loop = ClosedLoop(springfoot.system, springfoot.problem, lib, springfoot.solution.x)
+    q, dq = loop.gait_start()
+    sim = loop.simulate(q, dq, 1)
+    assert sim.completed and sim.steps_completed == 1, sim.status
+    err = loop.compare_first_step(sim)
+    assert err["max_q_error"] < 3e-3
+    assert abs(err["period_error_s"]) < 1e-2
+    lift_off = sim.segments[0].t[-1]
+    for v in sim.violations:
+        assert v.domain == "double_support" and v.row.startswith("swing_foot."), v
+        assert not v.row.endswith("normal_force"), v  # the guard is f_z = 0 itself (eq. 46)
+        assert v.t > lift_off - 1e-3 and abs(v.worst) < 0.05, v
