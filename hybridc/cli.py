@@ -221,6 +221,8 @@ def _previous_analysis(out: str, problem, x):
 
     import numpy as np
 
+    from .pipeline import source_digest
+
     try:
         data = np.load(os.path.join(out, "solution.npz"))
         same = (list(map(str, data["x_names"])) == list(problem.x_names) and np.array_equal(data["x"], x))
@@ -228,6 +230,8 @@ def _previous_analysis(out: str, problem, x):
             return None
         with open(os.path.join(out, "summary.json")) as fh:
             summary = json.load(fh)
+        if summary.get("simulation", {}).get("hybridc_code") != source_digest():
+            return None  # simulated by other code
         files = {}
         for name in _ANALYSIS_FILES:
             path = os.path.join(out, name)

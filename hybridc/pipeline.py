@@ -28,7 +28,7 @@ from .fileio import atomic_write
 _PACKAGE = os.path.dirname(os.path.abspath(__file__))
 
 
-def _source_digest() -> str:
+def source_digest() -> str:
     """Hash of hybridc's own code and templates: generated code depends on them as much as on the spec."""
     from .codegen.emit import TEMPLATES
     h = hashlib.sha256()
@@ -133,7 +133,7 @@ class Pipeline:
         system = self.system(spec, mb)
         if hessian is None:
             hessian = spec.solver.hessian == "exact"
-        h = hashlib.sha256(_source_digest().encode())
+        h = hashlib.sha256(source_digest().encode())
         h.update(_generation_key(spec).encode())
         with open(spec.robot.urdf, "rb") as fh:
             h.update(fh.read())

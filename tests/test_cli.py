@@ -51,6 +51,14 @@ def test_rabbit_builds_to_a_verified_gait(tmp_path, capsys):
     text = capsys.readouterr().out
     assert rc == 0
     assert re.search(r"\[ *compile\] +[0-9.]+ s  unchanged, cached", text)
+    # the same gait: the closed-loop analysis and report are kept, unless other code made them
+    assert re.search(r"\[ *simulate\] +[0-9.]+ s  unchanged gait, kept", text), text
+    summary = json.loads((out / "summary.json").read_text())
+    summary["simulation"]["hybridc_code"] = "another version"
+    (out / "summary.json").write_text(json.dumps(summary))
+    assert main(["build", RABBIT, "--out", str(out), "--build-dir", str(build)]) == 0
+    text = capsys.readouterr().out
+    assert re.search(r"\[ *simulate\] +[0-9.]+ s  first step", text), text
 
 
 def test_previous_solution_as_initial_guess(tmp_path, capsys):

@@ -695,26 +695,32 @@ def cross_domain_ties_39_40(problem, x, dom, nxt, pairs, etas) -> list:
                    [f"tie[{k}]" for k in range(len(values))], values, display)]
 
 
+def _path_block(kernel, label, names, values, constraint) -> Block:
+    """The rows of a path constraint: its components with a finite limit (as the NLP has them)."""
+    keep = constraint.bounded
+    return _between("path_constraint", kernel, label, [names[k] for k in keep], [values[k] for k in keep],
+                    [constraint.lower[k] for k in keep], [constraint.upper[k] for k in keep])
+
+
 def orientation_50(st: State, constraint, label) -> list:
     """φ^min <= φ(q) <= φ^max (eq. 50): Z-Y-X Euler angles (roll, pitch, yaw) of a link."""
     R = st.kin.rotation(constraint.target)[0]
-    return [_between("path_constraint", f"orientation_{constraint.target}", label, ["roll", "pitch", "yaw"],
-                     euler_zyx(R), constraint.lower, constraint.upper)]
+    return [_path_block(f"orientation_{constraint.target}", label, ["roll", "pitch", "yaw"], euler_zyx(R),
+                        constraint)]
 
 
 def point_velocity_51(system, st: State, constraint, label) -> list:
     """v^min <= ṗ(q, q̇) <= v^max (eq. 51): a point's world velocity."""
     pt = system.points[constraint.target]
     v = st.kin.point(pt.link, pt.offset)[1]
-    return [_between("path_constraint", f"point_velocity_{constraint.target}", label, ["vx", "vy", "vz"], v,
-                     constraint.lower, constraint.upper)]
+    return [_path_block(f"point_velocity_{constraint.target}", label, ["vx", "vy", "vz"], v, constraint)]
 
 
 def output_value_52(dom, st: State, constraint, label) -> list:
     """φ^min <= y2^a(q) <= φ^max (eq. 52): the actual value of a position output."""
     o = next(o for o in dom.outputs if o.name == constraint.target)
-    return [_between("path_constraint", f"output_{dom.name}_{constraint.target}", label, [o.name],
-                     [linear_motion(o.expr, st.kin)[0]], constraint.lower, constraint.upper)]
+    return [_path_block(f"output_{dom.name}_{constraint.target}", label, [o.name],
+                        [linear_motion(o.expr, st.kin)[0]], constraint)]
 
 
 def path_constraints_50_52(system, dom, st: State, constraint, label) -> list:

@@ -168,14 +168,15 @@ def build_problem(system, derived: dict) -> Problem:
     def rng(s: slice) -> list:
         return list(range(s.start, s.stop))
 
-    def place(kname, inputs, label, params=(), lower=None, upper=None):
+    def place(kname, inputs, label, params=(), lower=None):
         use = uses[kname]
         k = use.derived.kernel
         row = -1
         if not k.objective:
             row = len(g_lb)
+            assert lower is None or len(lower) == len(k.output_names), kname
             g_lb.extend(k.lower if lower is None else lower)
-            g_ub.extend(k.upper if upper is None else upper)
+            g_ub.extend(k.upper)
             g_names.extend(f"{kname}:{label}:{o}" for o in k.output_names)
         idx = np.array(inputs, dtype=np.int64)
         assert len(idx) == len(k.input_symbols), kname
@@ -204,7 +205,7 @@ def build_problem(system, derived: dict) -> Problem:
             for constraint in path.get(i, []):
                 kname = _path_kernel_name(dom, constraint)
                 ins = rng(s["q"]) + (rng(s["dq"]) if constraint.type == "point_velocity" else [])
-                place(kname, ins, label, lower=constraint.lower, upper=constraint.upper)
+                place(kname, ins, label)
             if i % 2 == 1:
                 a, b = node_slices[(d, i - 1)], node_slices[(d, i + 1)]
                 ins = []

@@ -152,6 +152,7 @@ def friction_demand(loop: ClosedLoop, sim: Simulation) -> dict:
 
 def summary_blocks(a: Analysis) -> dict:
     """The `stability` and `simulation` blocks of summary.json."""
+    from ..pipeline import source_digest
     sim = a.perturbed
     stability = a.stability.to_dict()
     stability["walks"] = a.walks
@@ -185,6 +186,8 @@ def summary_blocks(a: Analysis) -> dict:
                        "admissibility_tolerance": a.loop.tolerance,
                        "epsilon": {d.dom.name: d.epsilon_sim for d in a.loop.domains}},
         "times_s": dict(a.times),
+        # which hybridc simulated: a later build of the same gait reuses this analysis only if the code is the same
+        "hybridc_code": source_digest(),
     }
     return {"stability": stability, "simulation": simulation}
 

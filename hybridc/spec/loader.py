@@ -603,6 +603,8 @@ def _constraint(n: _Node):
     for k, (lo, hi) in enumerate(zip(lower, upper)):
         if lo > hi:
             raise f["min"].error(f"min {lo:g} is greater than max {hi:g}" + (f" (component {k})" if size > 1 else ""))
+    if all(lo == -math.inf and hi == math.inf for lo, hi in zip(lower, upper)):
+        raise f["min"].error("min and max are all infinite: the constraint would bound nothing")
     return PathConstraint(type=kind, target=get_str(f[target_key]), domains=[get_str(d) for d in f.items("domains")],
                           nodes=f.get("nodes", get_enum, "all", choices=NODE_SELECTIONS), lower=lower, upper=upper,
                           loc=n.loc)

@@ -238,6 +238,13 @@ class PathConstraint:
     upper: list
     loc: Loc
 
+    @property
+    def bounded(self) -> list:
+        """Indices of the components with a finite limit: the others (e.g. the roll and yaw of a planar robot,
+        `min: -.inf, max: .inf`) give no rows."""
+        return [k for k, (lo, hi) in enumerate(zip(self.lower, self.upper))
+                if lo > float("-inf") or hi < float("inf")]
+
 
 @dataclass
 class Bound:

@@ -547,4 +547,6 @@ def path_constraint_kernel(system, dom, ds: DomainSymbols, constraint) -> Kernel
         outs, names = [linear_value(system, o.expr, ds.q, ds.poses)], [o.name]
         blocks = [("q", ds.q)]
         name = f"output_{dom.name}_{constraint.target}"
-    return Kernel(name, blocks, outs, list(constraint.lower), list(constraint.upper), names, tape=ds.tape)
+    keep = constraint.bounded
+    return Kernel(name, blocks, [outs[k] for k in keep], [constraint.lower[k] for k in keep],
+                  [constraint.upper[k] for k in keep], [names[k] for k in keep], tape=ds.tape)
