@@ -8,6 +8,10 @@ Each build is a separate `hybridc build` process (bench/rabbit.py's `build`) on 
 initial guess is `type: random` with the given seed, in a temporary directory beside a copy of specs/robots.
 The report gives, per seed, IPOPT's status, iterations, solve wall time, the share of it spent in the
 generated functions and the independent verification; then medians, and the gait next to the paper's.
+
+    python bench/durus.py --spec tests/specs/springfoot.yaml --seeds 1 2 3 4 5 6 7 8 9 10
+
+runs the same on another spec (here the small flat-footed test walker; report in bench/results/springfoot.json).
 """
 from __future__ import annotations
 
@@ -29,8 +33,8 @@ PAPER = {"step_length_m": 0.13, "step_width_m": 0.24, "period_s": 0.48, "desired
 PAPER_TABLE_II = "random seed: 856-2811 iterations, 675-2027 s"
 
 
-def seeded_spec(tmp: str, seed: int, max_iter: int | None, nodes=None, noise=None) -> str:
-    text = open(SPEC).read()
+def seeded_spec(tmp: str, seed: int, max_iter: int | None, nodes=None, noise=None, source: str = SPEC) -> str:
+    text = open(source).read()
     if nodes:  # a smaller problem: cardinal nodes of the domains, in the spec's order
         counts = iter(nodes)
         text, n = re.subn(r"(?m)^(    cardinal_nodes: )\d+", lambda m: f"{m.group(1)}{next(counts)}", text)
@@ -38,10 +42,10 @@ def seeded_spec(tmp: str, seed: int, max_iter: int | None, nodes=None, noise=Non
             raise SystemExit(f"bench: the spec has {n} domains, --nodes gives {len(nodes)} counts")
     text, n = re.subn(r"(?m)^(initial_guess:\n(?:  .*\n)*?  type: )\w+", r"\g<1>random", text)
     if n != 1:
-        raise SystemExit("bench: could not find initial_guess.type in specs/durus_flat.yaml")
+        raise SystemExit(f"bench: could not find initial_guess.type in {source}")
     text, n = re.subn(r"(?m)^(  seed: )\d+", rf"\g<1>{seed}", text)
     if n != 1:
-        raise SystemExit("bench: could not find initial_guess.seed in specs/durus_flat.yaml")
+        raise SystemExit(f"bench: could not find initial_guess.seed in {source}")
     if noise is not None:
         text, n = re.subn(r"(?m)^(  noise: )[0-9.e+-]+", rf"\g<1>{noise}", text)
         if n == 0:
@@ -50,8 +54,9 @@ def seeded_spec(tmp: str, seed: int, max_iter: int | None, nodes=None, noise=Non
         text = re.sub(r"(?m)^(  max_iter: )\d+", rf"\g<1>{max_iter}", text)
     spec_dir = os.path.join(tmp, "specs")
     os.makedirs(spec_dir, exist_ok=True)
-    shutil.copytree(os.path.join(ROOT, "specs", "robots"), os.path.join(spec_dir, "robots"), dirs_exist_ok=True)
-    path = os.path.join(spec_dir, f"durus_seed{seed}.yaml")
+    shutil.copytree(os.path.join(os.path.dirname(source), "robots"), os.path.join(spec_dir, "robots"),
+                    dirs_exist_ok=True)
+    path = os.path.join(spec_dir, f"{os.path.splitext(os.path.basename(source))[0]}_seed{seed}.yaml")
     with open(path, "w") as fh:
         fh.write(text)
     return path
@@ -66,16 +71,22 @@ def main() -> int:
                     help="cardinal nodes per domain instead of the spec's (a smaller problem)")
     ap.add_argument("--noise", type=float, default=None, help="initial_guess.noise instead of the spec's")
     ap.add_argument("--build-dir", default=None, help="reuse this build directory (default: a fresh one)")
-    ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results", "durus.json"))
+    ap.add_argument("--spec", default=SPEC, help="another spec with a random initial guess (default: DURUS); "
+                                                 "its robots/ folder is copied beside it")
+    ap.add_argument("--out", default=None, help="the JSON report (default: bench/results/<spec name>.json)")
     args = ap.parse_args()
+    source = os.path.abspath(args.spec)
+    paper = PAPER if source == SPEC else {}
+    name = "durus" if source == SPEC else os.path.splitext(os.path.basename(source))[0]
+    args.out = args.out or os.path.join(ROOT, "bench", "results", f"{name}.json")
 
     tmp = tempfile.mkdtemp(prefix="hybridc-bench-durus-")
     build_dir = args.build_dir or os.path.join(tmp, "build")
-    report = {"spec": os.path.relpath(SPEC, ROOT), "seeds": {}, "paper": PAPER, "nodes": args.nodes,
+    report = {"spec": os.path.relpath(source, ROOT), "seeds": {}, "paper": paper, "nodes": args.nodes,
               "noise": args.noise}
     try:
         if not args.no_cold:
-            spec = seeded_spec(tmp, args.seeds[0], args.max_iter, args.nodes, args.noise)
+            spec = seeded_spec(tmp, args.seeds[0], args.max_iter, args.nodes, args.noise, source)
             report["cold"] = build(spec, os.path.join(tmp, "cold"), os.path.join(tmp, "cold-build"))
             report["cached"] = build(spec, os.path.join(tmp, "cached"), os.path.join(tmp, "cold-build"))
             build_dir = os.path.join(tmp, "cold-build")
@@ -83,7 +94,7 @@ def main() -> int:
         for seed in args.seeds:
             if seed in report["seeds"]:
                 continue
-            spec = seeded_spec(tmp, seed, args.max_iter, args.nodes, args.noise)
+            spec = seeded_spec(tmp, seed, args.max_iter, args.nodes, args.noise, source)
             report["seeds"][seed] = build(spec, os.path.join(tmp, f"seed{seed}"), build_dir)
             r = report["seeds"][seed]
             print(f"seed {seed}: {r['status']}, {r['iterations']} iterations, solve {r['solve_wall_time_s']:.1f} s",
@@ -92,7 +103,7 @@ def main() -> int:
         shutil.rmtree(tmp, ignore_errors=True)
 
     size = f", cardinal nodes {args.nodes}" if args.nodes else ""
-    print(f"DURUS flat-footed walking ({report['spec']}{size}), {len(report['seeds'])} random seeds")
+    print(f"{report['spec']}{size}: {len(report['seeds'])} random seeds")
     for name in ("cold", "cached"):
         if name in report:
             st = report[name]["stage_times_s"]
@@ -110,12 +121,14 @@ def main() -> int:
     if ok:
         print(f"  medians over the converged seeds: {stats([r['iterations'] for r in ok])['median']} iterations, "
               f"solve {stats([r['solve_wall_time_s'] for r in ok])['median']:.1f} s, function share "
-              f"{stats([r['function_share'] for r in ok])['median']:.2f}   (paper, Table II: {PAPER_TABLE_II})")
-        print(f"  {'gait':22} {'median':>8} {'min':>8} {'max':>8} {'paper':>8}")
-        for key, ref in PAPER.items():
+              f"{stats([r['function_share'] for r in ok])['median']:.2f}"
+              + (f"   (paper, Table II: {PAPER_TABLE_II})" if paper else ""))
+        print(f"  {'gait':22} {'median':>8} {'min':>8} {'max':>8}" + (f" {'paper':>8}" if paper else ""))
+        for key in PAPER:
             st = stats([(r["gait"] or {}).get(key) for r in ok])
             if st:
-                print(f"  {key:22} {st['median']:>8.3f} {st['min']:>8.3f} {st['max']:>8.3f} {ref:>8.3f}")
+                print(f"  {key:22} {st['median']:>8.3f} {st['min']:>8.3f} {st['max']:>8.3f}"
+                      + (f" {paper[key]:>8.3f}" if paper else ""))
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as fh:
         json.dump(report, fh, indent=1, default=str)

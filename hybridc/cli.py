@@ -142,7 +142,8 @@ def cmd_build(args) -> int:
     x0 = initial_guess(system, problem)
     sol = p.stage("solve", solve, problem, lib, spec_solver, x0, system.spec.initial_guess.type == "file",
                   note=lambda s: f"{s.status} after {s.iterations} iterations, objective {s.objective:.6g} "
-                                 f"(IPOPT + MUMPS, {'exact Hessian' if spec_solver.hessian == 'exact' else 'L-BFGS'})")
+                                 f"(IPOPT + {spec_solver.linear_solver.upper()}, "
+                                 f"{'exact Hessian' if spec_solver.hessian == 'exact' else 'L-BFGS'})")
     tol = system.spec.verify_tolerance
     report = p.stage("verify", verify, system, problem, sol.x,
                      note=lambda r: f"largest constraint violation {r.max_violation:.2e} "
