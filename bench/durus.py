@@ -24,7 +24,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from rabbit import ROOT, build, stats  # noqa: E402
+from rabbit import ROOT, build, stats, take_snapshot  # noqa: E402
 
 SPEC = os.path.join(ROOT, "specs", "durus_flat.yaml")
 # Sec. V-B / VI-B and Table II of the paper (3-D flat-footed walking, IPOPT + MA57 on a 2.7 GHz laptop)
@@ -71,6 +71,9 @@ def main() -> int:
                     help="cardinal nodes per domain instead of the spec's (a smaller problem)")
     ap.add_argument("--noise", type=float, default=None, help="initial_guess.noise instead of the spec's")
     ap.add_argument("--build-dir", default=None, help="reuse this build directory (default: a fresh one)")
+    ap.add_argument("--snapshot", action="store_true",
+                    help="run a copy of hybridc/ and templates/ taken at the start (edits to the tree during the "
+                         "benchmark then change nothing)")
     ap.add_argument("--spec", default=SPEC, help="another spec with a random initial guess (default: DURUS); "
                                                  "its robots/ folder is copied beside it")
     ap.add_argument("--out", default=None, help="the JSON report (default: bench/results/<spec name>.json)")
@@ -85,6 +88,8 @@ def main() -> int:
     report = {"spec": os.path.relpath(source, ROOT), "seeds": {}, "paper": paper, "nodes": args.nodes,
               "noise": args.noise}
     try:
+        if args.snapshot:
+            take_snapshot(tmp)
         if not args.no_cold:
             spec = seeded_spec(tmp, args.seeds[0], args.max_iter, args.nodes, args.noise, source)
             report["cold"] = build(spec, os.path.join(tmp, "cold"), os.path.join(tmp, "cold-build"))

@@ -42,6 +42,20 @@ CASADI_SCRIPT = os.path.join(ROOT, "bench", "casadi_rabbit.py")
 SNAPSHOT = {"command": None, "env": None}
 
 
+def take_snapshot(tmp: str) -> str:
+    """Copy hybridc/ and templates/ to tmp/src and make build() run that copy (`python -m hybridc.cli` with it
+    first on PYTHONPATH), so that edits to the working tree during a long benchmark neither mix two versions
+    in one build nor change the code between builds. Returns the copy's root."""
+    code_root = os.path.join(tmp, "src")
+    for top in ("hybridc", "templates"):
+        shutil.copytree(os.path.join(ROOT, top), os.path.join(code_root, top),
+                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = code_root + os.pathsep + env.get("PYTHONPATH", "")
+    SNAPSHOT.update(command=[sys.executable, "-m", "hybridc.cli"], env=env)
+    return code_root
+
+
 def hybridc_command() -> list:
     if SNAPSHOT["command"]:
         return SNAPSHOT["command"]
@@ -324,13 +338,7 @@ def main() -> int:
     try:
         code_root = ROOT
         if args.snapshot:
-            code_root = os.path.join(tmp, "src")
-            for top in ("hybridc", "templates"):
-                shutil.copytree(os.path.join(ROOT, top), os.path.join(code_root, top),
-                                ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-            env = dict(os.environ)
-            env["PYTHONPATH"] = code_root + os.pathsep + env.get("PYTHONPATH", "")
-            SNAPSHOT.update(command=[sys.executable, "-m", "hybridc.cli"], env=env)
+            code_root = take_snapshot(tmp)
             digest_before = source_digest(code_root)
         spec_lbfgs = lbfgs_spec(tmp)
         cached_dir = os.path.join(tmp, "build-cached")
