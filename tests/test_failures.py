@@ -138,6 +138,23 @@ def _start(spec, out, build):
                             start_new_session=True)
 
 
+def _compilers_running(pgid: int) -> bool:
+    """Whether a C compiler (gcc's driver or its cc1) runs in the process group `pgid` (Linux /proc)."""
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as fh:
+                stat_line = fh.read()
+        except OSError:
+            continue
+        name = stat_line[stat_line.index("(") + 1:stat_line.rindex(")")]
+        fields = stat_line[stat_line.rindex(")") + 2:].split()
+        if int(fields[2]) == pgid and name in ("cc1", "gcc", "cc", "as"):
+            return True
+    return False
+
+
 def _interrupt_during_compile(proc, sig) -> tuple:
     """Wait for the generate stage's line (the compile stage then runs), send `sig` to the build's process
     group (the build and its compilers), and return what the build printed (stdout, stderr)."""
@@ -147,7 +164,12 @@ def _interrupt_during_compile(proc, sig) -> tuple:
         if re.match(r"\[ generate\]", line):
             break
     assert seen and seen[-1].startswith("[ generate]"), "".join(seen)
-    time.sleep(0.3)  # the compilers are running
+    # signal once a compiler of the build is running (a fixed delay lost the race on an idle machine, where the
+    # whole compile stage took 1.3 s)
+    deadline = time.monotonic() + 30.0
+    while not _compilers_running(proc.pid):
+        assert time.monotonic() < deadline and proc.poll() is None, "no compiler process was seen"
+        time.sleep(0.005)
     os.killpg(proc.pid, sig)
     rest, err = proc.communicate(timeout=60)
     text = "".join(seen) + rest
