@@ -6,6 +6,7 @@ a line of progress per stage.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import os
 import pickle
@@ -28,8 +29,10 @@ from .fileio import atomic_write
 _PACKAGE = os.path.dirname(os.path.abspath(__file__))
 
 
+@functools.lru_cache(maxsize=None)
 def source_digest() -> str:
-    """Hash of hybridc's own code and templates: generated code depends on them as much as on the spec."""
+    """Hash of hybridc's own code and templates: generated code depends on them as much as on the spec. Computed
+    once per process (a build asks for it for the cache key and for its closed-loop analysis)."""
     from .codegen.emit import TEMPLATES
     h = hashlib.sha256()
     for root in (_PACKAGE, TEMPLATES):

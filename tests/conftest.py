@@ -47,8 +47,8 @@ def build_spec(request, tmp_path_factory):
             path = tmp_path_factory.mktemp(f"spec-{name}") / f"{name}.yaml"
             path.write_text(text)
         cache = getattr(request.config, "cache", None)
-        root = str(cache.mkdir(f"hybridc-{name}")) if cache is not None else str(tmp_path_factory.mktemp(f"build-{name}"))
-        pipeline = Pipeline(str(path), build_root=root, quiet=True)
+        root = cache.mkdir(f"hybridc-{name}") if cache is not None else tmp_path_factory.mktemp(f"build-{name}")
+        pipeline = Pipeline(str(path), build_root=str(root), quiet=True)
         system, problem, library = pipeline.build()
         return types.SimpleNamespace(system=system, problem=problem, library=library,
                                      x0=initial_guess(system, problem), kernel_info=pipeline.kernel_info)

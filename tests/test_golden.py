@@ -1,5 +1,6 @@
 """Golden files: the generated C of every shipped spec, and of the test walker tests/specs/springfoot.yaml (every
-constraint family of flat-footed walking), is regenerated and compared byte for byte with generated/<name>/. After an intended change, rewrite them with `pytest tests/test_golden.py --update-golden`
+constraint family of flat-footed walking), is regenerated and compared byte for byte with generated/<name>/.
+After an intended change, rewrite them with `pytest tests/test_golden.py --update-golden`
 (or `hybridc generate specs/<name>.yaml`) and review the diff."""
 from __future__ import annotations
 
