@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import re
 import types
 
 import pytest
@@ -50,9 +51,30 @@ def build_spec(request, tmp_path_factory):
         root = cache.mkdir(f"hybridc-{name}") if cache is not None else tmp_path_factory.mktemp(f"build-{name}")
         pipeline = Pipeline(str(path), build_root=str(root), quiet=True)
         system, problem, library = pipeline.build()
-        return types.SimpleNamespace(system=system, problem=problem, library=library,
+        return types.SimpleNamespace(system=system, problem=problem, library=library, spec_path=str(path),
                                      x0=initial_guess(system, problem), kernel_info=pipeline.kernel_info)
     return build
+
+
+@pytest.fixture(scope="session")
+def durus(build_spec):
+    """specs/durus_flat.yaml with 3 cardinal nodes per domain (the kernels are those of the shipped spec, exact
+    Hessians included, with one held coordinate more)."""
+    text = open(os.path.join(ROOT, "specs", "durus_flat.yaml")).read()
+    text = text.replace("urdf: robots/durus.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'durus.urdf')}")
+    text, n = re.subn(r"cardinal_nodes: \d+", "cardinal_nodes: 3", text)
+    assert n == 2
+    # a held coordinate too (the shipped spec has none), so that its rows are covered
+    text, n = re.subn(r"(    contacts:\n      - \*stance_foot\n)(    unilateral:)",
+                      r"\1    holonomic:\n      - {name: base_yaw, coordinate: BaseRotZ}\n\2", text)
+    assert n == 1
+    # with the pelvis yaw and the stance foot held, the stance hip yaw cannot move: single support then has one
+    # output fewer (rank [B Jᵀ] = 21 = m + n_v - 1)
+    line = "        - {name: stance_hip_yaw, linear: {RightHipYaw: 1.0}}\n"
+    assert text.count(line) == 2
+    head, tail = text.rsplit(line, 1)
+    text = head + tail
+    return build_spec("durus", text)
 
 
 def pytest_addoption(parser):

@@ -1,6 +1,7 @@
-"""Generated derivatives against central finite differences of the generated values (RABBIT).
+"""Generated derivatives against central finite differences of the generated values (RABBIT, and DURUS, whose
+kernels are differentiated along a tape: forward mode for Jacobians, forward over reverse for Hessians).
 
-Per kernel (every NLP kernel in rabbit.derived and every model kernel in rabbit.model), at N_POINTS random inputs:
+Per kernel (every NLP kernel and every model kernel of the system), at N_POINTS random inputs:
 the analytic Jacobian against central differences of `eval`, and for NLP kernels the Hessian of Σ lam_k out_k
 against central differences of lamᵀ·Jacobian, plus its symmetry and upper-triangle structure. Then the same for
 the whole compiled NLP through CasADi's external-function interface: nlp_jac_g against differences of nlp_g,
@@ -62,22 +63,39 @@ def fd_columns(fun, z, cols=None) -> np.ndarray:
     return np.array(out).T
 
 
-def _all_kernels(rabbit) -> dict:
-    assert not set(rabbit.derived) & set(rabbit.model)
-    return {**{k: ("nlp", v) for k, v in rabbit.derived.items()}, **{k: ("model", v) for k, v in rabbit.model.items()}}
+@pytest.fixture(scope="module", params=["rabbit", "durus"])
+def system(request):
+    """(compiled kernels, derived NLP kernels, derived model kernels) of RABBIT (plain expressions) or of the
+    DURUS test spec (on a tape; the kernels do not depend on the number of nodes)."""
+    if request.param == "rabbit":
+        rabbit = request.getfixturevalue("rabbit")
+        return rabbit.kernels, rabbit.derived, rabbit.model
+    from hybridc.compile.library import KernelLibrary
+    from hybridc.pipeline import Pipeline
+
+    durus = request.getfixturevalue("durus")
+    _, derived, model, _ = Pipeline(durus.spec_path, quiet=True).problem()
+    assert all(dk.kernel.tape is not None for name, dk in derived.items() if name.startswith("dynamics_"))
+    return KernelLibrary(durus.library, durus.kernel_info), derived, model
 
 
-def test_kernel_jacobians(rabbit):
+def _all_kernels(derived, model) -> dict:
+    assert not set(derived) & set(model)
+    return {**{k: ("nlp", v) for k, v in derived.items()}, **{k: ("model", v) for k, v in model.items()}}
+
+
+def test_kernel_jacobians(system):
+    kernels, derived, model = system
     rng = np.random.default_rng(21)
     worst, failures = {}, []
-    for name, (_, dk) in sorted(_all_kernels(rabbit).items()):
+    for name, (_, dk) in sorted(_all_kernels(derived, model).items()):
         k = dk.kernel
         p = params_of(k)
         for _ in range(N_POINTS):
             z = random_input(k, rng)
-            assert np.all(np.isfinite(rabbit.kernels.eval(name, z, p))), name
-            jac = rabbit.kernels.jacobian(name, z, p)
-            fd = fd_columns(lambda v: rabbit.kernels.eval(name, v, p), z)
+            assert np.all(np.isfinite(kernels.eval(name, z, p))), name
+            jac = kernels.jacobian(name, z, p)
+            fd = fd_columns(lambda v: kernels.eval(name, v, p), z)
             e = rel_err(jac, fd)
             worst[name] = max(worst.get(name, 0.0), e)
             if e > JAC_TOL:
@@ -88,10 +106,11 @@ def test_kernel_jacobians(rabbit):
     assert not failures, "\n".join(failures)
 
 
-def test_kernel_hessians(rabbit):
+def test_kernel_hessians(system):
+    kernels, derived, _ = system
     rng = np.random.default_rng(22)
     worst, failures = {}, []
-    for name, dk in sorted(rabbit.derived.items()):
+    for name, dk in sorted(derived.items()):
         k = dk.kernel
         p = params_of(k)
         pairs = [(i, j) for i, j, _ in dk.hess]
@@ -99,9 +118,9 @@ def test_kernel_hessians(rabbit):
         for _ in range(N_POINTS):
             z = random_input(k, rng)
             lam = rng.uniform(-1.0, 1.0, len(k.outputs))
-            hess = rabbit.kernels.hessian(name, z, lam, p)
+            hess = kernels.hessian(name, z, lam, p)
             assert np.array_equal(hess, hess.T), name
-            fd = fd_columns(lambda v: lam @ rabbit.kernels.jacobian(name, v, p), z)
+            fd = fd_columns(lambda v: lam @ kernels.jacobian(name, v, p), z)
             e = rel_err(hess, fd)
             sym = rel_err(fd, fd.T)  # the differences themselves are symmetric to their own accuracy
             worst[name] = max(worst.get(name, 0.0), e)

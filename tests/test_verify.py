@@ -156,28 +156,6 @@ def walker(build_spec):
     return build_spec("walker", text)
 
 
-@pytest.fixture(scope="module")
-def durus(build_spec):
-    """specs/durus_flat.yaml with 3 cardinal nodes per domain and the limited-memory Hessian."""
-    text = open(os.path.join(ROOT, "specs", "durus_flat.yaml")).read()
-    text = text.replace("urdf: robots/durus.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'durus.urdf')}")
-    text, n = re.subn(r"cardinal_nodes: \d+", "cardinal_nodes: 3", text)
-    assert n == 2
-    text, n = re.subn(r"hessian: [a-z-]+", "hessian: limited-memory", text)
-    assert n == 1
-    # a held coordinate too (the shipped spec has none), so that its rows are covered
-    text, n = re.subn(r"(    contacts:\n      - \*stance_foot\n)(    unilateral:)",
-                      r"\1    holonomic:\n      - {name: base_yaw, coordinate: BaseRotZ}\n\2", text)
-    assert n == 1
-    # with the pelvis yaw and the stance foot held, the stance hip yaw cannot move: single support then has one
-    # output fewer (rank [B Jᵀ] = 21 = m + n_v - 1)
-    line = "        - {name: stance_hip_yaw, linear: {RightHipYaw: 1.0}}\n"
-    assert text.count(line) == 2
-    head, tail = text.rsplit(line, 1)
-    text = head + tail
-    return build_spec("durus", text)
-
-
 def _g(built, x) -> np.ndarray:
     return np.array(ca.external("nlp_g", built.library)(x, [])).ravel()
 

@@ -2,6 +2,11 @@
 
 The Jacobian keeps only structurally non-zero entries. The Hessian is that of the kernel's share of the
 Lagrangian, Σ_k λ_k ∇² c_k (or σ ∇² f for a cost term), upper triangle in the kernel's input order.
+
+Kernels on a tape (large robots) get their Hessian forward-over-reverse: one reverse sweep gives the gradient
+of the Lagrangian term, whose forward-mode gradient is the Hessian. Differentiating every Jacobian entry once
+more instead (forward over forward) gives each tape quantity a full second derivative of its own: for DURUS's
+dynamics that needs 11 times the statements (82,650 against 7,484).
 """
 from __future__ import annotations
 
@@ -37,16 +42,20 @@ def derive(kernel: Kernel, hessian: bool = True) -> DerivedKernel:
                 jac.append((k, j, d))
     lam = [se.Symbol(f"multiplier__{k}") for k in range(len(kernel.outputs))]
     hess = []
-    if hessian:
+    if hessian and tape is not None:
+        tape.passive.update(lam)  # the multipliers are constants of the Hessian
+        grad = tape.adjoint(kernel.outputs, lam)
+        acc = {}
+        for x in sorted((x for x in grad if x in index), key=index.get):
+            j = index[x]
+            for s, h in tape.gradient(grad[x]).items():
+                i = index.get(s)
+                if i is not None and i <= j:
+                    acc[(i, j)] = h
+        hess = [(i, j, acc[(i, j)]) for (i, j) in sorted(acc)]
+    elif hessian:
         acc: dict = {}
         for k, j, d in jac:
-            if tape is not None:
-                g = tape.gradient(d)
-                for s in sorted(g, key=str):
-                    i = index.get(s)
-                    if i is not None and i <= j:
-                        acc[(i, j)] = acc.get((i, j), se.Integer(0)) + lam[k] * g[s]
-                continue
             for s in d.free_symbols:
                 i = index.get(s)
                 if i is None or i > j:

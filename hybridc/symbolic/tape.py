@@ -21,6 +21,7 @@ class Tape:
         self.definitions: list = []  # [(symbol, expression)] in evaluation order
         self.expr: dict = {}  # symbol -> expression
         self._grad: dict = {}  # symbol -> {input symbol: expression}
+        self.passive: set = set()  # leaves treated as constants by `gradient` (Lagrange multipliers)
 
     def __len__(self) -> int:
         return len(self.definitions)
@@ -42,6 +43,8 @@ class Tape:
         """∂expr/∂x for every leaf symbol x (a symbol not on the tape) it depends on, through the tape."""
         out: dict = {}
         for a in sorted(se.sympify(expr).free_symbols, key=str):  # a fixed order keeps the tape deterministic
+            if a in self.passive:
+                continue
             da = se.diff(expr, a)
             if da == 0:
                 continue
@@ -51,6 +54,27 @@ class Tape:
             for x, g in self._symbol_gradient(a).items():
                 out[x] = out.get(x, _ZERO) + (g if da == 1 else da * g)
         return {x: v for x, v in out.items() if v != 0}
+
+    def adjoint(self, exprs, weights) -> dict:
+        """∂(Σ_k w_k e_k)/∂x for every leaf x, by a reverse sweep over the tape: each tape symbol's adjoint
+        (Σ over its users u of ū ∂u/∂s) is itself recorded on the tape. Its users all come later on the tape,
+        so one pass in reverse order completes every adjoint before it is used."""
+        bar: dict = {}
+
+        def push(expr, weight):
+            for a in sorted(expr.free_symbols, key=str):
+                if a in self.passive:
+                    continue
+                da = se.diff(expr, a)
+                if da != 0:
+                    bar.setdefault(a, []).append(weight if da == 1 else weight * da)
+
+        for e, w in zip(exprs, weights):
+            push(se.sympify(e), w)
+        for sym, expr in reversed(self.needed(exprs)):
+            if sym in bar:
+                push(expr, self.let(se.Add(*bar.pop(sym))))
+        return {x: se.Add(*terms) for x, terms in bar.items()}
 
     def _symbol_gradient(self, sym) -> dict:
         if sym not in self._grad:
