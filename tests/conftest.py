@@ -77,6 +77,15 @@ def durus(build_spec):
     return build_spec("durus", text)
 
 
+@pytest.fixture(scope="session")
+def rabbit_per_domain(build_spec):
+    """specs/rabbit.yaml with one parameter block per domain instead of tied copies at every node."""
+    text = open(RABBIT).read()
+    text = text.replace("urdf: robots/rabbit.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'rabbit.urdf')}")
+    assert "domain_parameters" not in text
+    return build_spec("rabbit_per_domain", text + "\ndomain_parameters: per_domain\n")
+
+
 def pytest_addoption(parser):
     parser.addoption("--update-golden", action="store_true", default=False,
                      help="rewrite the golden generated code under generated/ instead of comparing with it")

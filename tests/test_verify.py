@@ -156,6 +156,14 @@ def walker(build_spec):
     return build_spec("walker", text)
 
 
+@pytest.fixture(scope="module")
+def walker_per_domain(build_spec):
+    """The walker with one parameter block per domain (`domain_parameters: per_domain`)."""
+    text = open(os.path.join(ROOT, "tests", "specs", "walker.yaml")).read()
+    text = text.replace("urdf: robots/rabbit.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'rabbit.urdf')}")
+    return build_spec("walker_per_domain", text + "\ndomain_parameters: per_domain\n")
+
+
 def _g(built, x) -> np.ndarray:
     return np.array(ca.external("nlp_g", built.library)(x, [])).ravel()
 
@@ -174,7 +182,7 @@ def _agreement(built, x) -> tuple:
     return float(violation.max()), float(value.max()), rep, from_g
 
 
-@pytest.mark.parametrize("system_name", ["walker", "durus"])
+@pytest.mark.parametrize("system_name", ["walker", "walker_per_domain", "durus"])
 @pytest.mark.parametrize("scale", [0.0, 1e-3, 3e-2])
 def test_rows_agree_with_the_generated_constraints(request, system_name, scale):
     """Every row of g(x), violation and value, at the initial guess and at random perturbations of it."""

@@ -1,7 +1,8 @@
 """Layout of the NLP of eq. (34): variables and constraints grouped by node, bounds, and global sparsity.
 
 Per domain v and node i the variables are (q, dq, ddq, u, λ, P) with P = (T, α, θ+, θ-) copied at every node
-(defect variables, Sec. IV-C); then η̄_v (Remark 8) and, for an impact edge out of v, the impulse δF. Each
+(defect variables, Sec. IV-C) or, with `domain_parameters: per_domain`, one P per domain that every node refers
+to; then η̄_v (Remark 8) and, for an impact edge out of v, the impulse δF. Each
 constraint is a kernel instance: the global indices of its inputs, its per-instance constants and its rows.
 Kernels are instanced in node order, so the constraint Jacobian is banded.
 """
@@ -126,6 +127,7 @@ def build_problem(system, derived: dict) -> Problem:
     bld = _Builder()
     node_slices, domain_slices = {}, {}
     free_x = {i for e in system.edges for i in e.free}
+    copies = spec.domain_parameters == "per_node"
 
     q_lo, q_hi = _bound_vector(coords, spec.bounds.coordinates,
                                default=[(j.lower, j.upper) for j in mb.joints])
@@ -151,7 +153,7 @@ def build_problem(system, derived: dict) -> Problem:
                 "u": bld.add([f"{tag}.u[{a}]" for a in act], u_lo, u_hi),
                 "lambda": bld.add([f"{tag}.{x}" for x in dom.lambda_names], [-INF] * dom.n_eta, [INF] * dom.n_eta),
                 "P": bld.add([f"{tag}.{x}" for x in dom.param_names], p_lo if i == 0 else p_lo_rest,
-                             p_hi if i == 0 else p_hi_rest),
+                             p_hi if i == 0 else p_hi_rest) if copies or i == 0 else node_slices[(dom.index, 0)]["P"],
             }
         eta = bld.add([f"{dom.name}.eta_bar[{e}]" for e in dom.eta_names], [-INF] * dom.n_eta, [INF] * dom.n_eta)
         edge = system.edge_from(dom.index)
@@ -213,7 +215,7 @@ def build_problem(system, derived: dict) -> Problem:
                     ins += rng(blk["q"]) + rng(blk["dq"]) + rng(blk["ddq"])
                 ins.append(s["P"].start)  # T of the interior node
                 place("collocation", ins, label, params=[2.0 / N])
-            if i > 0:
+            if i > 0 and copies:
                 place(f"tie{len(dom.param_names)}", rng(node_slices[(d, i - 1)]["P"]) + rng(s["P"]), label)
             for cost in system.costs:
                 if not dom.actuated:

@@ -48,6 +48,7 @@ NODE_SELECTIONS = ("all", "first", "last")
 INITIAL_GUESS_TYPES = ("nominal", "random", "file")
 HESSIANS = ("exact", "limited-memory")
 LINEAR_SOLVERS = ("mumps", "spral")
+DOMAIN_PARAMETERS = ("per_node", "per_domain")
 # IPOPT options that have their own solver key; solver.options may not set them a second time.
 _SOLVER_KEY_OF_OPTION = {
     "max_iter": "max_iter", "tol": "tol", "constr_viol_tol": "constr_viol_tol", "linear_solver": "linear_solver",
@@ -721,7 +722,8 @@ def _spec(root: _Node) -> Spec:
     # top-level keys starting with 'x-' hold anchors for the rest of the file and are otherwise ignored
     entries = {k: v for k, v in entries.items() if not k.startswith("x-")}
     f = _Fields(root, "hybridc name robot domains edges",
-                "include phase_variables cost constraints bounds solver initial_guess verify_tolerance",
+                "include phase_variables cost constraints bounds solver initial_guess verify_tolerance "
+                "domain_parameters",
                 entries=entries)
     name = get_name(f["name"])
     robot = _robot(f["robot"])
@@ -753,6 +755,7 @@ def _spec(root: _Node) -> Spec:
         verify_tolerance=f.get("verify_tolerance", get_float, 1e-6, positive=True),
         loc=root.loc,
         phase_variables=shared,
+        domain_parameters=f.get("domain_parameters", lambda n: get_enum(n, DOMAIN_PARAMETERS), "per_node"),
     )
 
 

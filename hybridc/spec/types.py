@@ -302,3 +302,5 @@ class Spec:
     verify_tolerance: float
     loc: Loc = field(default=None)
     phase_variables: dict = field(default_factory=dict)  # name -> PhaseVariable shared by several domains
+    # P = (T, α, ...) at every node, tied node to node (eqs. 44-45), or one block per domain
+    domain_parameters: str = "per_node"

@@ -45,8 +45,10 @@ def build_kernels(system) -> dict:
         edge = system.edge_from(dom.index)
         for k in (K.dynamics_kernel(system, dom, ds), K.admissibility_kernel(system, dom, ds),
                   K.initial_kernel(system, dom, ds), K.terminal_kernel(system, dom, ds, edge),
-                  K.tie_kernel(len(dom.param_names)), K.reset_kernel(system, edge, system.domains[edge.target])):
+                  K.reset_kernel(system, edge, system.domains[edge.target])):
             add(k)
+        if spec.domain_parameters == "per_node":  # the ties of eqs. 44-45
+            add(K.tie_kernel(len(dom.param_names)))
         for cost in system.costs:
             if cost.type == "torque_squared" and dom.actuated:
                 add(K.torque_cost_kernel(dom, cost.weight))
