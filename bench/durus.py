@@ -2,7 +2,8 @@
 """Benchmark of `hybridc build specs/durus_flat.yaml` (paper Sec. VI-B, Table II): one cold build for the stage
 times, then one build per random seed (cached library), with the count that converged.
 
-    python bench/durus.py [--seeds 1 2 3 4 5] [--no-cold] [--max-iter N] [--out bench/results/durus.json]
+    python bench/durus.py [--seeds 1 2 3 4 5] [--no-cold] [--max-iter N] [--domain-parameters per_domain]
+                          [--out bench/results/durus.json]
 
 Each build is a separate `hybridc build` process (bench/rabbit.py's `build`) on a copy of the spec whose
 initial guess is `type: random` with the given seed, in a temporary directory beside a copy of specs/robots.
@@ -33,8 +34,13 @@ PAPER = {"step_length_m": 0.13, "step_width_m": 0.24, "period_s": 0.48, "desired
 PAPER_TABLE_II = "random seed: 856-2811 iterations, 675-2027 s"
 
 
-def seeded_spec(tmp: str, seed: int, max_iter: int | None, nodes=None, noise=None, source: str = SPEC) -> str:
+def seeded_spec(tmp: str, seed: int, max_iter: int | None, nodes=None, noise=None, source: str = SPEC,
+                domain_parameters=None) -> str:
     text = open(source).read()
+    if domain_parameters:
+        text, n = re.subn(r"(?m)^domain_parameters: \w+", f"domain_parameters: {domain_parameters}", text)
+        if n == 0:
+            text = text.rstrip("\n") + f"\ndomain_parameters: {domain_parameters}\n"
     if nodes:  # a smaller problem: cardinal nodes of the domains, in the spec's order
         counts = iter(nodes)
         text, n = re.subn(r"(?m)^(    cardinal_nodes: )\d+", lambda m: f"{m.group(1)}{next(counts)}", text)
@@ -70,6 +76,8 @@ def main() -> int:
     ap.add_argument("--nodes", type=int, nargs="+", default=None,
                     help="cardinal nodes per domain instead of the spec's (a smaller problem)")
     ap.add_argument("--noise", type=float, default=None, help="initial_guess.noise instead of the spec's")
+    ap.add_argument("--domain-parameters", choices=["per_node", "per_domain"], default=None,
+                    help="domain_parameters instead of the spec's")
     ap.add_argument("--build-dir", default=None, help="reuse this build directory (default: a fresh one)")
     ap.add_argument("--snapshot", action="store_true",
                     help="run a copy of hybridc/ and templates/ taken at the start (edits to the tree during the "
@@ -86,12 +94,13 @@ def main() -> int:
     tmp = tempfile.mkdtemp(prefix="hybridc-bench-durus-")
     build_dir = args.build_dir or os.path.join(tmp, "build")
     report = {"spec": os.path.relpath(source, ROOT), "seeds": {}, "paper": paper, "nodes": args.nodes,
-              "noise": args.noise}
+              "noise": args.noise, "domain_parameters": args.domain_parameters}
     try:
         if args.snapshot:
             take_snapshot(tmp)
         if not args.no_cold:
-            spec = seeded_spec(tmp, args.seeds[0], args.max_iter, args.nodes, args.noise, source)
+            spec = seeded_spec(tmp, args.seeds[0], args.max_iter, args.nodes, args.noise, source,
+                               args.domain_parameters)
             report["cold"] = build(spec, os.path.join(tmp, "cold"), os.path.join(tmp, "cold-build"))
             report["cached"] = build(spec, os.path.join(tmp, "cached"), os.path.join(tmp, "cold-build"))
             build_dir = os.path.join(tmp, "cold-build")
@@ -99,7 +108,7 @@ def main() -> int:
         for seed in args.seeds:
             if seed in report["seeds"]:
                 continue
-            spec = seeded_spec(tmp, seed, args.max_iter, args.nodes, args.noise, source)
+            spec = seeded_spec(tmp, seed, args.max_iter, args.nodes, args.noise, source, args.domain_parameters)
             report["seeds"][seed] = build(spec, os.path.join(tmp, f"seed{seed}"), build_dir)
             r = report["seeds"][seed]
             print(f"seed {seed}: {r['status']}, {r['iterations']} iterations, solve {r['solve_wall_time_s']:.1f} s",
