@@ -76,16 +76,43 @@ def guard_chart(guard, x_ref, free=(), h: float = 1e-7) -> GuardChart:
     return chart
 
 
-def jacobian(fun, xi, step: float = 1e-5) -> np.ndarray:
-    """Central differences of a map R^k -> R^k."""
+_MAPPED = None  # the function `_map` evaluates in a forked worker process
+
+
+def _call(point):
+    return _MAPPED(point)
+
+
+def _map(fun, points) -> list:
+    """[fun(p) for p in points], spread over the processors this process may use (forked workers inherit
+    fun and everything it refers to, compiled kernels included). Each return-map evaluation simulates a whole
+    step, so the fork costs little; one processor, or no fork on this platform, evaluates them in turn."""
+    global _MAPPED
+    import multiprocessing
+    import os
+
+    workers = min(len(points), len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1)
+    if workers < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        return [fun(p) for p in points]
+    _MAPPED = fun
+    try:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            return pool.map(_call, points, chunksize=1)
+    finally:
+        _MAPPED = None
+
+
+def jacobian(fun, xi, step: float = 1e-5, f0=None) -> np.ndarray:
+    """Differences of a map R^k -> R^k: central, or forward from f0 = fun(xi) when it is given (half the
+    evaluations, for a Newton step; the eigenvalues are taken from central differences)."""
     xi = np.asarray(xi, dtype=float)
     k = len(xi)
-    jac = np.zeros((k, k))
-    for i in range(k):
-        e = np.zeros(k)
-        e[i] = step
-        jac[:, i] = (fun(xi + e) - fun(xi - e)) / (2 * step)
-    return jac
+    eye = np.eye(k) * step
+    if f0 is not None:
+        values = _map(fun, [xi + eye[i] for i in range(k)])
+        return np.array([(v - f0) / step for v in values]).T
+    values = _map(fun, [xi + eye[i] for i in range(k)] + [xi - eye[i] for i in range(k)])
+    return np.array([(values[i] - values[k + i]) / (2 * step) for i in range(k)]).T
 
 
 @dataclass
@@ -143,22 +170,26 @@ def analyse(flow, guard, x0, free=(), names=None, *, step: float = 1e-5, tol: fl
 
     `flow(x)` maps a state on the guard to the next state on the guard (one period); `guard(x)` is the guard
     function; `free` are the state indices left out of the section. Newton's method on P(ξ) - ξ (with the
-    Jacobian of the starting point, recomputed once at the end at the fixed point)."""
+    forward-difference Jacobian of the starting point), then the central-difference Jacobian at the fixed
+    point, whose eigenvalues are reported."""
     x0 = np.asarray(x0, dtype=float)
     names = names or [f"x[{i}]" for i in range(len(x0))]
     chart = guard_chart(guard, x0, free)
-    count = [0]
+    k = chart.dimension
+    count = [0]  # return-map evaluations; the Jacobians' are counted here, as they may run in other processes
 
     def P(xi):
-        count[0] += 1
         return chart.coords(flow(chart.state(xi)))
 
     xi0 = chart.coords(chart.x_ref)
-    f0 = P(xi0) - xi0
+    p0 = P(xi0)
+    f0 = p0 - xi0
     start_residual = float(np.abs(f0).max())
-    jac = jacobian(P, xi0, step)
+    newton = np.abs(f0).max() > tol
+    jac = jacobian(P, xi0, step, f0=p0 if newton else None)
+    count[0] += 1 + (k if newton else 2 * k)
     xi, f, it = xi0.copy(), f0, 0
-    eye = np.eye(chart.dimension)
+    eye = np.eye(k)
     notes = []
     while np.abs(f).max() > tol and it < max_newton:
         try:
@@ -167,11 +198,13 @@ def analyse(flow, guard, x0, free=(), names=None, *, step: float = 1e-5, tol: fl
             notes.append("P - I is singular at the starting point: no Newton step")
             break
         f = P(xi) - xi
+        count[0] += 1
         it += 1
     if np.abs(f).max() > tol:
         notes.append(f"the fixed point was not found to {tol:g} (residual {np.abs(f).max():.2e})")
-    if it:
+    if newton:
         jac = jacobian(P, xi, step)
+        count[0] += 2 * k
     ev = np.linalg.eigvals(jac)
     ev = ev[np.argsort(-np.abs(ev), kind="stable")]
     return Stability(dimension=chart.dimension, coordinates=[names[i] for i in chart.keep],
