@@ -23,12 +23,16 @@
 # δp_hip = -(La + Lc + Lt) θ_ankle - Lt θ_knee (linearised, eq. 48 in this model's conventions) with
 # La = 0.2195 m (sole to ankle), Lc = 0.34 m (calf), Lt = 0.37 m (thigh).
 #
-# NLP size (`hybridc check specs/durus_flat.yaml`): 9239 variables, 10078 constraints, 119361 Jacobian
-# non-zeros, density 0.128 %; the paper reports 8974, 9893 and 0.13 %. The layout is the paper's (q, dq, ddq,
-# u, λ at all 19 + 39 nodes, T and α copied per node, eqs. 44-45); the differences come from what is copied
-# besides: θ± of the phase variable, the desired velocity v_d and the distance d of the cost of transport are
-# defect variables here too (+4 per node), the impulse δF and η̄ of both domains are variables, and the path
-# constraints of Table I add rows at every node (torso orientation: 3 inequality rows per node).
+# NLP size (`hybridc check specs/durus_flat.yaml`): 5489 variables, 6328 constraints, 111861 Jacobian
+# non-zeros, density 0.322 %, because this spec keeps one block of domain parameters P = (T, α, θ±, v_d, d) per
+# domain (`domain_parameters: per_domain`, at the end). With the paper's layout, `domain_parameters: per_node`
+# (P copied at every node and tied, eqs. 44-45): 9239 variables, 10078 constraints, 119361 non-zeros, density
+# 0.128 %; the paper reports 8974, 9893 and 0.13 %. Against the paper, the differences come from what is copied
+# besides T and α: θ± of the phase variable, the desired velocity v_d and the distance d of the cost of
+# transport (+4 per node), the impulse δF and η̄ of both domains are variables, and the path constraints of
+# Table I add rows at every node (torso orientation: 3 inequality rows per node). Both layouts are the same
+# gait problem; with one block per domain IPOPT's iterations cost about half as much here and, over random
+# seeds 1-10, fewer were needed (bench/README.md).
 #
 # Assumptions (values not published): foot spring stiffness 50 kN/m and damping 400 N s/m, which give a
 # static deflection of 1.6 cm under the robot's weight (788 N) in single support, inside the joint range
@@ -194,3 +198,6 @@ initial_guess:
             RightHipRoll: 0.0, LeftHipRoll: 0.0}
 
 verify_tolerance: 1.0e-6
+
+# one P per domain instead of the paper's per-node copies (see the header)
+domain_parameters: per_domain
