@@ -30,7 +30,8 @@ def test_same_optimum_as_the_tied_copies(rabbit, rabbit_solution, rabbit_per_dom
     assert sol.success, sol.status
     rep = verify(built.system, built.problem, sol.x)
     assert rep.constraint_violation < 1e-6, rep.constraint_violation
-    assert rep.n_rows == built.problem.n_g + int((np.isfinite(built.problem.x_lb) | np.isfinite(built.problem.x_ub)).sum())
+    p = built.problem
+    assert rep.n_rows == p.n_g + int((np.isfinite(p.x_lb) | np.isfinite(p.x_ub)).sum())
     assert abs(sol.objective - rabbit_solution.objective) <= 1e-6 * abs(rabbit_solution.objective)
     for dom in rabbit.system.domains:  # T, α and θ± of the two solutions
         a = rabbit_solution.x[rabbit.problem.node_slices[(dom.index, 0)]["P"]]

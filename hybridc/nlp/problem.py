@@ -146,15 +146,18 @@ def build_problem(system, derived: dict) -> Problem:
             if dom.index == 0 and i == 0:
                 for k in free_x:  # translation invariance: the cycle starts at coordinate 0
                     ql[k] = qh[k] = 0.0
-            node_slices[(dom.index, i)] = {
+            node_slices[(dom.index, i)] = s = {
                 "q": bld.add([f"{tag}.q[{c}]" for c in coords], ql, qh),
                 "dq": bld.add([f"{tag}.dq[{c}]" for c in coords], dq_lo, dq_hi),
                 "ddq": bld.add([f"{tag}.ddq[{c}]" for c in coords], [-INF] * n, [INF] * n),
                 "u": bld.add([f"{tag}.u[{a}]" for a in act], u_lo, u_hi),
                 "lambda": bld.add([f"{tag}.{x}" for x in dom.lambda_names], [-INF] * dom.n_eta, [INF] * dom.n_eta),
-                "P": bld.add([f"{tag}.{x}" for x in dom.param_names], p_lo if i == 0 else p_lo_rest,
-                             p_hi if i == 0 else p_hi_rest) if copies or i == 0 else node_slices[(dom.index, 0)]["P"],
             }
+            if copies or i == 0:
+                s["P"] = bld.add([f"{tag}.{x}" for x in dom.param_names], p_lo if i == 0 else p_lo_rest,
+                                 p_hi if i == 0 else p_hi_rest)
+            else:  # one block per domain: every node refers to the first node's
+                s["P"] = node_slices[(dom.index, 0)]["P"]
         eta = bld.add([f"{dom.name}.eta_bar[{e}]" for e in dom.eta_names], [-INF] * dom.n_eta, [INF] * dom.n_eta)
         edge = system.edge_from(dom.index)
         target = system.domains[edge.target]
