@@ -181,7 +181,7 @@ bounds:
     swing_foot_yaw: [0, 0]
 
 solver:
-  max_iter: 3000
+  max_iter: 4000   # over random seeds 1-10 the slowest converged in 3134 iterations (bench/README.md)
   tol: 1.0e-6
   constr_viol_tol: 1.0e-8
   linear_solver: mumps
