@@ -58,8 +58,8 @@ def build_spec(request, tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def durus(build_spec):
-    """specs/durus_flat.yaml with 3 cardinal nodes per domain (the kernels are those of the shipped spec, exact
-    Hessians included, with one held coordinate more)."""
+    """specs/durus_flat.yaml with 3 cardinal nodes per domain, its exact Hessian, one held coordinate more and
+    one output fewer (below)."""
     text = open(os.path.join(ROOT, "specs", "durus_flat.yaml")).read()
     text = text.replace("urdf: robots/durus.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'durus.urdf')}")
     text, n = re.subn(r"cardinal_nodes: \d+", "cardinal_nodes: 3", text)

@@ -148,20 +148,21 @@ def test_drift_from_the_continuous_invariants_is_small(rabbit, rabbit_solution):
 # Multi-domain systems: row-by-row agreement with the generated constraints
 
 
+def _walker_text() -> str:
+    text = open(os.path.join(ROOT, "tests", "specs", "walker.yaml")).read()
+    return text.replace("urdf: robots/rabbit.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'rabbit.urdf')}")
+
+
 @pytest.fixture(scope="module")
 def walker(build_spec):
     """tests/specs/walker.yaml: right and left stance, plastic impacts without relabelling, average velocity."""
-    text = open(os.path.join(ROOT, "tests", "specs", "walker.yaml")).read()
-    text = text.replace("urdf: robots/rabbit.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'rabbit.urdf')}")
-    return build_spec("walker", text)
+    return build_spec("walker", _walker_text())
 
 
 @pytest.fixture(scope="module")
 def walker_per_domain(build_spec):
     """The walker with one parameter block per domain (`domain_parameters: per_domain`)."""
-    text = open(os.path.join(ROOT, "tests", "specs", "walker.yaml")).read()
-    text = text.replace("urdf: robots/rabbit.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'rabbit.urdf')}")
-    return build_spec("walker_per_domain", text + "\ndomain_parameters: per_domain\n")
+    return build_spec("walker_per_domain", _walker_text() + "\ndomain_parameters: per_domain\n")
 
 
 def _g(built, x) -> np.ndarray:

@@ -816,7 +816,7 @@ def evaluate(system, problem, x, states=None) -> list:
                 blocks += path_constraints_50_52(system, dom, st, constraint, label)
             if i % 2 == 1:
                 blocks += collocation_defects_30_31(system, problem, x, dom, i)
-            if i > 0 and system.spec.domain_parameters == "per_node":
+            if i > 0 and system.spec.parameter_copies:
                 blocks += parameter_ties_44_45(dom, states[(dom.index, i - 1)].nd, st.nd, label)
             if i == N:
                 blocks += guard_12(dom, edge, st, label)

@@ -127,7 +127,7 @@ def build_problem(system, derived: dict) -> Problem:
     bld = _Builder()
     node_slices, domain_slices = {}, {}
     free_x = {i for e in system.edges for i in e.free}
-    copies = spec.domain_parameters == "per_node"
+    copies = spec.parameter_copies
 
     q_lo, q_hi = _bound_vector(coords, spec.bounds.coordinates,
                                default=[(j.lower, j.upper) for j in mb.joints])

@@ -20,6 +20,8 @@ known through the same functions.
 """
 from __future__ import annotations
 
+import multiprocessing
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -88,9 +90,6 @@ def _map(fun, points) -> list:
     fun and everything it refers to, compiled kernels included). Each return-map evaluation simulates a whole
     step, so the fork costs little; one processor, or no fork on this platform, evaluates them in turn."""
     global _MAPPED
-    import multiprocessing
-    import os
-
     workers = min(len(points), len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1)
     if workers < 2 or "fork" not in multiprocessing.get_all_start_methods():
         return [fun(p) for p in points]

@@ -304,3 +304,8 @@ class Spec:
     phase_variables: dict = field(default_factory=dict)  # name -> PhaseVariable shared by several domains
     # P = (T, α, ...) at every node, tied node to node (eqs. 44-45), or one block per domain
     domain_parameters: str = "per_node"
+
+    @property
+    def parameter_copies(self) -> bool:
+        """P is copied at every node and the copies are tied (eqs. 44-45)."""
+        return self.domain_parameters == "per_node"

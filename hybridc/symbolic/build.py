@@ -47,7 +47,7 @@ def build_kernels(system) -> dict:
                   K.initial_kernel(system, dom, ds), K.terminal_kernel(system, dom, ds, edge),
                   K.reset_kernel(system, edge, system.domains[edge.target])):
             add(k)
-        if spec.domain_parameters == "per_node":  # the ties of eqs. 44-45
+        if spec.parameter_copies:  # the ties of eqs. 44-45
             add(K.tie_kernel(len(dom.param_names)))
         for cost in system.costs:
             if cost.type == "torque_squared" and dom.actuated:

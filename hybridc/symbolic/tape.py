@@ -39,15 +39,20 @@ class Tape:
     def lets(self, exprs) -> list:
         return [self.let(e) for e in exprs]
 
-    def gradient(self, expr) -> dict:
-        """∂expr/∂x for every leaf symbol x (a symbol not on the tape) it depends on, through the tape."""
-        out: dict = {}
-        for a in sorted(se.sympify(expr).free_symbols, key=str):  # a fixed order keeps the tape deterministic
+    def _partials(self, expr):
+        """(a, ∂expr/∂a) for the symbols a that expr uses directly, passive ones and zeros left out, in a fixed
+        order (which keeps the tape deterministic)."""
+        for a in sorted(expr.free_symbols, key=str):
             if a in self.passive:
                 continue
             da = se.diff(expr, a)
-            if da == 0:
-                continue
+            if da != 0:
+                yield a, da
+
+    def gradient(self, expr) -> dict:
+        """∂expr/∂x for every leaf symbol x (a symbol not on the tape) it depends on, through the tape."""
+        out: dict = {}
+        for a, da in self._partials(se.sympify(expr)):
             if a not in self.expr:
                 out[a] = out.get(a, _ZERO) + da
                 continue
@@ -62,12 +67,8 @@ class Tape:
         bar: dict = {}
 
         def push(expr, weight):
-            for a in sorted(expr.free_symbols, key=str):
-                if a in self.passive:
-                    continue
-                da = se.diff(expr, a)
-                if da != 0:
-                    bar.setdefault(a, []).append(weight if da == 1 else weight * da)
+            for a, da in self._partials(expr):
+                bar.setdefault(a, []).append(weight if da == 1 else weight * da)
 
         for e, w in zip(exprs, weights):
             push(se.sympify(e), w)
