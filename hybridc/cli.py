@@ -140,7 +140,12 @@ def cmd_build(args) -> int:
     system, problem, lib = p.build()
     spec_solver = system.spec.solver
     x0 = initial_guess(system, problem)
+    def progress(iteration, objective, violation, seconds):  # a long solve (DURUS: minutes) shows it moves
+        print(f"[{'solve':>9}] {seconds:7.0f} s  iteration {iteration}, objective {objective:.6g}, "
+              f"largest constraint violation {violation:.1e}", file=p.out or sys.stdout, flush=True)
+
     sol = p.stage("solve", solve, problem, lib, spec_solver, x0, system.spec.initial_guess.type == "file",
+                  None if args.quiet else progress,
                   note=lambda s: f"{s.status} after {s.iterations} iterations, objective {s.objective:.6g} "
                                  f"(IPOPT + {spec_solver.linear_solver.upper()}, "
                                  f"{'exact Hessian' if spec_solver.hessian == 'exact' else 'L-BFGS'})")

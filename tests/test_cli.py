@@ -30,11 +30,12 @@ def _spec_copy(tmp_path, edit=None, name="spec.yaml"):
     return str(path)
 
 
-def test_rabbit_builds_to_a_verified_gait(tmp_path, capsys):
+def test_rabbit_builds_to_a_verified_gait(tmp_path, capsys, monkeypatch):
     out, build = tmp_path / "res", tmp_path / "build"
     rc = main(["build", RABBIT, "--out", str(out), "--build-dir", str(build)])
     text = capsys.readouterr().out
     assert rc == 0, text
+    assert not re.search(r"iteration \d+, objective", text)  # a short solve: no progress lines
     for stage in ("parse", "model", "symbolic", "generate", "compile", "solve", "verify"):
         assert re.search(rf"\[ *{stage}\] +[0-9.]+ s", text), stage
     summary = json.loads((out / "summary.json").read_text())
@@ -46,11 +47,16 @@ def test_rabbit_builds_to_a_verified_gait(tmp_path, capsys):
     for name in ("gait.yaml", "trajectories.npz", "solution.npz"):
         assert (out / name).exists()
 
-    # unchanged spec: symbolic, generate and compile come from the cache
+    # unchanged spec: symbolic, generate and compile come from the cache; progress lines at every iteration
+    monkeypatch.setattr("hybridc.solve.ipopt.PROGRESS_INTERVAL_S", 0.0)
     rc = main(["build", RABBIT, "--out", str(out), "--build-dir", str(build)])
     text = capsys.readouterr().out
     assert rc == 0
     assert re.search(r"\[ *compile\] +[0-9.]+ s  unchanged, cached", text)
+    progress = re.findall(r"(?m)^\[ *solve\] +\d+ s  iteration (\d+), objective \S+, largest constraint "
+                          r"violation (\S+)$", text)
+    assert [int(k) for k, _ in progress] == list(range(summary["iterations"] + 1)), text
+    assert float(progress[-1][1]) <= 1e-8
     # the same gait: the closed-loop analysis and report are kept, unless other code made them
     assert re.search(r"\[ *simulate\] +[0-9.]+ s  unchanged gait, kept", text), text
     summary = json.loads((out / "summary.json").read_text())

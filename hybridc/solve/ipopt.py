@@ -5,6 +5,9 @@ differentiation of its own; it only marshals the calls.
 """
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -56,9 +59,79 @@ def _options(solver) -> dict:
     return opts
 
 
-def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = False) -> Solution:
+class _Iterations(ca.Callback):
+    """IPOPT's per-iteration callback. It reports progress: (iteration, objective, largest constraint violation,
+    seconds since the start) go to `report` once `interval` seconds have passed since the start or the last
+    report, so a short solve reports nothing; the violation is measured against the NLP's own bounds, unscaled.
+    And it stops IPOPT (a non-zero return) once `interrupted` is set."""
+
+    def __init__(self, problem, report, interval: float):
+        ca.Callback.__init__(self)
+        self.n_x, self.n_g = problem.n_x, problem.n_g
+        self.g_lb, self.g_ub = problem.g_lb, problem.g_ub
+        self.report, self.interval, self.last = report, interval, -np.inf
+        self.iteration, self.t0, self.interrupted = -1, time.perf_counter(), False
+        self.construct("iterations", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_sparsity_in(self, i):
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.n_x)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.n_g)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        self.iteration += 1
+        if self.interrupted:
+            return [1]
+        now = time.perf_counter()
+        if self.report is not None and now - max(self.t0, self.last) >= self.interval:
+            self.last = now
+            g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+            viol = float(np.max(np.maximum(self.g_lb - g, g - self.g_ub), initial=0.0))
+            self.report(self.iteration, float(arg[ca.nlpsol_out().index("f")]), max(viol, 0.0), now - self.t0)
+        return [0]
+
+
+@contextlib.contextmanager
+def _stop_on_interrupt(callback: _Iterations):
+    """Ctrl-C during a solve. IPOPT runs in C, where Python would only raise KeyboardInterrupt once the whole
+    solve has returned (minutes for DURUS); instead the signal marks the callback, which stops IPOPT at the
+    next iteration, and solve() raises KeyboardInterrupt then. Only the main thread can set handlers, and a
+    process that ignores SIGINT keeps ignoring it."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        yield
+        return
+
+    def interrupted(signum, frame):
+        callback.interrupted = True
+
+    previous = signal.signal(signal.SIGINT, interrupted)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+PROGRESS_INTERVAL_S = 10.0  # seconds between progress reports of a solve
+
+
+def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = False, progress=None,
+          progress_interval: float | None = None) -> Solution:
     """Solve from x0; `warm_start` (x0 is an earlier solution) starts the barrier parameter small, so that
-    IPOPT does not first push the point back into the interior."""
+    IPOPT does not first push the point back into the interior. `progress(iteration, objective, violation,
+    seconds)`, when given, is called every `progress_interval` seconds of the solve (default
+    PROGRESS_INTERVAL_S; see `_Iterations`)."""
     f = ca.external("nlp_f", library)
     g = ca.external("nlp_g", library)
     grad_f = ca.external("nlp_grad_f", library)
@@ -72,14 +145,20 @@ def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = Fals
     opts["jac_g"] = jac_g
     if solver.hessian == "exact":
         opts["hess_lag"] = ca.external("nlp_hess_l", library)
+    interval = PROGRESS_INTERVAL_S if progress_interval is None else progress_interval
+    callback = _Iterations(problem, progress, interval)  # referenced until the solve returns
+    opts["iteration_callback"] = callback
     x = ca.MX.sym("x", problem.n_x)
     nlp = {"x": x, "f": f(x, ca.DM.zeros(0, 1)), "g": g(x, ca.DM.zeros(0, 1))}
     s = ca.nlpsol("hybridc", "ipopt", nlp, opts)
     lbx, ubx = problem.x_lb, problem.x_ub  # unbounded entries are ±inf already
     x0 = np.clip(x0, lbx, ubx)
-    t0 = time.perf_counter()
-    res = s(x0=x0, lbx=lbx, ubx=ubx, lbg=problem.g_lb, ubg=problem.g_ub)
+    t0 = callback.t0 = time.perf_counter()
+    with _stop_on_interrupt(callback):
+        res = s(x0=x0, lbx=lbx, ubx=ubx, lbg=problem.g_lb, ubg=problem.g_ub)
     wall = time.perf_counter() - t0
+    if callback.interrupted:
+        raise KeyboardInterrupt
     st = s.stats()
     ftime = sum(v for k, v in st.items() if k.startswith("t_wall_nlp_"))
     return Solution(

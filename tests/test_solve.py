@@ -1,0 +1,62 @@
+"""The IPOPT runner (hybridc/solve/ipopt.py): the progress report of a long solve."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+
+def test_progress_reports_iterations_and_leaves_the_solve_alone(rabbit, rabbit_solution):
+    from hybridc.nlp.initial_guess import initial_guess
+    from hybridc.solve.ipopt import solve
+
+    seen = []
+    x0 = initial_guess(rabbit.system, rabbit.problem)
+    sol = solve(rabbit.problem, rabbit.library, rabbit.system.spec.solver, x0,
+                progress=lambda *report: seen.append(report), progress_interval=0.0)
+    # the same iterates as without the callback
+    assert sol.iterations == rabbit_solution.iterations and sol.objective == rabbit_solution.objective
+    assert np.array_equal(sol.x, rabbit_solution.x)
+    assert [k for k, *_ in seen] == list(range(sol.iterations + 1))
+    seconds = [t for *_, t in seen]
+    assert seconds == sorted(seconds) and seconds[-1] <= sol.wall_time_s
+    # the last report is the solution: its objective and its largest violation of the NLP's bounds
+    p = rabbit.problem
+    g = np.array(ca.external("nlp_g", rabbit.library)(sol.x, [])).ravel()
+    assert seen[-1][1] == pytest.approx(sol.objective, rel=1e-12)
+    assert seen[-1][2] == pytest.approx(max(np.max(np.maximum(p.g_lb - g, g - p.g_ub)), 0.0), abs=1e-14)
+    assert seen[0][2] > 1e3 * seen[-1][2]  # the start is not feasible
+
+
+def test_without_an_interval_passed_nothing_is_reported(rabbit):
+    from hybridc.nlp.initial_guess import initial_guess
+    from hybridc.solve.ipopt import solve
+
+    seen = []
+    solve(rabbit.problem, rabbit.library, rabbit.system.spec.solver, initial_guess(rabbit.system, rabbit.problem),
+          progress=lambda *report: seen.append(report), progress_interval=3600.0)
+    assert seen == []
+
+
+def test_ctrl_c_stops_the_solve_at_the_next_iteration(rabbit):
+    """SIGINT while IPOPT runs: the solve stops at the next iteration and raises KeyboardInterrupt (the command
+    line then exits 130 and writes nothing), rather than running to the end first; the handler is restored."""
+    import os
+    import signal
+
+    from hybridc.nlp.initial_guess import initial_guess
+    from hybridc.solve.ipopt import solve
+
+    seen = []
+
+    def progress(iteration, *_):
+        seen.append(iteration)
+        if iteration == 3:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(KeyboardInterrupt):
+        solve(rabbit.problem, rabbit.library, rabbit.system.spec.solver, initial_guess(rabbit.system, rabbit.problem),
+              progress=progress, progress_interval=0.0)
+    assert seen == [0, 1, 2, 3]
+    assert signal.getsignal(signal.SIGINT) is before
