@@ -140,6 +140,7 @@ def cmd_build(args) -> int:
     system, problem, lib = p.build()
     spec_solver = system.spec.solver
     x0 = initial_guess(system, problem)
+
     def progress(iteration, objective, violation, seconds):  # a long solve (DURUS: minutes) shows it moves
         print(f"[{'solve':>9}] {seconds:7.0f} s  iteration {iteration}, objective {objective:.6g}, "
               f"largest constraint violation {violation:.1e}", file=p.out or sys.stdout, flush=True)

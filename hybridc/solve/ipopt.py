@@ -71,6 +71,7 @@ class _Iterations(ca.Callback):
         self.g_lb, self.g_ub = problem.g_lb, problem.g_ub
         self.report, self.interval, self.last = report, interval, -np.inf
         self.iteration, self.t0, self.interrupted = -1, time.perf_counter(), False
+        self.f_index, self.g_index = ca.nlpsol_out().index("f"), ca.nlpsol_out().index("g")
         self.construct("iterations", {})
 
     def get_n_in(self):
@@ -96,9 +97,9 @@ class _Iterations(ca.Callback):
         now = time.perf_counter()
         if self.report is not None and now - max(self.t0, self.last) >= self.interval:
             self.last = now
-            g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
-            viol = float(np.max(np.maximum(self.g_lb - g, g - self.g_ub), initial=0.0))
-            self.report(self.iteration, float(arg[ca.nlpsol_out().index("f")]), max(viol, 0.0), now - self.t0)
+            g = np.asarray(arg[self.g_index]).ravel()
+            violation = float(np.max(np.maximum(self.g_lb - g, g - self.g_ub), initial=0.0))
+            self.report(self.iteration, float(arg[self.f_index]), violation, now - self.t0)
         return [0]
 
 
