@@ -60,3 +60,19 @@ def test_ctrl_c_stops_the_solve_at_the_next_iteration(rabbit):
               progress=progress, progress_interval=0.0)
     assert seen == [0, 1, 2, 3]
     assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_a_progress_report_that_cannot_be_written_does_not_stop_the_solve(rabbit, rabbit_solution):
+    from hybridc.nlp.initial_guess import initial_guess
+    from hybridc.solve.ipopt import solve
+
+    calls = []
+
+    def closed_pipe(*report):
+        calls.append(report)
+        raise BrokenPipeError("the reader went away")
+
+    sol = solve(rabbit.problem, rabbit.library, rabbit.system.spec.solver, initial_guess(rabbit.system, rabbit.problem),
+                progress=closed_pipe, progress_interval=0.0)
+    assert len(calls) == 1 and sol.status == "Solve_Succeeded"
+    assert sol.iterations == rabbit_solution.iterations and sol.objective == rabbit_solution.objective

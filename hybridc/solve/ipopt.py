@@ -99,7 +99,10 @@ class _Iterations(ca.Callback):
             self.last = now
             g = np.asarray(arg[self.g_index]).ravel()
             violation = float(np.max(np.maximum(self.g_lb - g, g - self.g_ub), initial=0.0))
-            self.report(self.iteration, float(arg[self.f_index]), violation, now - self.t0)
+            try:
+                self.report(self.iteration, float(arg[self.f_index]), violation, now - self.t0)
+            except OSError:  # e.g. the reader of a piped stdout went away: stop reporting, not the solve
+                self.report = None
         return [0]
 
 
