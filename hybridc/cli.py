@@ -142,8 +142,8 @@ def cmd_build(args) -> int:
     x0 = initial_guess(system, problem)
 
     def progress(iteration, objective, violation, seconds):  # a long solve (DURUS: minutes) shows it moves
-        print(f"[{'solve':>9}] {seconds:7.0f} s  iteration {iteration}, objective {objective:.6g}, "
-              f"largest constraint violation {violation:.1e}", file=p.out or sys.stdout, flush=True)
+        p.say("solve", seconds, f"iteration {iteration}, objective {objective:.6g}, "
+                                f"largest constraint violation {violation:.1e}", decimals=0)
 
     sol = p.stage("solve", solve, problem, lib, spec_solver, x0, system.spec.initial_guess.type == "file",
                   None if args.quiet else progress,

@@ -78,9 +78,12 @@ class Pipeline:
         dt = time.perf_counter() - t0
         self.stage_times[name] = self.stage_times.get(name, 0.0) + dt
         if not self.quiet:
-            text = note(value) if note else ""
-            print(f"[{name:>9}] {dt:7.3f} s  {text}", file=self.out or sys.stdout, flush=True)
+            self.say(name, dt, note(value) if note else "")
         return value
+
+    def say(self, name: str, seconds: float, text: str, decimals: int = 3) -> None:
+        """One progress line of stage `name`: `[    solve]  12.345 s  text`."""
+        print(f"[{name:>9}] {seconds:7.{decimals}f} s  {text}", file=self.out or sys.stdout, flush=True)
 
     # -- stages up to the NLP ------------------------------------------------------------------------------
     def front(self):
