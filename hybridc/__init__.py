@@ -1,1 +1,17 @@
+"""hybridc: HZD gait optimisation compiled from a YAML spec (Hereid et al. 2018). The Python API (docs/api.md):
+
+    import hybridc
+    problem = hybridc.compile("specs/rabbit.yaml")
+    result = problem.solve()
+"""
 __version__ = "0.1.0"
+
+_API = ("compile", "load", "CompiledProblem", "Result")
+
+
+def __getattr__(name):
+    # the API loads numpy, CasADi and pinocchio (about 0.5 s); the command line reports a spec's typo before that
+    if name in _API:
+        from . import api
+        return getattr(api, name)
+    raise AttributeError(f"module 'hybridc' has no attribute {name!r}")

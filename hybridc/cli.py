@@ -33,6 +33,10 @@ def _parser() -> argparse.ArgumentParser:
     g = sub.add_parser("generate", help="write the generated C of a spec")
     g.add_argument("spec")
     g.add_argument("--out", help="directory to write (default: generated/<name>, the golden copy)")
+    for p in (b, c, g):
+        p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="replace a spec entry, e.g. bounds.desired_velocity=[0.3,0.3] or constraints[0].value=0.8 "
+                            "(dotted keys, [i] for list entries, the value in YAML; repeatable)")
     for name, helptext, steps in (
             ("simulate", "closed-loop simulation of a solved gait: first step vs the optimisation, Poincaré "
                          "stability, steps from a perturbed start; updates summary.json, writes simulation.npz", 20),
@@ -69,18 +73,18 @@ def main(argv=None) -> int:
         return 130
 
 
-def _parse_first(path: str) -> None:
+def _parse_first(path: str, overrides=()) -> None:
     """Report a mistake in the spec's text before the numerical libraries load (they take a quarter second)."""
     from .spec.loader import load_spec
-    load_spec(path)
+    load_spec(path, overrides)
 
 
 def cmd_check(args) -> int:
-    _parse_first(args.spec)
+    _parse_first(args.spec, args.set)
     from .nlp.initial_guess import initial_guess
     from .pipeline import Pipeline
 
-    p = Pipeline(args.spec)
+    p = Pipeline(args.spec, overrides=args.set)
     system, _, _, problem = p.problem(hessian=False)
     initial_guess(system, problem)  # a 'file' guess must match the problem
     print(f"{system.name}: spec OK; NLP {problem.n_x} variables, {problem.n_g} constraints, "
@@ -110,7 +114,7 @@ def cmd_generate(args) -> int:
     from .fileio import write_tree
     from .pipeline import Pipeline
 
-    p = Pipeline(args.spec)
+    p = Pipeline(args.spec, overrides=args.set)
     system, derived, model, problem = p.problem()
     files = p.generate(system, derived, model, problem)
     out = args.out or os.path.join("generated", system.name)
@@ -127,166 +131,59 @@ def cmd_generate(args) -> int:
 
 
 def cmd_build(args) -> int:
-    _parse_first(args.spec)
-    from .gait.results import gait_description, write_results
-    from .gait.verify import verify
-    from .nlp.initial_guess import initial_guess
-    from .pipeline import Pipeline
-    from .report.html import post_build
-    from .solve.ipopt import solve
+    _parse_first(args.spec, args.set)
+    from . import api
+    from .pipeline import finish
 
     t0 = time.perf_counter()
-    p = Pipeline(args.spec, build_root=args.build_dir, quiet=args.quiet)
-    system, problem, lib = p.build()
-    spec_solver = system.spec.solver
-    x0 = initial_guess(system, problem)
+    compiled = api.compile(args.spec, args.set, build_dir=args.build_dir, quiet=args.quiet)
+    p = compiled.pipeline
 
     def progress(iteration, objective, violation, seconds):  # a long solve (DURUS: minutes) shows it moves
         p.say("solve", seconds, f"iteration {iteration}, objective {objective:.6g}, "
                                 f"largest constraint violation {violation:.1e}", decimals=0)
 
-    sol = p.stage("solve", solve, problem, lib, spec_solver, x0, system.spec.initial_guess.type == "file",
-                  None if args.quiet else progress,
-                  note=lambda s: f"{s.status} after {s.iterations} iterations, objective {s.objective:.6g} "
-                                 f"(IPOPT + {spec_solver.linear_solver.upper()}, "
-                                 f"{'exact Hessian' if spec_solver.hessian == 'exact' else 'L-BFGS'})")
-    tol = system.spec.verify_tolerance
-    report = p.stage("verify", verify, system, problem, sol.x,
-                     note=lambda r: f"largest constraint violation {r.max_violation:.2e} "
-                                    f"({'within' if r.max_violation <= tol else 'EXCEEDS'} {tol:g}), "
-                                    "re-evaluated with pinocchio + numpy")
-    failed = not sol.success or report.max_violation > tol
-    gait = gait_description(system, problem, sol.x)
-    summary = {
-        "spec": system.spec.file,
-        "status": sol.status,
-        "success": not failed,
-        "iterations": sol.iterations,
-        "objective": sol.objective,
-        "wall_time_s": None,
-        "stage_times_s": None,
-        "nlp": {"variables": problem.n_x, "constraints": problem.n_g, "jacobian_nnz": problem.jacobian_nnz,
-                "jacobian_density": problem.jacobian_nnz / max(problem.n_x * problem.n_g, 1),
-                "hessian_nnz": int(len(problem.hess_rows)), "hessian": spec_solver.hessian},
-        "solve": {"wall_time_s": sol.wall_time_s, "function_time_s": sol.function_time_s,
-                  "function_share": sol.function_time_s / sol.wall_time_s if sol.wall_time_s else 0.0},
-        "gait": {k: gait[k] for k in ("period_s", "step_length_m", "speed_mps", "step_width_m",
-                                      "desired_velocity_mps", "mechanical_cot")},
-        "verification": {"max_constraint_violation": report.max_violation, "tolerance": tol,
-                         **report.to_dict()},
-    }
-    if failed:
-        summary["failure"] = _failure(sol, report, tol)
-    out = args.out or os.path.join("results", system.name)
-    kept = None if failed else _previous_analysis(out, problem, sol.x)
-
-    def write():
-        summary["stage_times_s"] = dict(p.stage_times)
-        summary["wall_time_s"] = time.perf_counter() - t0
-        return write_results(out, system, problem, sol, summary, failed)
-
-    written = p.stage("write", write, note=lambda d: os.path.relpath(d))
-    if failed:
-        raise BuildError(f"no gait: {summary['failure']['message']}; last iterate saved in "
-                         f"{os.path.relpath(written)} (not converged; earlier results untouched)")
-    if kept is not None:  # the same gait as the previous build: its simulation and report still hold
-        _restore_analysis(written, kept)
-        for name in ("simulate", "report"):
-            p.stage(name, lambda: None, note=lambda _: "unchanged gait, kept from the previous build")
-    elif not args.no_report:
-        post_build(p, system, problem, lib, sol.x, written)
+    result = compiled.solve(progress=None if args.quiet else progress)
+    finish(p, result, args.out or os.path.join("results", compiled.name), t0, report=not args.no_report)
+    gait = result.gait
     width = f", width {gait['step_width_m']:.3f} m" if gait["step_width_m"] is not None else ""
     cot = f", mechanical CoT {gait['mechanical_cot']:.3f}" if gait["mechanical_cot"] is not None else ""
     print(f"gait: period {gait['period_s']:.3f} s, step {gait['step_length_m']:.3f} m{width}, "
-          f"speed {gait['speed_mps']:.3f} m/s{cot}, cost {sol.objective:.4g}; total {time.perf_counter() - t0:.2f} s")
+          f"speed {gait['speed_mps']:.3f} m/s{cot}, cost {result.solution.objective:.4g}; "
+          f"total {time.perf_counter() - t0:.2f} s")
     return 0
 
 
-def _failure(sol, report, tol: float) -> dict:
-    """Why a build produced no gait: the solver's status, the final infeasibility (largest constraint violation,
-    re-evaluated independently), the constraint families and the places (domain[node], edge) that violate most."""
-    families = sorted(((v, f) for f, v in report.families.items() if v > tol), reverse=True)
-    worst = [(v, d) for v, d in report.worst if v > tol][:3]
-    why = (f"IPOPT returned {sol.status} after {sol.iterations} iterations" if not sol.success else
-           f"IPOPT returned {sol.status}, but the verification found violations above {tol:g}")
-    text = f"{why}; max constraint violation {report.max_violation:.2e} (tolerance {tol:g})"
-    if families:
-        text += "; worst families: " + ", ".join(f"{f} {v:.2e}" for v, f in families[:4])
-    if worst:
-        text += "; largest violations: " + ", ".join(f"{d} {v:.2e}" for v, d in worst)
-    return {"status": sol.status, "iterations": sol.iterations, "max_constraint_violation": report.max_violation,
-            "tolerance": tol, "families": {f: v for v, f in families}, "worst": [[v, d] for v, d in worst],
-            "message": text}
-
-
-_ANALYSIS_FILES = ("report.html", "animation.gif", "simulation.npz")
-
-
-def _previous_analysis(out: str, problem, x):
-    """The simulation and report of the previous result in `out` if it holds exactly this gait, else None."""
-    import json
-
-    import numpy as np
-
-    from .pipeline import source_digest
-
-    try:
-        data = np.load(os.path.join(out, "solution.npz"))
-        same = (list(map(str, data["x_names"])) == list(problem.x_names) and np.array_equal(data["x"], x))
-        if not same or not os.path.exists(os.path.join(out, "report.html")):
-            return None
-        with open(os.path.join(out, "summary.json")) as fh:
-            summary = json.load(fh)
-        if summary.get("simulation", {}).get("hybridc_code") != source_digest():
-            return None  # simulated by other code
-        files = {}
-        for name in _ANALYSIS_FILES:
-            path = os.path.join(out, name)
-            if os.path.exists(path):
-                with open(path, "rb") as fh:
-                    files[name] = fh.read()
-        return {"files": files, "blocks": {k: summary[k] for k in ("stability", "simulation") if k in summary}}
-    except (OSError, KeyError, ValueError):
-        return None
-
-
-def _restore_analysis(directory: str, kept: dict) -> None:
-    from .fileio import atomic_write
-    from .simulate.run import update_summary
-
-    for name, data in kept["files"].items():
-        atomic_write(os.path.join(directory, name), data, mode="wb")
-    update_summary(directory, kept["blocks"])
-
-
 def cmd_simulate(args) -> int:
-    from .simulate.run import analyse, describe, load_result, save_simulation, summary_blocks, update_summary
+    from . import api
+    from .gait.directory import write_arrays
+    from .pipeline import record_analysis
+    from .simulate.run import describe, simulation_arrays
 
     t0 = time.perf_counter()
-    result = load_result(args.result, args.build_dir)
-    a = analyse(result, args.steps, args.perturb, args.seed, epsilon=args.epsilon)
+    result = api.load(args.result, build_dir=args.build_dir)
+    a = result.simulate(args.steps, args.perturb, args.seed, epsilon=args.epsilon)
     for line in describe(a):
         print(line)
-    path = os.path.join(args.result, "simulation.npz")
-    save_simulation(path, a)
     if args.epsilon is None:
-        update_summary(args.result, summary_blocks(a))
+        record_analysis(result, a, arrays=True)
         note = "summary.json updated"
     else:
+        write_arrays(result.directory, "simulation.npz", simulation_arrays(a))
         note = f"simulated with ε = {args.epsilon:g}: summary.json left as it is"
-    print(f"wrote {os.path.relpath(path)}; {note}; {time.perf_counter() - t0:.2f} s "
-          f"(simulation and Poincaré analysis {a.times['total_s']:.2f} s)")
+    print(f"wrote {os.path.relpath(os.path.join(result.directory, 'simulation.npz'))}; {note}; "
+          f"{time.perf_counter() - t0:.2f} s (simulation and Poincaré analysis {a.times['total_s']:.2f} s)")
     return 0
 
 
 def cmd_report(args) -> int:
-    from .report.html import write_report
-    from .simulate.run import analyse, load_result, summary_blocks, update_summary
+    from . import api
+    from .pipeline import record_analysis, write_report
 
     t0 = time.perf_counter()
-    result = load_result(args.result, args.build_dir)
-    a = analyse(result, args.steps, args.perturb, args.seed)
-    result.summary = update_summary(args.result, summary_blocks(a))
+    result = api.load(args.result, build_dir=args.build_dir)
+    a = result.simulate(args.steps, args.perturb, args.seed)
+    record_analysis(result, a)
     t1 = time.perf_counter()
     path = write_report(result, a, animate=not args.no_animation)
     print(f"wrote {os.path.relpath(path)}: max |eigenvalue| {a.stability.max_eigenvalue:.4f} "

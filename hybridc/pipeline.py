@@ -6,8 +6,9 @@ a line of progress per stage.
 from __future__ import annotations
 
 import copy
-import functools
+import dataclasses
 import hashlib
+import math
 import os
 import pickle
 import sys
@@ -19,48 +20,52 @@ from .spec.checks import check_system, check_names
 from .model.multibody import load_multibody
 from .hybrid.system import build_hybrid_system
 from .symbolic.build import build_kernels, derive_kernels
+from .symbolic.kernels import continued_from
 from .symbolic.model_kernels import model_kernels
 from .nlp.problem import build_problem
 from .codegen.emit import generate
-from .compile.build import build_library
-from .compile.library import KernelInfo
+from .compiler.build import build_library
+from .compiler.library import KernelInfo
+from .errors import BuildError
 from .fileio import atomic_write
+from .gait import directory as result_directory
+from .provenance import source_digest
+from .report.html import report_files
+from .simulate.run import Analysis, GaitResult, analyse, orbit_words, simulation_arrays, summary_blocks
 
-_PACKAGE = os.path.dirname(os.path.abspath(__file__))
+def _canonical(obj, runtime: bool = False):
+    """A spec as plain values without file positions and, unless `runtime`, without what the generated code does
+    not depend on: RUNTIME fields (spec/types.py), and of FINITENESS fields only which limits are finite."""
+    if dataclasses.is_dataclass(obj):
+        out = {}
+        for f in dataclasses.fields(obj):
+            kind = None if runtime else f.metadata.get("runtime")
+            if f.name in ("loc", "file") or kind == "value":
+                continue
+            value = getattr(obj, f.name)
+            out[f.name] = [math.isfinite(v) for v in value] if kind == "finiteness" else _canonical(value, runtime)
+        return out
+    if isinstance(obj, dict):
+        return {str(k): _canonical(v, runtime) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_canonical(v, runtime) for v in obj]
+    return str(obj) if isinstance(obj, str) else obj
 
 
-@functools.lru_cache(maxsize=None)
-def source_digest() -> str:
-    """Hash of hybridc's own code and templates: generated code depends on them as much as on the spec. Computed
-    once per process (a build asks for it for the cache key and for its closed-loop analysis)."""
-    from .codegen.emit import TEMPLATES
-    h = hashlib.sha256()
-    for root in (_PACKAGE, TEMPLATES):
-        for base, dirs, names in os.walk(root):
-            dirs.sort()
-            for name in sorted(names):
-                if name.endswith((".py", ".j2")):
-                    with open(os.path.join(base, name), "rb") as fh:
-                        h.update(name.encode() + fh.read())
-    return h.hexdigest()
-
-
-def _generation_key(spec) -> str:
-    """What the generated code depends on: the spec without its solver options, initial guess and tolerance,
-    and without file positions, so that tuning the solve does not regenerate the C."""
-    import dataclasses
-
-    def canon(obj):
-        if dataclasses.is_dataclass(obj):
-            return {f.name: canon(getattr(obj, f.name)) for f in dataclasses.fields(obj)
-                    if f.name not in ("loc", "solver", "initial_guess", "verify_tolerance", "file")}
-        if isinstance(obj, dict):
-            return {str(k): canon(v) for k, v in obj.items()}
-        if isinstance(obj, (list, tuple)):
-            return [canon(v) for v in obj]
-        return str(obj) if isinstance(obj, str) else obj
-
-    return repr(canon(spec))
+def generation_key(system, hessian: bool) -> str:
+    """What the generated code depends on: hybridc's own code, the spec's structure (`_canonical`), the URDF,
+    whether Hessians are generated, and the decisions the kernels take numerically from runtime values (the
+    outputs whose initial conditions a predecessor's constraints already fix, which depend on the nominal
+    configuration and on α fixed by its bounds). Equal keys mean byte-identical generated code."""
+    h = hashlib.sha256(source_digest().encode())
+    h.update(repr(_canonical(system.spec)).encode())
+    with open(system.spec.robot.urdf, "rb") as fh:
+        h.update(fh.read())
+    h.update(b"exact" if hessian else b"lbfgs")
+    for dom in system.domains:
+        etas, outs = continued_from(system, dom)
+        h.update(repr((dom.name, sorted(etas), sorted(outs))).encode())
+    return h.hexdigest()[:20]
 
 
 @dataclass
@@ -68,6 +73,7 @@ class Pipeline:
     spec_path: str
     build_root: str = ".hybridc-build"
     quiet: bool = False
+    overrides: list = field(default_factory=list)  # 'KEY=VALUE' entries applied to the spec (`--set`)
     stage_times: dict = field(default_factory=dict)
     out = None
     kernel_info = None  # name -> KernelInfo of every compiled kernel, set by build()
@@ -87,7 +93,7 @@ class Pipeline:
 
     # -- stages up to the NLP ------------------------------------------------------------------------------
     def front(self):
-        spec = self.stage("parse", load_spec, self.spec_path,
+        spec = self.stage("parse", load_spec, self.spec_path, self.overrides,
                           note=lambda s: f"{s.name}: {len(s.domains)} domain(s), {len(s.edges)} edge(s)")
         mb = self.stage("model", self._model, spec,
                         note=lambda m: f"{m.name}: {m.n} coordinates, {len(m.links)} links, "
@@ -139,11 +145,10 @@ class Pipeline:
         system = self.system(spec, mb)
         if hessian is None:
             hessian = spec.solver.hessian == "exact"
-        h = hashlib.sha256(source_digest().encode())
-        h.update(_generation_key(spec).encode())
-        with open(spec.robot.urdf, "rb") as fh:
-            h.update(fh.read())
-        h.update(b"exact" if hessian else b"lbfgs")
+        h = hashlib.sha256(generation_key(system, hessian).encode())
+        # the pickled layout holds the runtime values too (all but the solver's, the guess's and the tolerance)
+        h.update(repr(_canonical(dataclasses.replace(spec, solver=None, initial_guess=None, verify_tolerance=None,
+                                                     overrides=[]), runtime=True)).encode())
         key = h.hexdigest()[:20]
         cache = os.path.join(self.build_root, system.name, f"nlp-{key}.pickle")
         if os.path.exists(cache):
@@ -169,3 +174,84 @@ class Pipeline:
         return self.stage("compile", build_library, files, build_dir,
                           note=lambda r: f"{os.path.basename(r[0])} "
                                          f"({r[1]} of {r[2]} translation units compiled, the rest cached)")
+
+
+# -- after the solve: the closed loop and the report of a written gait ---------------------------------------------
+
+
+def simulate(result, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None) -> Analysis:
+    """The closed-loop analysis of a solved gait (an api.Result): first step, Poincaré map, perturbed steps."""
+    gr = GaitResult(result.system, result.problem, result.compiled.kernels, result.x, result.directory,
+                    result.summary or {})
+    return analyse(gr, steps, perturb, seed, epsilon=epsilon)
+
+
+def record_analysis(result, a: Analysis, stage_times: dict | None = None, arrays: bool = False) -> None:
+    """The analysis into the result's directory: the `stability` and `simulation` blocks of summary.json, and
+    with `arrays` the simulation itself (simulation.npz)."""
+    result.summary = result_directory.update_summary(result.directory, summary_blocks(a), stage_times)
+    if arrays:
+        result_directory.write_arrays(result.directory, "simulation.npz", simulation_arrays(a))
+
+
+def write_report(result, a: Analysis, **render) -> str:
+    """report.html (and animation.gif) of a written gait and its analysis; returns the report's path."""
+    gait = result_directory.read(result.directory).gait
+    files = report_files(result, a, gait, **render)
+    for name, data in files.items():
+        path = result_directory.write_file(result.directory, name, data)
+    return path  # report.html is rendered last
+
+
+def analyse_written(pipeline: Pipeline, result, steps: int = 3, perturb: float = 0.01, seed: int = 0) -> None:
+    """What `hybridc build` does after a verified gait is written: a short simulation with the stability
+    analysis (`[ simulate]`), recorded in summary.json, then report.html (`[   report]`). The gait is verified
+    and written already: a failure here is reported (on stderr and in summary.json) but does not undo it."""
+    try:
+        a = pipeline.stage(
+            "simulate", simulate, result, steps, perturb, seed,
+            note=lambda r: (f"first step {r.first_error['max_q_error']:.1e} from the optimised one; Poincaré max "
+                            f"|eigenvalue| {r.stability.max_eigenvalue:.4f} "
+                            f"({'stable' if r.stability.stable else 'NOT stable'}); {steps} steps from "
+                            f"{100 * perturb:g} %: {'admissible' if r.perturbed.admissible else 'NOT admissible'}, "
+                            f"{orbit_words(r)}"))
+    except Exception as exc:  # noqa: BLE001 - reported, the verified gait stays
+        msg = f"{type(exc).__name__}: {exc}"
+        print(f"hybridc: warning: the closed-loop simulation failed ({msg}); the gait is written, without "
+              "stability analysis or report", file=sys.stderr)
+        result.summary = result_directory.update_summary(result.directory, {"stability": {"error": msg}})
+        return
+    result.analysis = a
+    record_analysis(result, a, {"simulate": pipeline.stage_times["simulate"]})
+    try:
+        pipeline.stage("report", lambda: write_report(result, a, gif_steps=min(2, steps), fps=12.0),
+                       note=lambda p: os.path.relpath(p))
+    except Exception as exc:  # noqa: BLE001 - reported, the verified gait and its analysis stay
+        print(f"hybridc: warning: report.html was not written ({type(exc).__name__}: {exc})", file=sys.stderr)
+        return
+    result.summary = result_directory.update_summary(result.directory, {}, {"report": pipeline.stage_times["report"]})
+
+
+def finish(pipeline: Pipeline, result, out: str, t0: float, report: bool = True) -> str:
+    """Verify a solve, write it to `out` (a failed one to `out.failed`, raising BuildError after), then keep the
+    previous analysis if `out` held exactly this gait, else simulate and report. Returns the directory."""
+    tol = result.system.spec.verify_tolerance
+    pipeline.stage("verify", result.verify,
+                   note=lambda r: f"largest constraint violation {r.max_violation:.2e} "
+                                  f"({'within' if r.max_violation <= tol else 'EXCEEDS'} {tol:g}), "
+                                  "re-evaluated with pinocchio + numpy")
+    kept = result_directory.kept_analysis(out, result.problem.x_names, result.x, source_digest()) \
+        if result.success else None
+
+    written = pipeline.stage("write", lambda: result.write(out, dict(pipeline.stage_times), time.perf_counter() - t0),
+                             note=lambda d: os.path.relpath(d))
+    if not result.success:
+        raise BuildError(f"no gait: {result.summary['failure']['message']}; last iterate saved in "
+                         f"{os.path.relpath(written)} (not converged; earlier results untouched)")
+    if kept is not None:  # the same gait as the previous build: its simulation and report still hold
+        result_directory.restore_analysis(written, kept)
+        for name in ("simulate", "report"):
+            pipeline.stage(name, lambda: None, note=lambda _: "unchanged gait, kept from the previous build")
+    elif report:
+        analyse_written(pipeline, result)
+    return written

@@ -14,7 +14,7 @@ RABBIT = os.path.join(ROOT, "specs", "rabbit.yaml")
 @pytest.fixture(scope="session")
 def rabbit(tmp_path_factory):
     """system, derived NLP kernels, model kernels, problem, generated files, library and a KernelLibrary."""
-    from hybridc.compile.library import KernelLibrary
+    from hybridc.compiler.library import KernelLibrary
     from hybridc.pipeline import Pipeline
 
     p = Pipeline(RABBIT, build_root=str(tmp_path_factory.mktemp("build")), quiet=True)

@@ -7,7 +7,7 @@ import subprocess
 
 import pytest
 
-from hybridc.compile.build import build_library
+from hybridc.compiler.build import build_library
 from hybridc.errors import BuildError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

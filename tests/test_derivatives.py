@@ -70,7 +70,7 @@ def system(request):
     if request.param == "rabbit":
         rabbit = request.getfixturevalue("rabbit")
         return rabbit.kernels, rabbit.derived, rabbit.model
-    from hybridc.compile.library import KernelLibrary
+    from hybridc.compiler.library import KernelLibrary
     from hybridc.pipeline import Pipeline
 
     durus = request.getfixturevalue("durus")

@@ -257,7 +257,7 @@ def test_a_result_swap_cut_short_is_undone(tmp_path):
 def test_an_interrupt_during_the_solve_leaves_the_good_gait(work, monkeypatch, capsys):
     """Ctrl-C while IPOPT runs: exit 130, one line, the earlier result byte for byte, no `.failed` left behind
     (the solve is too short to hit with a real signal, so the interrupt is raised from inside it)."""
-    import hybridc.solve.ipopt as ipopt
+    import hybridc.api as api
     from hybridc.cli import main
 
     out = work / "interrupted_in_solve"
@@ -267,7 +267,7 @@ def test_an_interrupt_during_the_solve_leaves_the_good_gait(work, monkeypatch, c
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(ipopt, "solve", interrupted)
+    monkeypatch.setattr(api, "solve", interrupted)
     spec = _spec(str(work), "rabbit_small")
     rc = main(["build", spec, "--out", str(out), "--build-dir", str(work / "build"), "--no-report"])
     err = capsys.readouterr().err.strip().splitlines()

@@ -135,8 +135,8 @@ def _header(names) -> str:
 
 def build_durus(build_dir: str):
     from hybridc.codegen.emit import kernel_source
-    from hybridc.compile.build import build_library
-    from hybridc.compile.library import KernelLibrary
+    from hybridc.compiler.build import build_library
+    from hybridc.compiler.library import KernelLibrary
     from hybridc.hybrid.system import PointRef
     from hybridc.model.multibody import load_multibody
     from hybridc.symbolic.build import derive_kernels

@@ -30,11 +30,12 @@ def _images(text: str) -> list:
 
 
 def test_report_renders_self_contained(analysis, tmp_path):
-    from hybridc.report.html import write_report
+    from hybridc.report.html import report_files
     from hybridc.report.plots import ALL
     result, a = analysis
-    path = write_report(result, a, str(tmp_path / "report.html"), fps=8.0, write_gif_file=False)
-    text = open(path).read()
+    files = report_files(result, a, {}, fps=8.0)
+    assert set(files) == {"report.html", "animation.gif"}
+    text = files["report.html"]
     assert text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>")
     imgs = _images(text)
     assert len(imgs) == text.count("<img ")  # every image is embedded

@@ -15,7 +15,7 @@ import re
 import numpy as np
 import pytest
 
-from hybridc.compile.library import KernelLibrary
+from hybridc.compiler.library import KernelLibrary
 from hybridc.gait.results import gait_description
 from hybridc.gait.verify import Mechanics, verify
 from hybridc.simulate.closed_loop import ClosedLoop

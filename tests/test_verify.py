@@ -393,7 +393,7 @@ def test_lateral_position_is_a_ground_symmetry_of_durus_only(durus, walker):
     """DURUS's outputs measure the swing foot by differences of y, so its closed loop is invariant to a lateral
     shift, which the mirroring reset flips: the Poincaré chart leaves it out with the reset's free BasePosX. The
     planar walker has no lateral coordinate."""
-    from hybridc.compile.library import KernelLibrary
+    from hybridc.compiler.library import KernelLibrary
     from hybridc.simulate.closed_loop import ClosedLoop
     from hybridc.simulate.poincare import gait_flow, ground_symmetries
 

@@ -1,19 +1,7 @@
-"""Gait stage: the solution as a gait (α, T, η̄ per domain), its trajectories and the summary, written atomically.
-
-A build writes into a fresh temporary directory beside the target and swaps it into place at the end, so an
-interrupted build leaves the previous result intact, and a failed solve never replaces a good gait: it goes to
-`<out>.failed/` instead.
-"""
+"""Gait stage: the solution as a gait (α, T, η̄ per domain) and its trajectories. gait/directory.py writes them."""
 from __future__ import annotations
 
-import json
-import os
-import shutil
-
 import numpy as np
-import yaml
-
-from ..fileio import new_directory_beside, swap_into_place
 
 
 def trajectories(system, problem, x) -> dict:
@@ -186,27 +174,3 @@ def plain(obj):
     if isinstance(obj, np.generic):
         return obj.item()
     return obj
-
-
-def write_results(out_dir: str, system, problem, solution, summary: dict, failed: bool) -> str:
-    """Write gait.yaml, trajectories.npz, solution.npz and summary.json; returns the directory written."""
-    target = os.path.abspath(out_dir.rstrip("/") + (".failed" if failed else ""))
-    tmp = new_directory_beside(target)
-    try:
-        gait = gait_description(system, problem, solution.x)
-        gait["converged"] = not failed
-        gait["cost"] = float(solution.objective)
-        gait["spec"] = system.spec.file
-        with open(os.path.join(tmp, "gait.yaml"), "w") as fh:
-            yaml.safe_dump(plain(gait), fh, sort_keys=False, default_flow_style=None, width=110)
-        np.savez(os.path.join(tmp, "trajectories.npz"), **trajectories(system, problem, solution.x))
-        np.savez(os.path.join(tmp, "solution.npz"), x=solution.x, x_names=np.array(problem.x_names),
-                 lam_g=solution.lam_g)
-        with open(os.path.join(tmp, "summary.json"), "w") as fh:
-            json.dump(plain(summary), fh, indent=2, sort_keys=False)
-            fh.write("\n")
-        swap_into_place(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return target

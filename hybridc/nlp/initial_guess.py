@@ -198,6 +198,14 @@ def file_guess(system, problem, path: str, loc=None) -> np.ndarray:
         names, values = [str(n) for n in data["x_names"]], data["x"]
     except (OSError, KeyError, ValueError) as exc:
         raise SpecError(loc, f"cannot read initial guess '{path}': {exc}")
+    return named_guess(system, problem, names, values, f"initial guess '{path}'", loc)
+
+
+def named_guess(system, problem, names, values, what: str, loc=None) -> np.ndarray:
+    """x from another solution's values, matched by variable name (resampled where node counts differ); the
+    nominal guess for the variables it does not have."""
+    if list(names) == list(problem.x_names):
+        return np.array(values, dtype=float)
     x = nominal_guess(system, problem)
     table = _resample(dict(zip(names, values)), system)
     hits = 0
@@ -206,7 +214,7 @@ def file_guess(system, problem, path: str, loc=None) -> np.ndarray:
             x[k] = table[name]
             hits += 1
     if hits == 0:
-        raise SpecError(loc, f"initial guess '{path}' shares no variable with this problem")
+        raise SpecError(loc, f"{what} shares no variable with this problem")
     return x
 
 

@@ -268,72 +268,20 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
     return "\n".join(parts)
 
 
-def write_report(result, a, path: str | None = None, *, gif_steps: int | None = None, fps: float = 15.0,
-                 dpi: int = 80, animate: bool = True, write_gif_file: bool = True) -> str:
-    """Render figures and animation and write `report.html` (default: into the result directory)."""
-    import yaml
-
+def report_files(result, a, gait: dict, *, gif_steps: int | None = None, fps: float = 15.0, dpi: int = 80,
+                 animate: bool = True) -> dict:
+    """{'report.html': text, 'animation.gif': bytes (when animated)}: the figures, plots and animation of a gait
+    and its closed-loop analysis `a`, rendered; `gait` is its gait.yaml. Writing them is the result directory's
+    business (gait/directory.py)."""
     from . import plots
-    from .animation import gif_bytes, write_gif
+    from .animation import gif_bytes
 
-    directory = result.directory
-    path = path or os.path.join(directory, "report.html")
     figures = plots.all_figures(a, dpi)
-    gif = None
+    files = {}
     if animate and a.perturbed.segments:
         steps = gif_steps if gif_steps is not None else min(a.perturbed.steps_completed, 6)
         max_time = a.perturbed.guard_times[steps - 1] if 0 < steps <= len(a.perturbed.guard_times) else None
-        if write_gif_file and directory:
-            gif_path = os.path.join(directory, "animation.gif")
-            write_gif(a.loop, a.perturbed, gif_path, fps=fps, max_time=max_time)
-            with open(gif_path, "rb") as fh:
-                gif = fh.read()
-        else:
-            gif = gif_bytes(a.loop, a.perturbed, fps=fps, max_time=max_time)
-    gait = {}
-    if directory and os.path.exists(os.path.join(directory, "gait.yaml")):
-        with open(os.path.join(directory, "gait.yaml")) as fh:
-            gait = yaml.safe_load(fh) or {}
-    text = render(a, result.summary or {}, gait, figures, gif, f"{result.system.name}: gait report")
-    atomic_write(path, text)
-    return path
-
-
-def post_build(pipeline, system, problem, library_path: str, x, directory: str, steps: int = 3,
-               perturb: float = 0.01, seed: int = 0) -> None:
-    """What `hybridc build` does after a verified gait is written: a short simulation with the stability
-    analysis (`[ simulate]`), recorded in summary.json as `stability` and `simulation`, then report.html
-    (`[   report]`). The gait is verified and written already: a failure here is reported (on stderr and in
-    summary.json) but does not undo it."""
-    import json
-    import sys
-
-    from ..compile.library import KernelLibrary
-    from ..simulate.run import GaitResult, analyse, orbit_words, summary_blocks, update_summary
-
-    with open(os.path.join(directory, "summary.json")) as fh:
-        summary = json.load(fh)
-    try:
-        library = KernelLibrary(library_path, pipeline.kernel_info)
-        result = GaitResult(system, problem, library, np.asarray(x, dtype=float), directory, summary)
-        a = pipeline.stage(
-            "simulate", analyse, result, steps, perturb, seed,
-            note=lambda r: (f"first step {r.first_error['max_q_error']:.1e} from the optimised one; Poincaré max "
-                            f"|eigenvalue| {r.stability.max_eigenvalue:.4f} "
-                            f"({'stable' if r.stability.stable else 'NOT stable'}); {steps} steps from "
-                            f"{100 * perturb:g} %: {'admissible' if r.perturbed.admissible else 'NOT admissible'}, "
-                            f"{orbit_words(r)}"))
-    except Exception as exc:  # noqa: BLE001 - reported, the verified gait stays
-        msg = f"{type(exc).__name__}: {exc}"
-        print(f"hybridc: warning: the closed-loop simulation failed ({msg}); the gait is written, without "
-              "stability analysis or report", file=sys.stderr)
-        update_summary(directory, {"stability": {"error": msg}})
-        return
-    result.summary = update_summary(directory, summary_blocks(a), {"simulate": pipeline.stage_times["simulate"]})
-    try:
-        pipeline.stage("report", lambda: write_report(result, a, gif_steps=min(2, steps), fps=12.0),
-                       note=lambda p: os.path.relpath(p))
-    except Exception as exc:  # noqa: BLE001 - reported, the verified gait and its analysis stay
-        print(f"hybridc: warning: report.html was not written ({type(exc).__name__}: {exc})", file=sys.stderr)
-        return
-    result.summary = update_summary(directory, {}, {"report": pipeline.stage_times["report"]})
+        files["animation.gif"] = gif_bytes(a.loop, a.perturbed, fps=fps, max_time=max_time)
+    files["report.html"] = render(a, result.summary or {}, gait, figures, files.get("animation.gif"),
+                                  f"{result.system.name}: gait report")
+    return files

@@ -7,15 +7,12 @@
 """
 from __future__ import annotations
 
-import json
-import os
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import BuildError
-from ..fileio import atomic_write
+from ..provenance import source_digest
 from .closed_loop import ClosedLoop, Simulation
 from .poincare import Stability, gait_stability, perturbed_guard_state
 
@@ -30,31 +27,6 @@ class GaitResult:
     x: np.ndarray
     directory: str | None = None
     summary: dict = field(default_factory=dict)
-
-
-def load_result(directory: str, build_root: str = ".hybridc-build") -> GaitResult:
-    """Read results/<name>/ and rebuild (from the cache, when the spec is unchanged) the compiled kernels."""
-    from ..compile.library import KernelLibrary
-    from ..pipeline import Pipeline
-
-    directory = directory.rstrip("/")
-    try:
-        with open(os.path.join(directory, "summary.json")) as fh:
-            summary = json.load(fh)
-        sol = np.load(os.path.join(directory, "solution.npz"))
-    except FileNotFoundError as exc:
-        raise BuildError(f"{directory} is not a result directory of `hybridc build` ({exc.filename} is missing)")
-    spec = summary.get("spec")
-    if not spec or not os.path.exists(spec):
-        raise BuildError(f"the spec of {directory} ({spec}) is not there any more")
-    p = Pipeline(spec, build_root=build_root, quiet=True)
-    system, problem, lib = p.build()
-    x = np.asarray(sol["x"], dtype=float)
-    names = [str(v) for v in sol["x_names"]]
-    if len(x) != problem.n_x or names != list(problem.x_names):
-        raise BuildError(f"{directory} was solved for another version of {os.path.relpath(spec)} "
-                         f"({len(x)} variables, the spec now has {problem.n_x}); run `hybridc build` again")
-    return GaitResult(system, problem, KernelLibrary(lib, p.kernel_info), x, directory, summary)
 
 
 @dataclass
@@ -152,7 +124,6 @@ def friction_demand(loop: ClosedLoop, sim: Simulation) -> dict:
 
 def summary_blocks(a: Analysis) -> dict:
     """The `stability` and `simulation` blocks of summary.json."""
-    from ..pipeline import source_digest
     sim = a.perturbed
     stability = a.stability.to_dict()
     stability["walks"] = a.walks
@@ -192,35 +163,8 @@ def summary_blocks(a: Analysis) -> dict:
     return {"stability": stability, "simulation": simulation}
 
 
-def update_summary(directory: str, blocks: dict, stage_times: dict | None = None) -> dict:
-    """Merge blocks (and stage times) into directory/summary.json, atomically."""
-    from ..gait.results import plain
-
-    path = os.path.join(directory, "summary.json")
-    with open(path) as fh:
-        summary = json.load(fh)
-    summary.update(blocks)
-    if stage_times:
-        st = summary.get("stage_times_s") or {}
-        for k, v in stage_times.items():
-            st[k] = float(v)
-        summary["stage_times_s"] = st
-        if summary.get("wall_time_s") is not None:
-            summary["wall_time_s"] = float(summary["wall_time_s"]) + float(sum(stage_times.values()))
-    atomic_write(path, json.dumps(plain(summary), indent=2, sort_keys=False, default=_json_default) + "\n")
-    return summary
-
-
-def _json_default(obj):
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    raise TypeError(type(obj).__name__)
-
-
-def save_simulation(path: str, a: Analysis) -> None:
-    """The perturbed simulation as arrays: per segment '<k>/<quantity>', and the transitions."""
+def simulation_arrays(a: Analysis) -> dict:
+    """The perturbed simulation as arrays (simulation.npz): per segment '<k>/<quantity>', and the transitions."""
     arrays = {}
     for k, seg in enumerate(a.perturbed.segments):
         for name in ("t", "q", "dq", "ddq", "u", "lam", "tau", "y_actual", "y_desired", "admissibility"):
@@ -236,9 +180,7 @@ def save_simulation(path: str, a: Analysis) -> None:
     arrays["eigenvalues"] = a.stability.eigenvalues
     arrays["distance_to_fixed_point"] = np.array(a.distances)
     arrays["coordinates"] = np.array(a.loop.mb.coordinates)
-    tmp = path + ".tmp.npz"
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
+    return arrays
 
 
 def describe(a: Analysis) -> list:

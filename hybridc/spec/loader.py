@@ -710,9 +710,9 @@ def _included(root: _Node, chain: tuple) -> dict:
     return merged
 
 
-def _spec(root: _Node) -> Spec:
+def _spec(root: _Node, overrides=()) -> Spec:
     chain = ((os.path.realpath(root.ctx.file), os.path.normpath(root.ctx.file)),)
-    entries = _included(root, chain)
+    entries = apply_overrides(root, _included(root, chain), overrides)
     if "hybridc" not in entries:
         raise root.error("missing required key 'hybridc'", "start the spec with 'hybridc: 1' (the language version)")
     version = get_int(entries["hybridc"])
@@ -819,12 +819,163 @@ def _read_document(file: str, include=None, path: str | None = None) -> tuple:
     return node, ctx
 
 
-def load_spec(path) -> Spec:
-    """Read, validate and type a spec; every mistake is a `SpecError` at file:line: key.path."""
+# ----------------------------------------------------------------------------------------------------------------
+# Overrides: `--set KEY=VALUE`, applied to the YAML before it is typed, so that a value set on the command line
+# is checked exactly as if it were written in the file
+
+
+_PATH_PART = re.compile(r"([^.\[\]]+)|\[(-?[0-9]+)\]")
+
+
+def parse_override(text: str) -> tuple:
+    """'bounds.desired_velocity=[0.3, 0.3]' -> ('bounds.desired_velocity', '[0.3, 0.3]')."""
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise SpecError(None, f"--set '{text}': expected KEY=VALUE, e.g. bounds.desired_velocity=[0.3,0.3]")
+    return key, value
+
+
+def _key_parts(key: str) -> list:
+    """'constraints[0].value' -> ['constraints', 0, 'value']."""
+    parts, pos = [], 0
+    for m in _PATH_PART.finditer(key):
+        between = key[pos:m.start()]
+        if between not in ("", "."):
+            break
+        parts.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
+        pos = m.end()
+    if pos != len(key) or not parts or not isinstance(parts[0], str):
+        raise SpecError(None, f"--set {key}: not a key path; write keys with dots and list entries as [i], "
+                              "e.g. domains.stance.cardinal_nodes or constraints[0].value")
+    return parts
+
+
+def _with_line(node, mark):
+    """The value node of an override, every mark moved to the line of the key it replaces."""
+    node.start_mark = node.end_mark = mark
+    if isinstance(node, MappingNode):
+        for k, v in node.value:
+            _with_line(k, mark)
+            _with_line(v, mark)
+    elif isinstance(node, SequenceNode):
+        for v in node.value:
+            _with_line(v, mark)
+    return node
+
+
+def _replace(node, parts: list, value_text: str, key: str, mark, where: str):
+    """A copy of `node` with the entry at `parts` replaced by the YAML `value_text` (path copying: merged or
+    aliased mappings elsewhere in the document keep their values). Missing mapping keys are added, so that the
+    spec's own checks report an unknown key with its near miss."""
+    if not parts:
+        try:
+            loader = _Loader(value_text)
+            try:
+                value = loader.get_single_node()
+            finally:
+                loader.dispose()
+        except yaml.YAMLError as exc:
+            problem = (getattr(exc, "problem", None) or "invalid YAML").strip()
+            raise SpecError(None, f"--set {key}: the value is not valid YAML: {problem}") from None
+        if value is None:
+            value = ScalarNode(_NULL, "")
+        return _with_line(value, mark)
+    head, rest = parts[0], parts[1:]
+    here = f"{where}.{head}" if isinstance(head, str) and where else (head if isinstance(head, str) else
+                                                                      f"{where}[{head}]")
+    if isinstance(head, int):
+        if not isinstance(node, SequenceNode):
+            raise SpecError(None, f"--set {key}: {where} is not a list")
+        if not -len(node.value) <= head < len(node.value):
+            n = len(node.value)
+            raise SpecError(None, f"--set {key}: {where} has {n} {'entry' if n == 1 else 'entries'}, "
+                                  f"there is no [{head}]")
+        items = list(node.value)
+        items[head] = _replace(items[head], rest, value_text, key, items[head].start_mark, here)
+        return SequenceNode(node.tag, items, node.start_mark, node.end_mark, node.flow_style)
+    if node is None or (isinstance(node, ScalarNode) and node.tag == _NULL):
+        node = MappingNode(_MAP, [], mark, mark)  # an empty section: `solver:` with nothing under it
+    if not isinstance(node, MappingNode):
+        raise SpecError(None, f"--set {key}: {where or 'the spec'} is not a mapping")
+    pairs = list(node.value)
+    for k, (key_node, child) in enumerate(pairs):
+        if isinstance(key_node, ScalarNode) and key_node.value == head and key_node.tag != _MERGE:
+            pairs[k] = (key_node, _replace(child, rest, value_text, key, key_node.start_mark, here))
+            break
+    else:  # a key the document does not write (or only merges in): add it, explicit keys win over merged ones
+        merged = _merged_child(node, head)
+        near = did_you_mean(head, [k.value for k, _ in pairs if isinstance(k, ScalarNode) and k.tag != _MERGE])
+        if rest and merged is None and near:  # a misspelt section, not a new one
+            raise SpecError(None, f"--set {key}: {where or 'the spec'} has no '{head}'; {near}")
+        key_node = ScalarNode(_STR, head, mark, mark)
+        pairs.append((key_node, _replace(merged, rest, value_text, key, mark, here)))
+    return MappingNode(node.tag, pairs, node.start_mark, node.end_mark, node.flow_style)
+
+
+def _merged_child(node, key: str):
+    """The value a mapping takes for `key` through its merge keys (`<<: *anchor`), or None."""
+    for key_node, child in node.value:
+        if key_node.tag != _MERGE:
+            continue
+        for source in (child.value if isinstance(child, SequenceNode) else [child]):
+            if isinstance(source, MappingNode):
+                for k, v in source.value:
+                    if isinstance(k, ScalarNode) and k.value == key and k.tag != _MERGE:
+                        return v
+                found = _merged_child(source, key)
+                if found is not None:
+                    return found
+    return None
+
+
+def apply_overrides(root: _Node, entries: dict, overrides) -> dict:
+    """The top-level entries (includes merged in) with every (KEY, VALUE) of `overrides` applied in order; an
+    entry keeps the file and line it came from."""
+    entries = dict(entries)
+    for key, value in overrides:
+        head, *rest = _key_parts(key)
+        old = entries.get(head)
+        node = old.node if old is not None else None
+        mark = node.start_mark if old is not None else root.node.start_mark
+        new = _replace(node, rest, value, key, mark, head)
+        entries[head] = _Node(old.ctx, new, head, old.line) if old is not None else root.key(head, new, root.line)
+    return entries
+
+
+def normalise_overrides(overrides) -> list:
+    """[(key, YAML text)] from 'KEY=VALUE' strings or a {key: value} mapping (values as Python objects)."""
+    if not overrides:
+        return []
+    if isinstance(overrides, dict):
+        return [(str(k), v if isinstance(v, str) else yaml.safe_dump(v, default_flow_style=True).strip()
+                 .removesuffix("...").strip()) for k, v in overrides.items()]
+    return [parse_override(o) if isinstance(o, str) else (str(o[0]), str(o[1])) for o in overrides]
+
+
+def load_spec(path, overrides=None) -> Spec:
+    """Read, validate and type a spec; every mistake is a `SpecError` at file:line: key.path. `overrides`
+    ('KEY=VALUE' strings, or a {dotted key: value} mapping) replace entries of the YAML before it is checked,
+    and an error in one of them names it."""
     file = os.fspath(path)
     node, ctx = _read_document(file)
     if node is None:
         raise SpecError(Loc(file, 1, TOP), "the spec is empty", "start it with 'hybridc: 1'")
-    spec = _spec(_Node(ctx, node, ""))
-    check_cycle(spec)
+    changes = normalise_overrides(overrides)
+    try:
+        spec = _spec(_Node(ctx, node, ""), changes)
+        check_cycle(spec)
+    except SpecError as exc:
+        raise _named(exc, changes) from None
+    spec.overrides = [f"{k}={v}" for k, v in changes]
     return spec
+
+
+def _named(exc: SpecError, changes: list) -> SpecError:
+    """The error, saying which --set it comes from when its key path lies under an overridden key."""
+    path = getattr(exc.loc, "path", "") or ""
+    for key, value in reversed(changes):
+        if path == key or path.startswith(key + ".") or path.startswith(key + "["):
+            hint = f"set by --set {key}={value}" + (f"; {exc.hint}" if exc.hint else "")
+            return SpecError(exc.loc, exc.message, hint)
+    return exc

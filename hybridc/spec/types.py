@@ -9,6 +9,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Optional
 
+# Fields marked RUNTIME are values the compiled problem takes at solve time (bounds, targets, weights, solver
+# options, the initial guess): changing one does not change the generated code, so `solve(overrides=...)` and
+# `--set` on a cached build skip the symbolic, generate and compile stages. FINITENESS marks limits whose
+# values are runtime but whose finiteness decides whether a constraint row exists. Everything else is structure.
+RUNTIME = {"runtime": "value"}
+FINITENESS = {"runtime": "finiteness"}
+
 
 @dataclass(frozen=True)
 class Loc:
@@ -112,8 +119,8 @@ class Unilateral:
     name: str
     point: str
     axis: str  # 'x' | 'y' | 'z'
-    min: float
-    loc: Loc
+    min: float = field(metadata=RUNTIME)
+    loc: Loc = None
 
 
 @dataclass
@@ -170,8 +177,9 @@ class Guard:
     point: Optional[str]
     axis: Optional[str]
     direction: str  # 'falling' | 'rising'
-    min_speed: float  # |dH/dt| >= min_speed in that direction at the last node (eq. 34f, made non-strict)
-    loc: Loc
+    # |dH/dt| >= min_speed in that direction at the last node (eq. 34f, made non-strict)
+    min_speed: float = field(metadata=RUNTIME)
+    loc: Loc = None
     contact: Optional[str] = None  # a contact name of the source domain: H = its normal force
 
 
@@ -208,8 +216,8 @@ class CostTerm:
     sqrt(x² + s²) - s with s = `smoothing` (W); d is the displacement of coordinate `distance` over the cycle."""
 
     type: str
-    weight: float
-    loc: Loc
+    weight: float = field(metadata=RUNTIME)
+    loc: Loc = None
     distance: Optional[str] = None  # cost_of_transport: the coordinate whose displacement is d
     smoothing: float = 0.01
 
@@ -220,8 +228,8 @@ class AverageVelocity:
 
     point: str
     axis: str
-    value: float
-    loc: Loc
+    value: float = field(metadata=RUNTIME)
+    loc: Loc = None
 
 
 @dataclass
@@ -234,9 +242,9 @@ class PathConstraint:
     target: str  # link, point or output name
     domains: list  # domain names; empty = every domain (that has the output, for 'output')
     nodes: str  # 'all' | 'first' | 'last'
-    lower: list
-    upper: list
-    loc: Loc
+    lower: list = field(metadata=FINITENESS)
+    upper: list = field(metadata=FINITENESS)
+    loc: Loc = None
 
     @property
     def bounded(self) -> list:
@@ -266,14 +274,14 @@ class Bounds:
 
 @dataclass
 class Solver:
-    max_iter: int
-    tol: float
-    constr_viol_tol: float
-    linear_solver: str  # 'mumps' | 'spral'
-    hessian: str  # 'exact' | 'limited-memory'
-    print_level: int
-    options: dict  # extra IPOPT options, passed verbatim
-    loc: Loc
+    max_iter: int = field(metadata=RUNTIME)
+    tol: float = field(metadata=RUNTIME)
+    constr_viol_tol: float = field(metadata=RUNTIME)
+    linear_solver: str = field(metadata=RUNTIME)  # 'mumps' | 'spral'
+    hessian: str = "exact"  # 'exact' | 'limited-memory': generated Hessians or none
+    print_level: int = field(default=0, metadata=RUNTIME)
+    options: dict = field(default_factory=dict, metadata=RUNTIME)  # extra IPOPT options, passed verbatim
+    loc: Loc = None
 
 
 @dataclass
@@ -290,20 +298,21 @@ class InitialGuess:
 class Spec:
     version: int
     name: str
-    file: str  # absolute path of the spec
+    file: str = field(metadata=RUNTIME)  # absolute path of the spec
     robot: Robot
     domains: dict  # name -> Domain, in the order of the file
     edges: list  # [Edge]
     cost: list  # [CostTerm]
     constraints: list  # [AverageVelocity | PathConstraint]
-    bounds: Bounds
-    solver: Solver
-    initial_guess: InitialGuess
-    verify_tolerance: float
+    bounds: Bounds = field(metadata=RUNTIME)  # on variables: the layout reads them, the kernels do not
+    solver: Solver = None
+    initial_guess: InitialGuess = field(default=None, metadata=RUNTIME)
+    verify_tolerance: float = field(default=1e-6, metadata=RUNTIME)
     loc: Loc = field(default=None)
     phase_variables: dict = field(default_factory=dict)  # name -> PhaseVariable shared by several domains
     # P = (T, α, ...) at every node, tied node to node (eqs. 44-45), or one block per domain
     domain_parameters: str = "per_node"
+    overrides: list = field(default_factory=list, metadata=RUNTIME)  # 'KEY=VALUE' entries applied to the file
 
     @property
     def parameter_copies(self) -> bool:
