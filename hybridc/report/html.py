@@ -44,7 +44,7 @@ def _num(v, fmt="{:.4g}") -> str:
     try:
         return fmt.format(float(v))
     except (TypeError, ValueError):
-        return _e(v)
+        return str(v)
 
 
 def _table(rows, header=None, numeric=True) -> str:
@@ -170,7 +170,7 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
     # -- simulation
     parts.append("<h2>Closed-loop simulation</h2>")
     parts.append("<p>Controller of eq. (19) with the optimised Bézier outputs and gains ε "
-                 f"({', '.join(f'{d.dom.name}: {d.epsilon_sim:g}' for d in a.loop.domains)}), constrained "
+                 f"({_e(', '.join(f'{d.dom.name}: {d.epsilon_sim:g}' for d in a.loop.domains))}), constrained "
                  "dynamics (eqs. 9–11) from the generated kernels, guards as events, plastic impacts with "
                  f"relabelling; DOP853 with rtol {a.loop.rtol:g}.</p>")
     rows = [("max |Δq| over the first step", f"{fe['max_q_error']:.3e} (rad or m)"),
@@ -183,7 +183,7 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
                  + _table(rows, numeric=False))
     rows = [("start", f"{100 * a.perturb:g} % perturbation of the fixed point on the section (seed {a.seed}), "
                       "kept on the guard and the contacts"),
-            ("steps", f"{sim.steps_completed} of {sim.steps}: {_e(sim.status)}"),
+            ("steps", f"{sim.steps_completed} of {sim.steps}: {sim.status}"),
             ("distance to the fixed point", f"{a.distances[0]:.3e} → {a.distances[-1]:.3e}"),
             ("back on the orbit", "yes" if a.returned else ("converging (not within 5 % of the start yet)"
                                                              if a.converging else "no")),
@@ -230,7 +230,7 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
     parts.append("<h2>Solver</h2>")
     nlp = summary.get("nlp", {}) or {}
     solve = summary.get("solve", {}) or {}
-    rows = [("status", _e(summary.get("status"))), ("iterations", _num(summary.get("iterations"))),
+    rows = [("status", summary.get("status")), ("iterations", _num(summary.get("iterations"))),
             ("objective", _num(summary.get("objective"))),
             ("NLP", f"{nlp.get('variables')} variables, {nlp.get('constraints')} constraints, "
                     f"{nlp.get('jacobian_nnz')} Jacobian non-zeros, Hessian {nlp.get('hessian')}"),
@@ -244,7 +244,7 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
     ver = summary.get("verification", {}) or {}
     parts.append("<h2>Verification</h2>")
     parts.append(f"<p>Every constraint re-evaluated with pinocchio + numpy: largest violation "
-                 f"{_num(ver.get('max_violation'), '{:.3e}')} (tolerance {_num(ver.get('tolerance'))}), "
+                 f"{_e(_num(ver.get('max_violation'), '{:.3e}'))} (tolerance {_e(_num(ver.get('tolerance')))}), "
                  f"{ver.get('n_rows', '–')} rows.</p>")
     fam = ver.get("families") or {}
     if fam:
