@@ -1,1 +1,1 @@
-"""Jinja templates of the generated C (installed as hybridc.templates)."""
+"""Jinja templates of the generated C, the starting spec and the report (installed as hybridc.templates)."""

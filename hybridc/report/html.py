@@ -1,37 +1,22 @@
 """One self-contained report.html of a gait: its figures (speed, step length, period, peak torques, stability),
 the simulation and Poincaré analysis, the plots and the animation (embedded as base64), the solver's summary
-and the verification numbers."""
+and the verification numbers. The page is templates/report.html.j2."""
 from __future__ import annotations
 
 import base64
-import html
 import os
 import time
 
+import jinja2
 import numpy as np
+from markupsafe import Markup
 
+from ..codegen.emit import TEMPLATES
 from ..fileio import atomic_write
 
-CSS = """
-body { font-family: -apple-system, 'Segoe UI', Helvetica, Arial, sans-serif; margin: 24px auto; max-width: 1100px;
-       color: #222; line-height: 1.4; }
-h1 { margin-bottom: 0; } h2 { border-bottom: 1px solid #ccc; padding-bottom: 4px; margin-top: 32px; }
-.sub { color: #666; margin-top: 4px; }
-table { border-collapse: collapse; margin: 8px 0; font-size: 14px; }
-td, th { border: 1px solid #ddd; padding: 4px 8px; text-align: left; vertical-align: top; }
-th { background: #f4f4f4; }
-td.num { text-align: right; font-family: monospace; }
-.verdict { padding: 12px 16px; border-radius: 6px; margin: 16px 0; font-size: 16px; }
-.ok { background: #e6f4ea; border: 1px solid #9bd3ae; } .bad { background: #fdecea; border: 1px solid #f5b7b1; }
-.warn { background: #fff6e0; border: 1px solid #f3d38a; }
-img { max-width: 100%; border: 1px solid #eee; margin: 6px 0; }
-figure { margin: 12px 0; } figcaption { color: #555; font-size: 13px; }
-code { background: #f4f4f4; padding: 1px 4px; }
-"""
-
-
-def _e(x) -> str:
-    return html.escape(str(x))
+# autoescaped: the spec's names and paths reach the page as text
+_ENV = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True, trim_blocks=True,
+                          lstrip_blocks=True, undefined=jinja2.StrictUndefined)
 
 
 def _num(v, fmt="{:.4g}") -> str:
@@ -47,28 +32,9 @@ def _num(v, fmt="{:.4g}") -> str:
         return str(v)
 
 
-def _table(rows, header=None, numeric=True) -> str:
-    out = ["<table>"]
-    if header:
-        out.append("<tr>" + "".join(f"<th>{_e(h)}</th>" for h in header) + "</tr>")
-    for r in rows:
-        cells = []
-        for k, c in enumerate(r):
-            if k and numeric and isinstance(c, (int, float, np.floating, np.integer)) and not isinstance(c, bool):
-                cells.append(f"<td class='num'>{_num(c)}</td>")
-            else:
-                cells.append(f"<td>{c if isinstance(c, _Raw) else _e(c)}</td>")
-        out.append("<tr>" + "".join(cells) + "</tr>")
-    out.append("</table>")
-    return "\n".join(out)
-
-
-class _Raw(str):
-    """Already HTML."""
-
-
-def _img(data: bytes, mime: str, alt: str) -> str:
-    return f"<img alt='{_e(alt)}' src='data:{mime};base64,{base64.b64encode(data).decode()}'>"
+def _figure(data: bytes, mime: str, alt: str, caption: str) -> dict:
+    """An embedded image: base64 is HTML-safe as it is."""
+    return {"alt": alt, "src": Markup(f"data:{mime};base64,{base64.b64encode(data).decode()}"), "caption": caption}
 
 
 def _complex(v) -> str:
@@ -90,6 +56,8 @@ CAPTIONS = {
                       "friction coefficient μ (the margin to slipping).",
     "gait_trajectories": "The optimised gait's joint trajectories (nodes as dots, cubic Hermite interpolation), "
                          "domain switches dotted; the simulated first step dashed on top.",
+    "animation": "Stick figure from the URDF's link frames, walking the perturbed simulation (legs coloured by "
+                 "physical side).",
 }
 
 
@@ -117,155 +85,94 @@ def _sim_peak_torques(a) -> dict:
 
 
 def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title: str) -> str:
-    """The report as one HTML string."""
+    """The report as one HTML string: the numbers formatted here, the page in templates/report.html.j2."""
     from ..simulate.run import friction_demand, violations_table
 
     st, sim, fe = a.stability, a.perturbed, a.first_error
-    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{_e(title)}</title>"
-             f"<style>{CSS}</style></head><body>"]
-    parts.append(f"<h1>{_e(title)}</h1><p class='sub'>spec <code>{_e(summary.get('spec', ''))}</code> · "
-                 f"generated {time.strftime('%Y-%m-%d %H:%M')}</p>")
+    domains = a.loop.domains
+    violations = violations_table(sim)
+    verdict = "ok" if a.walks else "warn" if st.stable and a.converging else "bad"
 
-    # -- verdict
-    reasons = []
-    if not st.stable:
-        reasons.append(f"the periodic orbit is not stable (max |eigenvalue| {st.max_eigenvalue:.3f} ≥ 1)")
-    if not a.converging:
-        reasons.append(f"the perturbed simulation does not return to the orbit ({_e(sim.status)}; distance "
-                       f"{a.distances[0]:.2e} → {a.distances[-1]:.2e})")
-    table = violations_table(sim)
-    for r in table:
-        reasons.append(f"{_e(r['kind'])}: <code>{_e(r['row'])}</code> reaches {r['worst']:.4g} (bound "
-                       f"{r['bound']:g}) in {len(r['steps'])} of {sim.steps_completed} steps, "
-                       f"{1e3 * r['duration_s']:.2f} ms in all")
-    if a.walks:
-        cls, text = "ok", (f"<b>The gait walks.</b> The orbit is stable (max |eigenvalue| {st.max_eigenvalue:.3f}); "
-                           f"{sim.steps_completed} steps from a {100 * a.perturb:g} % perturbation stay admissible "
-                           f"and {'return' if a.returned else 'converge'} to the orbit.")
-    elif st.stable and a.converging:
-        cls, text = "warn", (f"<b>Stable, but not admissible all the way.</b> The orbit is stable (max |eigenvalue| "
-                             f"{st.max_eigenvalue:.3f}) and the perturbed simulation returns to it, but: "
-                             + "; ".join(reasons) + ".")
-    else:
-        cls, text = "bad", "<b>The gait does not walk as simulated:</b> " + "; ".join(reasons) + "."
-    parts.append(f"<div class='verdict {cls}'>{text}</div>")
-
-    # -- key figures
     g = summary.get("gait", {}) or {}
-    peak = _peak_torques(a)
-    peak_sim = _sim_peak_torques(a)
-    rows = [("speed", f"{gait.get('speed_mps', g.get('speed_mps', 0)):.4g} m/s"),
-            ("step length", f"{gait.get('step_length_m', g.get('step_length_m', 0)):.4g} m"),
-            ("period", f"{gait.get('period_s', g.get('period_s', 0)):.4g} s "
-                       f"({', '.join(f'{d.dom.name} {d.T:.4g} s' for d in a.loop.domains)})"),
-            ("cost", _num(summary.get("objective"))),
-            ("peak torques (optimised gait)", ", ".join(f"{k} {v:.1f} N m" for k, v in peak.items())),
-            ("peak torques (perturbed simulation)", ", ".join(f"{k} {v:.1f} N m" for k, v in peak_sim.items())),
-            ("Poincaré max |eigenvalue|", f"{st.max_eigenvalue:.4f} ({'stable' if st.stable else 'not stable'})")]
+    peak, peak_sim = _peak_torques(a), _sim_peak_torques(a)
+    gait_rows = [
+        ("speed", f"{gait.get('speed_mps', g.get('speed_mps', 0)):.4g} m/s"),
+        ("step length", f"{gait.get('step_length_m', g.get('step_length_m', 0)):.4g} m"),
+        ("period", f"{gait.get('period_s', g.get('period_s', 0)):.4g} s "
+                   f"({', '.join(f'{d.dom.name} {d.T:.4g} s' for d in domains)})"),
+        ("cost", _num(summary.get("objective"))),
+        ("peak torques (optimised gait)", ", ".join(f"{k} {v:.1f} N m" for k, v in peak.items())),
+        ("peak torques (perturbed simulation)", ", ".join(f"{k} {v:.1f} N m" for k, v in peak_sim.items())),
+        ("Poincaré max |eigenvalue|", f"{st.max_eigenvalue:.4f} ({'stable' if st.stable else 'not stable'})")]
     for key, f in friction_demand(a.loop, sim).items():
-        rows.append((f"friction needed, {key}", f"max |λt|/λn = {f['max_ratio']:.4f} (μ = {f['mu']:g}), min normal "
-                                                f"force {f['min_normal_force']:.1f} N"))
-    parts.append("<h2>The gait</h2>" + _table(rows, numeric=False))
+        gait_rows.append((f"friction needed, {key}", f"max |λt|/λn = {f['max_ratio']:.4f} (μ = {f['mu']:g}), min "
+                                                     f"normal force {f['min_normal_force']:.1f} N"))
 
-    # -- simulation
-    parts.append("<h2>Closed-loop simulation</h2>")
-    parts.append("<p>Controller of eq. (19) with the optimised Bézier outputs and gains ε "
-                 f"({_e(', '.join(f'{d.dom.name}: {d.epsilon_sim:g}' for d in a.loop.domains))}), constrained "
-                 "dynamics (eqs. 9–11) from the generated kernels, guards as events, plastic impacts with "
-                 f"relabelling; DOP853 with rtol {a.loop.rtol:g}.</p>")
-    rows = [("max |Δq| over the first step", f"{fe['max_q_error']:.3e} (rad or m)"),
-            ("max |Δdq| over the first step", f"{fe['max_dq_error']:.3e} (rad/s or m/s)"),
-            ("state error on the guard at the end of the step", _num(fe.get("guard_state_error"), "{:.3e}")),
-            ("period error", _num(1e3 * fe["period_error_s"], "{:+.4f} ms") if fe.get("period_error_s") is not None
-             else "–"),
-            ("first step admissible", _num(a.first.admissible))]
-    parts.append("<h3>First step from the optimised orbit vs the optimised trajectory</h3>"
-                 + _table(rows, numeric=False))
-    rows = [("start", f"{100 * a.perturb:g} % perturbation of the fixed point on the section (seed {a.seed}), "
-                      "kept on the guard and the contacts"),
-            ("steps", f"{sim.steps_completed} of {sim.steps}: {sim.status}"),
-            ("distance to the fixed point", f"{a.distances[0]:.3e} → {a.distances[-1]:.3e}"),
-            ("back on the orbit", "yes" if a.returned else ("converging (not within 5 % of the start yet)"
-                                                             if a.converging else "no")),
-            ("admissible", _num(sim.admissible))]
-    parts.append(f"<h3>{sim.steps} steps from a perturbed start</h3>" + _table(rows, numeric=False))
-    if table:
-        parts.append(_table([(r["kind"], r["row"], r["domain"], f"{r['steps'][0]}..{r['steps'][-1]} "
-                              f"({len(r['steps'])})", f"{r['worst']:.4g}", f"{r['bound']:g}",
-                              f"{1e3 * r['duration_s']:.3f}") for r in table],
-                            ["admissibility", "row", "domain", "steps", "worst", "bound", "ms violated"], False))
+    first_step_rows = [
+        ("max |Δq| over the first step", f"{fe['max_q_error']:.3e} (rad or m)"),
+        ("max |Δdq| over the first step", f"{fe['max_dq_error']:.3e} (rad/s or m/s)"),
+        ("state error on the guard at the end of the step", _num(fe.get("guard_state_error"), "{:.3e}")),
+        ("period error", _num(1e3 * fe["period_error_s"], "{:+.4f} ms") if fe.get("period_error_s") is not None
+         else "–"),
+        ("first step admissible", _num(a.first.admissible))]
+    perturbed_rows = [
+        ("start", f"{100 * a.perturb:g} % perturbation of the fixed point on the section (seed {a.seed}), kept on "
+                  "the guard and the contacts"),
+        ("steps", f"{sim.steps_completed} of {sim.steps}: {sim.status}"),
+        ("distance to the fixed point", f"{a.distances[0]:.3e} → {a.distances[-1]:.3e}"),
+        ("back on the orbit", "yes" if a.returned else ("converging (not within 5 % of the start yet)"
+                                                         if a.converging else "no")),
+        ("admissible", _num(sim.admissible))]
 
-    # -- stability
-    parts.append("<h2>Stability (Poincaré return map)</h2>")
-    parts.append(f"<p>Section: the guard of the last edge before its reset. {st.dimension} coordinates: the state "
-                 f"(q, dq) without <code>{_e(st.solved)}</code> (solved from the guard) and without "
-                 f"{', '.join(f'<code>{_e(f)}</code>' for f in st.free) or 'no'} free coordinate(s), to which the "
-                 "dynamics are invariant. Jacobian by central differences (step "
-                 f"{st.step:g}) at the fixed point found by Newton's method ({st.newton_iterations} iterations, "
-                 f"residual {st.residual:.1e}; the optimised state itself returns {st.start_residual:.1e} away, "
-                 f"the fixed point is {st.distance_from_gait:.1e} from it). "
-                 + " ".join(_e(n) + "." for n in st.notes) + "</p>")
-    parts.append(_table([(k + 1, _complex(v), f"{abs(v):.4g}") for k, v in enumerate(st.eigenvalues)],
-                        ["#", "eigenvalue", "|eigenvalue|"], False))
-    if "stability" in figures:
-        parts.append(f"<figure>{_img(figures['stability'], 'image/png', 'stability')}"
-                     f"<figcaption>{_e(CAPTIONS['stability'])}</figcaption></figure>")
-
-    # -- plots
-    parts.append("<h2>Plots</h2>")
-    for name in ("phase_portraits", "outputs", "torques", "contact_forces", "gait_trajectories"):
-        if name in figures:
-            parts.append(f"<figure>{_img(figures[name], 'image/png', name)}"
-                         f"<figcaption>{_e(CAPTIONS[name])}</figcaption></figure>")
-
-    # -- animation
-    parts.append("<h2>Animation</h2>")
-    if gif:
-        parts.append(f"<figure>{_img(gif, 'image/gif', 'animation')}<figcaption>Stick figure from the URDF's link "
-                     "frames, walking the perturbed simulation (legs coloured by physical side).</figcaption></figure>")
-    else:
-        parts.append("<p>No animation in this report.</p>")
-
-    # -- solver and verification
-    parts.append("<h2>Solver</h2>")
     nlp = summary.get("nlp", {}) or {}
     solve = summary.get("solve", {}) or {}
-    rows = [("status", summary.get("status")), ("iterations", _num(summary.get("iterations"))),
-            ("objective", _num(summary.get("objective"))),
-            ("NLP", f"{nlp.get('variables')} variables, {nlp.get('constraints')} constraints, "
-                    f"{nlp.get('jacobian_nnz')} Jacobian non-zeros, Hessian {nlp.get('hessian')}"),
-            ("solve time", f"{_num(solve.get('wall_time_s'))} s (function evaluations "
-                           f"{_num(solve.get('function_time_s'))} s)"),
-            ("build wall time", f"{_num(summary.get('wall_time_s'))} s")]
-    st_times = summary.get("stage_times_s") or {}
-    if st_times:
-        rows.append(("stages", ", ".join(f"{k} {v:.3f} s" for k, v in st_times.items())))
-    parts.append(_table(rows, numeric=False))
+    solver_rows = [
+        ("status", str(summary.get("status"))), ("iterations", _num(summary.get("iterations"))),
+        ("objective", _num(summary.get("objective"))),
+        ("NLP", f"{nlp.get('variables')} variables, {nlp.get('constraints')} constraints, "
+                f"{nlp.get('jacobian_nnz')} Jacobian non-zeros, Hessian {nlp.get('hessian')}"),
+        ("solve time", f"{_num(solve.get('wall_time_s'))} s (function evaluations "
+                       f"{_num(solve.get('function_time_s'))} s)"),
+        ("build wall time", f"{_num(summary.get('wall_time_s'))} s")]
+    if summary.get("stage_times_s"):
+        solver_rows.append(("stages", ", ".join(f"{k} {v:.3f} s" for k, v in summary["stage_times_s"].items())))
     ver = summary.get("verification", {}) or {}
-    parts.append("<h2>Verification</h2>")
-    parts.append(f"<p>Every constraint re-evaluated with pinocchio + numpy: largest violation "
-                 f"{_e(_num(ver.get('max_violation'), '{:.3e}'))} (tolerance {_e(_num(ver.get('tolerance')))}), "
-                 f"{ver.get('n_rows', '–')} rows.</p>")
-    fam = ver.get("families") or {}
-    if fam:
-        parts.append(_table([(k, f"{v:.3e}") for k, v in fam.items()], ["family", "max violation"], False))
-    drift = ver.get("drift") or {}
-    if drift:
-        parts.append(_table([(k, f"{v:.3e}") for k, v in drift.items()], ["drift between nodes", "max"], False))
+    controller_rows = []
+    for d in domains:
+        edge = a.loop.edges[d.dom.index].edge
+        controller_rows.append((d.dom.name, f"{d.T:.4g}", f"{d.epsilon:g}", ", ".join(nm for nm, _ in d.outputs),
+                                ", ".join(a.loop.mb.coordinates[j] for j in d.dom.actuated),
+                                f"{edge.name} → {a.loop.system.domains[edge.target].name}"))
 
-    # -- controller export
-    parts.append("<h2>For a controller</h2><p><code>gait.yaml</code> holds the domain order, the guards and "
-                 "resets, and per domain the phase variable with its range, the outputs by joint name with their "
-                 "Bézier coefficients, ε and the actuated joints.</p>")
-    rows = []
-    for d in a.loop.domains:
-        e = a.loop.edges[d.dom.index]
-        rows.append((d.dom.name, f"{d.T:.4g}", f"{d.epsilon:g}", ", ".join(nm for nm, _ in d.outputs),
-                     ", ".join(a.loop.mb.coordinates[j] for j in d.dom.actuated),
-                     f"{e.edge.name} → {a.loop.system.domains[e.edge.target].name}"))
-    parts.append(_table(rows, ["domain", "T (s)", "ε", "outputs", "actuated", "edge"], False))
-    parts.append("</body></html>")
-    return "\n".join(parts)
+    plot_names = ("phase_portraits", "outputs", "torques", "contact_forces", "gait_trajectories")
+    return _ENV.get_template("report.html.j2").render(
+        title=title, spec=summary.get("spec", ""), generated=time.strftime("%Y-%m-%d %H:%M"),
+        perturb=f"{100 * a.perturb:g}",
+        verdict={"cls": verdict, "stable": st.stable, "converging": a.converging, "returned": a.returned,
+                 "max_eigenvalue": f"{st.max_eigenvalue:.3f}"},
+        sim={"status": sim.status, "steps": sim.steps, "steps_completed": sim.steps_completed,
+             "distance_start": f"{a.distances[0]:.2e}", "distance_end": f"{a.distances[-1]:.2e}",
+             "gains": ", ".join(f"{d.dom.name}: {d.epsilon_sim:g}" for d in domains), "rtol": f"{a.loop.rtol:g}"},
+        violations=[{"kind": r["kind"], "row": r["row"], "worst": f"{r['worst']:.4g}", "bound": f"{r['bound']:g}",
+                     "steps": len(r["steps"]), "ms": f"{1e3 * r['duration_s']:.2f}"} for r in violations],
+        violation_rows=[(r["kind"], r["row"], r["domain"], f"{r['steps'][0]}..{r['steps'][-1]} ({len(r['steps'])})",
+                         f"{r['worst']:.4g}", f"{r['bound']:g}", f"{1e3 * r['duration_s']:.3f}") for r in violations],
+        gait_rows=gait_rows, first_step_rows=first_step_rows, perturbed_rows=perturbed_rows,
+        stability={"dimension": st.dimension, "solved": st.solved, "free": st.free, "step": f"{st.step:g}",
+                   "newton_iterations": st.newton_iterations, "residual": f"{st.residual:.1e}",
+                   "start_residual": f"{st.start_residual:.1e}", "distance_from_gait": f"{st.distance_from_gait:.1e}",
+                   "notes": st.notes},
+        eigenvalue_rows=[(k + 1, _complex(v), f"{abs(v):.4g}") for k, v in enumerate(st.eigenvalues)],
+        stability_figure=(_figure(figures["stability"], "image/png", "stability", CAPTIONS["stability"])
+                          if "stability" in figures else None),
+        plots=[_figure(figures[n], "image/png", n, CAPTIONS[n]) for n in plot_names if n in figures],
+        animation=_figure(gif, "image/gif", "animation", CAPTIONS["animation"]) if gif else None,
+        solver_rows=solver_rows,
+        verification={"max_violation": _num(ver.get("max_violation"), "{:.3e}"),
+                      "tolerance": _num(ver.get("tolerance")), "rows": ver.get("n_rows", "–")},
+        family_rows=[(k, f"{v:.3e}") for k, v in (ver.get("families") or {}).items()],
+        drift_rows=[(k, f"{v:.3e}") for k, v in (ver.get("drift") or {}).items()],
+        controller_rows=controller_rows)
 
 
 def write_report(result, a, path: str | None = None, *, gif_steps: int | None = None, fps: float = 15.0,
