@@ -50,6 +50,22 @@ def test_report_renders_self_contained(analysis, tmp_path):
     assert f"{a.stability.max_eigenvalue:.4f}" in text
 
 
+def test_report_escapes_names_and_paths(analysis):
+    """Text from the spec reaches the page as text: a domain name or a spec path with HTML's special characters
+    is escaped."""
+    from hybridc.report.html import render
+    _, a = analysis
+    dom = a.loop.domains[0].dom
+    name, dom.name = dom.name, "stance<x>&"
+    try:
+        text = render(a, {"spec": "specs/<y> & 'z'.yaml"}, {}, {}, None, "<t>")
+    finally:
+        dom.name = name
+    assert "<x>" not in text and "<y>" not in text and "<t>" not in text
+    assert text.count("stance&lt;x&gt;&amp;") >= 3  # period, gains, controller table
+    assert "specs/&lt;y&gt; &amp; &#39;z&#39;.yaml" in text and "<title>&lt;t&gt;</title>" in text
+
+
 def test_stick_figure_follows_the_links(rabbit, analysis):
     """Segments join the URDF's link frames: thigh and shin 0.4 m each, the torso drawn to twice its COM."""
     from hybridc.report.animation import StickFigure
