@@ -16,6 +16,7 @@ from yaml.nodes import MappingNode, ScalarNode, SequenceNode
 
 from hybridc.errors import SpecError, did_you_mean
 from hybridc.spec.checks import check_cycle, urdf_problem
+from hybridc.spec.paths import key_parts
 from hybridc.spec.types import (
     AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc, Name,
     Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, Spring, Unilateral,
@@ -824,33 +825,6 @@ def _read_document(file: str, include=None, path: str | None = None) -> tuple:
 # is checked exactly as if it were written in the file
 
 
-_PATH_PART = re.compile(r"([^.\[\]]+)|\[(-?[0-9]+)\]")
-
-
-def parse_override(text: str) -> tuple:
-    """'bounds.desired_velocity=[0.3, 0.3]' -> ('bounds.desired_velocity', '[0.3, 0.3]')."""
-    key, sep, value = text.partition("=")
-    key = key.strip()
-    if not sep or not key:
-        raise SpecError(None, f"--set '{text}': expected KEY=VALUE, e.g. bounds.desired_velocity=[0.3,0.3]")
-    return key, value
-
-
-def _key_parts(key: str) -> list:
-    """'constraints[0].value' -> ['constraints', 0, 'value']."""
-    parts, pos = [], 0
-    for m in _PATH_PART.finditer(key):
-        between = key[pos:m.start()]
-        if between not in ("", "."):
-            break
-        parts.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
-        pos = m.end()
-    if pos != len(key) or not parts or not isinstance(parts[0], str):
-        raise SpecError(None, f"--set {key}: not a key path; write keys with dots and list entries as [i], "
-                              "e.g. domains.stance.cardinal_nodes or constraints[0].value")
-    return parts
-
-
 def _with_line(node, mark):
     """The value node of an override, every mark moved to the line of the key it replaces."""
     node.start_mark = node.end_mark = mark
@@ -934,7 +908,7 @@ def apply_overrides(root: _Node, entries: dict, overrides) -> dict:
     entry keeps the file and line it came from."""
     entries = dict(entries)
     for key, value in overrides:
-        head, *rest = _key_parts(key)
+        head, *rest = key_parts(key)
         old = entries.get(head)
         node = old.node if old is not None else None
         mark = node.start_mark if old is not None else root.node.start_mark
