@@ -4,7 +4,6 @@ and the verification numbers. The page is templates/report.html.j2."""
 from __future__ import annotations
 
 import base64
-import os
 import time
 
 import jinja2
@@ -12,7 +11,6 @@ import numpy as np
 from markupsafe import Markup
 
 from ..codegen.emit import TEMPLATES
-from ..fileio import atomic_write
 
 # autoescaped: the spec's names and paths reach the page as text
 _ENV = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True, trim_blocks=True,
