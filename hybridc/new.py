@@ -15,7 +15,7 @@ import jinja2
 
 from .codegen.emit import TEMPLATES
 from .errors import SpecError
-from .spec.checks import parse_xml, urdf_problem
+from .model.urdf import parse_xml
 
 BASES = ("planar", "floating", "fixed")
 _IDENTIFIER = re.compile(r"[^A-Za-z0-9_]+")
@@ -86,10 +86,7 @@ def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> s
 
     if not os.path.isfile(urdf):
         raise SpecError(None, f"URDF file '{urdf}' not found")
-    problem = urdf_problem(urdf)
-    if problem is not None:
-        raise SpecError(None, f"cannot read URDF '{urdf}': {problem}")
-    mb = load_multibody(urdf, base)
+    mb = load_multibody(urdf, base)  # checks the URDF's structure first
     root, leaves, up = _tree(urdf)
     leaves = [name for name in leaves if name in mb.links]
     # the right side first: it is the stance leg, as in specs/rabbit.yaml

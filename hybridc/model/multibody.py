@@ -1,7 +1,7 @@
 """The robot as a kinematic tree of 1-DOF joints, read from the URDF by pinocchio.
 
-pinocchio parses the URDF into the model and serves as the numerical oracle (the spec loader only checks the
-file's structure first, so that a broken URDF is a one-line error). The project's
+pinocchio parses the URDF into the model and serves as the numerical oracle (its structure is checked first,
+by hybridc/model/urdf.py, so that a broken URDF is a one-line error). The project's
 own tree expands the base into 1-DOF joints (eq. 2): planar base = PX, PZ, RY; floating base = PX, PY, PZ and
 Z-Y-X Euler angles RZ, RY, RX, smooth over a walking gait because the torso never pitches to ±90°. Every
 generalized coordinate is then one revolute or prismatic joint, q and dq have the same size, and q is laid out
@@ -17,6 +17,8 @@ import pinocchio as pin
 
 from ..errors import SpecError
 from ..fileio import captured_output
+from ..spec.types import loc_of
+from .urdf import urdf_problem
 
 BASE_COORDINATES = {
     "fixed": [],
@@ -121,7 +123,12 @@ def _joint_axis(jm) -> tuple:
 
 
 def load_multibody(urdf_path: str, base: str, loc=None) -> Multibody:
-    """Build the tree from a URDF; a URDF that pinocchio cannot read is the user's error at `loc`."""
+    """Build the tree from a URDF. A URDF of the wrong structure (model/urdf.py) is the user's error at the Loc of
+    `urdf_path`, named as the spec wrote it, when that is a `SpecPath`; one that pinocchio cannot read, at `loc`."""
+    problem = urdf_problem(urdf_path)
+    if problem is not None:
+        written = getattr(urdf_path, "written", urdf_path)
+        raise SpecError(loc_of(urdf_path, loc), f"cannot read URDF '{written}': {problem}")
     root = _base_joint(base)
     try:
         with captured_output(2) as console:  # urdfdom reports its parse errors on stderr, several lines each

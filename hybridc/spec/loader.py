@@ -15,10 +15,11 @@ import yaml
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode
 
 from hybridc.errors import SpecError, did_you_mean
-from hybridc.spec.checks import check_cycle, urdf_problem
+from hybridc.spec.checks import check_cycle
 from hybridc.spec.types import (
     AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc, Name,
-    Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, Spring, Unilateral,
+    Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, SpecPath, Spring,
+    Unilateral,
 )
 
 LANGUAGE_VERSION = 1
@@ -388,9 +389,6 @@ def _robot(n: _Node) -> Robot:
     resolved = n.ctx.resolve(urdf)
     if not os.path.isfile(resolved):
         raise urdf_n.error(f"URDF file '{urdf}' not found (resolved to {resolved})")
-    problem = urdf_problem(resolved)
-    if problem is not None:
-        raise urdf_n.error(f"cannot read URDF '{urdf}': {problem}")
     base = get_enum(f["base"], BASES)
     gravity = f.get("gravity", get_float, 9.81, minimum=0)
     points = {}
@@ -399,7 +397,7 @@ def _robot(n: _Node) -> Robot:
             name = _check_identifier(child, key)
             points[name] = _point(name, child)
     return Robot(
-        urdf=resolved,
+        urdf=SpecPath(resolved, urdf_n.loc, str(urdf)),  # its structure is checked when the model is built
         base=base,
         gravity=gravity,
         points=points,

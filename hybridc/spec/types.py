@@ -36,6 +36,20 @@ class Name(str):
         return (Name, (str(self), self.loc))
 
 
+class SpecPath(Name):
+    """A file named in the spec: the path resolved against the directory of the file that names it, as a plain
+    `str`, that also remembers the path as written (`written`) and where (`loc`), so that the stage that reads
+    the file (e.g. the model's URDF) can report a problem with it in the spec's own words."""
+
+    def __new__(cls, value: str, loc: Optional[Loc] = None, written: Optional[str] = None):
+        self = super().__new__(cls, value, loc)
+        self.written = value if written is None else written
+        return self
+
+    def __reduce__(self):
+        return (SpecPath, (str(self), self.loc, self.written))
+
+
 def loc_of(value, default: Optional[Loc] = None) -> Optional[Loc]:
     """The Loc of a `Name` (or of any object with a `loc`), else `default`."""
     return getattr(value, "loc", None) or default
@@ -68,7 +82,7 @@ class Spring:
 
 @dataclass
 class Robot:
-    urdf: str  # absolute path, resolved against the spec's directory
+    urdf: SpecPath  # absolute path, resolved against the spec's directory
     base: str  # 'fixed' | 'planar' | 'floating'
     gravity: float  # m/s^2, along -z
     points: dict  # name -> Point
