@@ -15,7 +15,9 @@ import time
 from dataclasses import dataclass, field
 
 from .spec.loader import load_spec
-from .spec.checks import check_system, check_names
+from .spec.checks import check_names
+from .hybrid.checks import check_system
+from .solve.options import check_solver_options
 from .model.multibody import load_multibody
 from .hybrid.system import build_hybrid_system
 from .symbolic.build import build_kernels, derive_kernels
@@ -105,6 +107,7 @@ class Pipeline:
         solver options."""
         system = build_hybrid_system(spec, mb)
         check_system(system)
+        check_solver_options(spec.solver)
         return system
 
     def problem(self, hessian: bool | None = None):

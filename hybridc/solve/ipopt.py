@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .options import ipopt_options
+
 
 @dataclass
 class Solution:
@@ -26,37 +28,6 @@ class Solution:
     wall_time_s: float
     function_time_s: float  # wall time inside the generated functions, as CasADi measured it
     stats: dict = field(default_factory=dict)
-
-
-def _options(solver) -> dict:
-    opts = {
-        "ipopt.max_iter": solver.max_iter,
-        "ipopt.tol": solver.tol,
-        "ipopt.constr_viol_tol": solver.constr_viol_tol,
-        "ipopt.linear_solver": solver.linear_solver,
-        "ipopt.print_level": solver.print_level,
-        "ipopt.sb": "yes",
-        # IPOPT relaxes bounds by 1e-8 (relative) by default, and the final point may then lie outside them;
-        # projecting it back (honor_original_bounds) costs constraint accuracy, so do not relax at all
-        "ipopt.bound_relax_factor": 0.0,
-        # MUMPS with METIS ordering and without its own scaling: on the banded KKT systems of collocation this
-        # halves the linear-algebra time per iteration (RABBIT: 0.41 s -> 0.21 s over the solve, measured)
-        "ipopt.mumps_pivot_order": 5,
-        "ipopt.mumps_permuting_scaling": 0,
-        "ipopt.mumps_scaling": 0,
-        "print_time": False,
-        "calc_lam_p": False,  # would ask CasADi to differentiate the external functions itself
-        "calc_lam_x": False,
-        "no_nlp_grad": True,
-    }
-    if solver.linear_solver != "mumps":
-        for key in [k for k in opts if k.startswith("ipopt.mumps_")]:
-            del opts[key]
-    if solver.hessian == "limited-memory":
-        opts["ipopt.hessian_approximation"] = "limited-memory"
-    for key, value in solver.options.items():
-        opts[key if "." in key else f"ipopt.{key}"] = value
-    return opts
 
 
 class _Iterations(ca.Callback):
@@ -140,7 +111,7 @@ def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = Fals
     g = ca.external("nlp_g", library)
     grad_f = ca.external("nlp_grad_f", library)
     jac_g = ca.external("nlp_jac_g", library)
-    opts = _options(solver)
+    opts = ipopt_options(solver)
     if warm_start:
         opts.setdefault("ipopt.mu_init", 1e-5)
         opts.setdefault("ipopt.bound_push", 1e-6)

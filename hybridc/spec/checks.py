@@ -4,15 +4,13 @@
 `check_names(spec, coordinates, joints, links)`: every name the spec uses refers to something that exists in the
 robot model (generalized coordinates, actuable joints, links) or in the spec itself (points, domains).
 
-`check_system(system)`: checks of the resolved hybrid system that need the model's kinematics (angle bounds
-that look like degrees, a phase variable that its domain's contacts hold constant), and the IPOPT options.
+The checks that need the model's kinematics are in hybridc/hybrid/checks.py, those of the URDF file in
+hybridc/model/urdf.py and those of the IPOPT options in hybridc/solve/options.py.
 
 All raise a one-line `SpecError` at the Loc of the offending entry. Names read by the loader are `Name`s that
 carry their own Loc; for names built by hand the Loc of the enclosing node is used.
 """
 from __future__ import annotations
-
-import math
 
 from hybridc.errors import SpecError, did_you_mean
 from hybridc.spec.types import AverageVelocity, Spec, loc_of
@@ -208,142 +206,3 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
         coordinate.check(name, spec.initial_guess.loc)
     for name, bound in bounds.alpha.items():
         _Names("output", output_names).check(name, bound.loc)
-
-
-# ----------------------------------------------------------------------------------------------------------------
-# Against the model's kinematics
-
-
-def check_system(system) -> None:
-    _check_angle_bounds(system.spec, system.model)
-    _check_phase_moves(system)
-    check_solver_options(system.spec.solver)
-
-
-def _option_problem(opts: dict, key: str, value) -> str | None:
-    """Why IPOPT (or CasADi's nlpsol) refuses `opts`, which set option `key` to `value`, on a one-variable
-    problem; None if it takes them."""
-    import re
-
-    import casadi as ca
-
-    from hybridc.fileio import captured_output
-
-    x = ca.MX.sym("x")
-    error = None
-    with captured_output(1, 2) as console:  # IPOPT prints the option's documentation on stdout
-        try:
-            s = ca.nlpsol("options", "ipopt", {"x": x, "f": x * x}, opts)
-            s(x0=1.0)
-            if s.stats().get("return_status") == "Invalid_Option":
-                error = "Invalid options were detected by Ipopt."
-        except RuntimeError as exc:
-            error = str(exc)
-    if error is None:
-        return None
-    name = key.split(".", 1)[1] if key.startswith("ipopt.") else key
-    if "No such IPOPT option" in error:
-        return f"unknown IPOPT option '{name}'"
-    if "Unknown option" in error:
-        return f"unknown option '{name}' of CasADi's nlpsol (a key with a '.' is passed to nlpsol as it is)"
-    if "Invalid options were detected by Ipopt" in error:
-        lines = [ln.strip() for ln in console.text.splitlines()]
-        if "Valid Settings:" in lines:
-            settings = []
-            for ln in lines[lines.index("Valid Settings:") + 1:]:
-                if not ln or ln.startswith("Default"):
-                    break
-                settings.append(ln.split()[0])
-            return f"'{value}' is not a valid setting of IPOPT option '{name}'; expected {', '.join(settings)}"
-        ranges = [ln for ln in lines if re.fullmatch(r"\S+ <=? \(.*\) <=? \S+", ln)]
-        if ranges:
-            low, high = re.fullmatch(r"(\S+ <=?) \(.*\) (<=? \S+)", ranges[0]).groups()
-            return f"{value} is not a valid setting of IPOPT option '{name}'; expected {low} {name} {high}"
-        return f"{value!r} is not a valid setting of IPOPT option '{name}'"
-    return f"IPOPT refuses option '{name}': {error.strip().splitlines()[-1]}"
-
-
-def check_solver_options(solver) -> None:
-    """Every entry of solver.options is an option IPOPT (or nlpsol) knows, with a value it accepts."""
-    import dataclasses
-
-    from hybridc.solve.ipopt import _options
-
-    if not solver.options:
-        return
-    base = _options(dataclasses.replace(solver, options={}))
-    for key, value in solver.options.items():
-        full = key if "." in key else f"ipopt.{key}"
-        problem = _option_problem({**base, full: value}, full, value)
-        if problem is not None:
-            raise SpecError(loc_of(key, solver.loc), problem)
-
-
-def _check_angle_bounds(spec: Spec, mb) -> None:
-    """A bound on an angle beyond ±2π is almost always written in degrees."""
-    for name, bound in spec.bounds.coordinates.items():
-        if name == "all":
-            continue
-        joint = mb.joints[mb.index(name)]
-        if joint.kind != "revolute" or joint.continuous:
-            continue
-        for value in (bound.lower, bound.upper):
-            if math.isfinite(value) and abs(value) > 2 * math.pi:
-                raise SpecError(bound.loc, f"bound [{bound.lower:g}, {bound.upper:g}] on the angle '{name}' goes "
-                                           f"beyond ±2π", f"angles are in radians: {value:g} deg is "
-                                                          f"{math.radians(value):.4g}")
-
-
-def _check_phase_moves(system) -> None:
-    """θ(q) must be able to change while the domain's contacts and holonomic constraints hold: if ∂θ/∂q is a
-    combination of the rows of J_η, then θ̇ = 0 on the whole domain, τ = (θ - θ+)/(θ- - θ+) is 0/0 and the
-    outputs have no phase to follow. Checked at the nominal configuration and at a perturbed one (a
-    coincidence of one configuration is not an error); for a shared phase variable, in every domain it spans."""
-    import numpy as np
-
-    from hybridc.hybrid.numeric import central_jacobian, holonomic_values, in_row_space, linear_value
-    from hybridc.hybrid.system import nominal_configuration
-    from hybridc.model.numeric import PinocchioModel
-
-    mb = system.model
-    num = PinocchioModel(mb, system.gravity)
-    q_nom = nominal_configuration(mb, system.spec)
-    configurations = [q_nom, q_nom + 0.05 * np.sin(1.0 + np.arange(mb.n))]
-
-    def held_by(dom):
-        """The constraints that hold θ constant in `dom` at every configuration tried ([] if θ does not depend
-        on q at all), or None if θ can change."""
-        owners = set()
-        for q in configurations:
-            grad = central_jacobian(lambda x: linear_value(num, dom.phase, x), q)[0]
-            if np.linalg.norm(grad) < 1e-9:
-                continue  # θ is constant here
-            if dom.n_eta == 0:
-                return None
-            jac = central_jacobian(lambda x: holonomic_values(num, dom, x)[0], q)
-            held, y = in_row_space(jac, grad)
-            if not held:
-                return None
-            names = holonomic_values(num, dom, q)[1]
-            owners.update(names[i] for i in np.flatnonzero(np.abs(y) > 1e-8 * np.abs(y).max()))
-        return sorted(owners)
-
-    groups = {}
-    for dom in system.domains:
-        groups.setdefault(dom.phase_group, []).append(dom)
-    for doms in groups.values():
-        held = [held_by(dom) for dom in doms]
-        if any(h is None for h in held):
-            continue
-        dom = doms[0]
-        d = system.spec.domains[dom.name]
-        pv = d.phase_variable
-        where = f"domain '{dom.name}'" if len(doms) == 1 else \
-            f"domains {', '.join(repr(x.name) for x in doms)}"
-        owners = sorted({o for h in held for o in h})
-        if owners:
-            why = f"{' and '.join(owners)} {'holds' if len(owners) == 1 else 'hold'} it constant"
-        else:
-            why = "it does not depend on q (the points it uses do not move)"
-        raise SpecError(pv.loc, f"the phase variable cannot change in {where}: {why}, so θ̇ = 0 and τ(q) is "
-                                "undefined", "build θ(q) from coordinates the domain moves, e.g. the stance leg's angle")
