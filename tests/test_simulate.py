@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
-from hybridc.gait.verify import Mechanics
+from hybridc.model.mechanics import Mechanics
 from hybridc.simulate import poincare
 from hybridc.simulate.closed_loop import ClosedLoop
 

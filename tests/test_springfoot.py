@@ -17,7 +17,8 @@ import pytest
 
 from hybridc.compile.library import KernelLibrary
 from hybridc.gait.results import gait_description
-from hybridc.gait.verify import Mechanics, verify
+from hybridc.gait.verify import verify
+from hybridc.model.mechanics import Mechanics
 from hybridc.simulate.closed_loop import ClosedLoop
 from hybridc.solve.ipopt import solve
 

@@ -18,7 +18,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from hybridc.gait.verify import Mechanics, bezier, holonomic_9_10, orientation_components, shared_values, verify
+from hybridc.gait.verify import shared_values, verify
+from hybridc.model.mechanics import Mechanics, bezier, holonomic_9_10, orientation_components
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

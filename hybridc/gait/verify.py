@@ -1,30 +1,31 @@
 """Independent verification of a solved gait: every constraint of the NLP re-evaluated with pinocchio + numpy.
 
 The NLP's constraints are SymEngine expressions (hybridc.symbolic.kernels) compiled to C; IPOPT only ever saw
-that C. Here each family is written again from the paper's equations, numerically: positions, velocities and
-accelerations of points and links, their Jacobians and D(q)q̈ + H(q, q̇) from pinocchio, the virtual constraints
-(Bézier outputs through τ(q)) by hand. The nodes each family applies to are chosen from the hybrid system, not
-read from the NLP's kernel instances, so a layout error shows up too. The two paths share only the variable
-layout (`problem.node_slices`, `problem.domain_slices`) and the row names of `problem.g_names`.
+that C. Here each family is written again from the paper's equations, numerically (hybridc/model/mechanics.py):
+positions, velocities and accelerations of points and links, their Jacobians and D(q)q̈ + H(q, q̇) from
+pinocchio, the virtual constraints (Bézier outputs through τ(q)) by hand. The nodes each family applies to are
+chosen from the hybrid system, not read from the NLP's kernel instances, so a layout error shows up too. The two
+paths share only the variable layout (`problem.node_slices`, `problem.domain_slices`) and the row names of
+`problem.g_names`.
 
 Violation of an equality row is |value|; of lower <= value <= upper it is max(lower - value, value - upper, 0).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from math import comb
 
 import numpy as np
-import pinocchio as pin
 
-from ..model.numeric import PinocchioModel
+from ..hybrid.system import posed_configuration
+from ..model.mechanics import (
+    Holonomic, Kinematics, Mechanics, euler_zyx, holonomic_9_10, linear_motion, phase_variable, position_outputs_18,
+)
+from ..spec.types import AverageVelocity
 
 INF = float("inf")
 N_WORST = 10
 # μ f_z >= sqrt(f_t² + ε²) - ε: the smoothed friction cone of the NLP (N); a definition, so it is restated here
 CONE_SMOOTHING = 1e-2
-LOCAL = pin.ReferenceFrame.LOCAL
-WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -114,140 +115,6 @@ class VerificationReport:
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# Kinematics of one state from pinocchio
-
-
-def _skew(v) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
-class Kinematics:
-    """Placements, frame velocities and accelerations (q̈ = 0 if not given) and Jacobians at one state (q, q̇, q̈),
-    from one pinocchio forward pass on its own data."""
-
-    def __init__(self, pm: PinocchioModel, q, dq=None, ddq=None):
-        n = pm.mb.n
-        self.pm = pm
-        self.model = pm.model
-        self.data = self.model.createData()
-        self.q = np.asarray(q, dtype=float)
-        self.dq = np.zeros(n) if dq is None else np.asarray(dq, dtype=float)
-        self.ddq = np.zeros(n) if ddq is None else np.asarray(ddq, dtype=float)
-        pq = pm.q(self.q)
-        pin.computeJointJacobians(self.model, self.data, pq)
-        pin.forwardKinematics(self.model, self.data, pq, self.dq, self.ddq)
-        pin.updateFramePlacements(self.model, self.data)
-
-    def _frame(self, link):
-        return self.pm.frame(link)
-
-    def point(self, link, offset) -> tuple:
-        """World position, velocity and classical acceleration of a point given in a link frame."""
-        fid = self._frame(link)
-        m = self.data.oMf[fid]
-        r = m.rotation @ np.asarray(offset, dtype=float)
-        vel = pin.getFrameVelocity(self.model, self.data, fid, WORLD_ALIGNED)
-        acc = pin.getFrameClassicalAcceleration(self.model, self.data, fid, WORLD_ALIGNED)
-        w = vel.angular
-        return (m.translation + r, vel.linear + np.cross(w, r),
-                acc.linear + np.cross(acc.angular, r) + np.cross(w, np.cross(w, r)))
-
-    def point_jacobian(self, link, offset) -> np.ndarray:
-        """3 x n Jacobian of a point's world position."""
-        fid = self._frame(link)
-        jac = pin.getFrameJacobian(self.model, self.data, fid, WORLD_ALIGNED)
-        r = self.data.oMf[fid].rotation @ np.asarray(offset, dtype=float)
-        return jac[:3] - _skew(r) @ jac[3:]
-
-    def rotation(self, link) -> tuple:
-        """R, Ṙ = R W and R̈ = R (W² + Ẇ) of a link, W = [ω]x with ω its angular velocity in its own frame."""
-        fid = self._frame(link)
-        R = self.data.oMf[fid].rotation.copy()
-        w = pin.getFrameVelocity(self.model, self.data, fid, LOCAL).angular
-        dw = pin.getFrameAcceleration(self.model, self.data, fid, LOCAL).angular
-        W = _skew(w)
-        return R, R @ W, R @ (W @ W + _skew(dw))
-
-    def angular_jacobian(self, link) -> np.ndarray:
-        """3 x n map from q̇ to the link's angular velocity in its own frame."""
-        return pin.getFrameJacobian(self.model, self.data, self._frame(link), LOCAL)[3:].copy()
-
-
-def orientation_components(R, which) -> list:
-    """The held orientation of a link (R21, -R20, R10), which are ≈ (roll, pitch, yaw) near a flat pose."""
-    table = {0: R[2, 1], 1: -R[2, 0], 2: R[1, 0]}
-    return [float(table[w]) for w in which]
-
-
-def euler_zyx(R) -> list:
-    """(roll, pitch, yaw) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    return [float(np.arctan2(R[2, 1], R[2, 2])), float(np.arcsin(-R[2, 0])), float(np.arctan2(R[1, 0], R[0, 0]))]
-
-
-def linear_motion(expr, kin: Kinematics) -> tuple:
-    """Value, rate and acceleration of Σ c_i q_i + Σ c_k p_k,axis(q) at the state of `kin`."""
-    v, vd, vdd = float(expr.coeffs @ kin.q), float(expr.coeffs @ kin.dq), float(expr.coeffs @ kin.ddq)
-    for point, axis, coeff in expr.points:
-        p, pd, pdd = kin.point(point.link, point.offset)
-        v, vd, vdd = v + coeff * p[axis], vd + coeff * pd[axis], vdd + coeff * pdd[axis]
-    return v, vd, vdd
-
-
-# ---------------------------------------------------------------------------------------------------------------
-# Holonomic constraints η_v (eqs. 9–10): contact points along held axes, held orientation components of the
-# contact links, then held coordinates
-
-
-@dataclass
-class Holonomic:
-    eta: np.ndarray
-    eta_dot: np.ndarray
-    eta_ddot: np.ndarray  # from the frame accelerations at the state's q̈: J q̈ + J̇ q̇
-    J: np.ndarray  # n_eta x n
-
-
-def contact_constraints_9(kin: Kinematics, contact) -> tuple:
-    """η of one contact: point position along `axes`, then orientation components of its link; η̇, η̈ and J.
-    The orientation rows of J are d/dq̇ of the components of Ṙ = R [J_ω q̇]x, one column of J_ω at a time."""
-    link, offset = contact.point.link, contact.point.offset
-    p, pd, pdd = kin.point(link, offset)
-    Jp = kin.point_jacobian(link, offset)
-    axes = contact.axes
-    eta, eta_dot, eta_ddot = [p[a] for a in axes], [pd[a] for a in axes], [pdd[a] for a in axes]
-    jac = [Jp[a] for a in axes]
-    if contact.rotations:
-        R, Rd, Rdd = kin.rotation(link)
-        eta += orientation_components(R, contact.rotations)
-        eta_dot += orientation_components(Rd, contact.rotations)
-        eta_ddot += orientation_components(Rdd, contact.rotations)
-        Jw = kin.angular_jacobian(link)
-        cols = np.array([orientation_components(R @ _skew(Jw[:, k]), contact.rotations)
-                         for k in range(Jw.shape[1])]).reshape(Jw.shape[1], len(contact.rotations))
-        jac += list(cols.T)
-    return eta, eta_dot, eta_ddot, jac
-
-
-def holonomic_coordinates_9(dom, kin: Kinematics) -> tuple:
-    """η = q_i for every held coordinate (J = e_i)."""
-    n = len(kin.q)
-    idx = [i for _, i in dom.holonomic_coordinates]
-    return ([kin.q[i] for i in idx], [kin.dq[i] for i in idx], [kin.ddq[i] for i in idx],
-            [np.eye(n)[i] for i in idx])
-
-
-def holonomic_9_10(dom, kin: Kinematics) -> Holonomic:
-    eta, eta_dot, eta_ddot, jac = [], [], [], []
-    for c in dom.contacts:
-        for acc, part in zip((eta, eta_dot, eta_ddot, jac), contact_constraints_9(kin, c)):
-            acc += part
-    for acc, part in zip((eta, eta_dot, eta_ddot, jac), holonomic_coordinates_9(dom, kin)):
-        acc += part
-    n = len(kin.q)
-    return Holonomic(np.array(eta, dtype=float), np.array(eta_dot, dtype=float), np.array(eta_ddot, dtype=float),
-                     np.array(jac, dtype=float).reshape(len(eta), n))
-
-
-# ---------------------------------------------------------------------------------------------------------------
 # The variables of a node and what follows from them
 
 
@@ -293,81 +160,13 @@ class State:
     y1: tuple  # (value, rate, acceleration) of the velocity output's actual expression, or None
 
 
-def _bernstein(coef: np.ndarray, tau: float) -> np.ndarray:
-    """Σ_k coef[:, k] C(m, k) τ^k (1-τ)^(m-k), one Bézier polynomial per row of coef."""
-    m = coef.shape[1] - 1
-    if m < 0:
-        return np.zeros(coef.shape[0])
-    basis = np.array([comb(m, k) * tau ** k * (1.0 - tau) ** (m - k) for k in range(m + 1)])
-    return coef @ basis
-
-
-def bezier(alpha: np.ndarray, tau: float) -> tuple:
-    """B(τ), B'(τ), B''(τ) for every output (rows of α), from the forward differences of the coefficients."""
-    m = alpha.shape[1] - 1
-    d1 = m * np.diff(alpha, axis=1)
-    d2 = (m - 1) * np.diff(d1, axis=1)
-    return _bernstein(alpha, tau), _bernstein(d1, tau), _bernstein(d2, tau)
-
-
-def phase_variable(dom, nd: Node, kin: Kinematics) -> tuple:
-    """θ(q) (coordinates and point terms) with its rates, and τ = (θ - θ+)/(θ- - θ+) with τ̇, τ̈."""
-    theta = linear_motion(dom.phase, kin)
-    span = nd.theta_minus - nd.theta_plus
-    return theta, ((theta[0] - nd.theta_plus) / span, theta[1] / span, theta[2] / span)
-
-
-def position_outputs_18(dom, nd: Node, kin: Kinematics, tau) -> tuple:
-    """y2 = y2^a(q) - B(τ), ẏ2 = ẏ2^a - B' τ̇, ÿ2 = ÿ2^a - B'' τ̇² - B' τ̈ (eq. 18), point terms included."""
-    if not dom.outputs:
-        z = np.zeros(0)
-        return z, z, z
-    actual = np.array([linear_motion(o.expr, kin) for o in dom.outputs], dtype=float)
-    t, td, tdd = tau
-    b, b1, b2 = bezier(nd.alpha, t)
-    return actual[:, 0] - b, actual[:, 1] - b1 * td, actual[:, 2] - b2 * td ** 2 - b1 * tdd
-
-
-class Mechanics:
-    """pinocchio kinematics and dynamics of the system, with the springs added to the inverse dynamics."""
-
-    def __init__(self, system):
-        self.system = system
-        self.mb = system.model
-        self.pin = PinocchioModel(system.model, system.gravity)
-
-    def kinematics(self, q, dq=None, ddq=None) -> Kinematics:
-        return Kinematics(self.pin, q, dq, ddq)
-
-    def point(self, q, ref) -> np.ndarray:
-        return self.pin.point(q, ref.link, ref.offset)
-
-    def point_jacobian(self, q, ref) -> np.ndarray:
-        return self.pin.point_jacobian(q, ref.link, ref.offset)
-
-    def holonomic(self, dom, q, dq=None) -> tuple:
-        """η_v(q), its Jacobian J_v(q) and (given dq) J̇_v dq: contact points along held axes, held orientation
-        components of contact links, then coordinates."""
-        h = holonomic_9_10(dom, self.kinematics(q, dq))
-        return h.eta, h.J, (h.eta_ddot if dq is not None else np.zeros(len(h.eta)))
-
-    def inverse_dynamics(self, q, dq, ddq) -> np.ndarray:
-        """D(q) ddq + H(q, dq) (eq. 9), H including spring-dampers k (q - rest) + d dq."""
-        tau = self.pin.inverse_dynamics(q, dq, ddq)
-        for s in self.system.springs:
-            k = self.mb.index(s.joint)
-            tau[k] += s.stiffness * (q[k] - s.rest) + s.damping * dq[k]
-        return tau
-
-    def mass_matrix(self, q) -> np.ndarray:
-        return self.pin.mass_matrix(q)
-
-    def state(self, problem, x, dom, i) -> State:
-        nd = _node(problem, x, dom, i)
-        kin = self.kinematics(nd.q, nd.dq, nd.ddq)
-        theta, tau = phase_variable(dom, nd, kin)
-        y1 = linear_motion(dom.velocity_output.expr, kin) if dom.velocity_output is not None else None
-        return State(nd, kin, holonomic_9_10(dom, kin), theta, tau, position_outputs_18(dom, nd, kin, tau), y1)
+def _state(mech, problem, x, dom, i) -> State:
+    """The State of node i of `dom` in the solution x."""
+    nd = _node(problem, x, dom, i)
+    kin = mech.kinematics(nd.q, nd.dq, nd.ddq)
+    theta, tau = phase_variable(dom, nd, kin)
+    y1 = linear_motion(dom.velocity_output.expr, kin) if dom.velocity_output is not None else None
+    return State(nd, kin, holonomic_9_10(dom, kin), theta, tau, position_outputs_18(dom, nd, kin, tau), y1)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -518,8 +317,6 @@ def implied_outputs(mech, prev, dom, exclude=()) -> set:
     """Outputs of `dom` that the holonomic constraints of `prev` fix at the switch: the output's gradient lies
     in the row space of J_prev (relative residual <= 1e-6 by least squares), both from pinocchio's Jacobians at
     the nominal configuration (the middle of the coordinate bounds with the spec's posture)."""
-    from ..hybrid.system import posed_configuration
-
     if not prev.contacts and not prev.holonomic_coordinates:
         return set()
     system, mb = mech.system, mech.mb
@@ -774,7 +571,7 @@ def invariant_drift(system, problem, x, states=None) -> dict:
     for dom in system.domains:
         eta_bar = x[problem.domain_slices[dom.index]["eta_bar"]]
         for i in range(dom.nodes):
-            st = states[(dom.index, i)] if states is not None else mech.state(problem, x, dom, i)
+            st = states[(dom.index, i)] if states is not None else _state(mech, problem, x, dom, i)
             if dom.n_eta:
                 eta_drift = max(eta_drift, float(np.abs(st.hol.eta - eta_bar).max()))
             if dom.outputs:
@@ -786,13 +583,11 @@ def invariant_drift(system, problem, x, states=None) -> dict:
 
 
 def _states(mech, problem, x) -> dict:
-    return {(dom.index, i): mech.state(problem, x, dom, i) for dom in mech.system.domains for i in range(dom.nodes)}
+    return {(dom.index, i): _state(mech, problem, x, dom, i) for dom in mech.system.domains for i in range(dom.nodes)}
 
 
 def evaluate(system, problem, x, states=None) -> list:
     """Every constraint row of the gait optimisation (eq. 34 with eqs. 37–40, 44–45, 49–52), as Blocks."""
-    from ..spec.types import AverageVelocity
-
     x = np.asarray(x, dtype=float)
     mech = Mechanics(system)
     states = states if states is not None else _states(mech, problem, x)

@@ -1,7 +1,7 @@
 """Numerical values of a domain's quantities with pinocchio, for decisions taken before the NLP exists: the
 initial guess, and the structural checks that ask whether a gradient lies in the span of the holonomic
-constraints' gradients. (The independent verification of a solution, hybridc/gait/verify.py, keeps its own
-implementation on purpose.)"""
+constraints' gradients. (The independent verification of a solution evaluates these quantities its own way,
+from pinocchio's frame kinematics in hybridc/model/mechanics.py.)"""
 from __future__ import annotations
 
 import numpy as np

@@ -37,7 +37,7 @@ class PinocchioModel:
         jac = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         r = self.data.oMf[fid].rotation @ np.asarray(offset, dtype=float)
         # velocity of the point = v_frame + ω × r
-        return jac[:3] - _skew(r) @ jac[3:]
+        return jac[:3] - skew(r) @ jac[3:]
 
     def point_acceleration_bias(self, q, dq, link: str, offset) -> np.ndarray:
         """J̇ dq of a point: its classical acceleration at zero joint acceleration."""
@@ -62,5 +62,6 @@ class PinocchioModel:
         return pin.nonLinearEffects(self.model, self.data, self.q(q), np.asarray(dq, float)).copy()
 
 
-def _skew(v) -> np.ndarray:
+def skew(v) -> np.ndarray:
+    """[v]x: the matrix of the cross product v × ."""
     return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])

@@ -7,13 +7,16 @@ torques balance the dynamics as far as the contacts allow.
 """
 from __future__ import annotations
 
+import os
 import re
 
 import numpy as np
 
 from ..errors import SpecError
 from ..hybrid.numeric import holonomic_values, linear_gradient, linear_value
+from ..model.mechanics import Mechanics
 from ..model.numeric import PinocchioModel
+from ..spec.types import AverageVelocity
 
 
 def _mid(lo, hi, fallback=0.0):
@@ -42,7 +45,6 @@ def nominal_guess(system, problem) -> np.ndarray:
         durations.append(_mid(problem.x_lb[s["P"].start], problem.x_ub[s["P"].start], 0.5))
     period = sum(durations)
     # the base moves forward at the gait's speed: an average-velocity constraint, or a desired velocity
-    from ..spec.types import AverageVelocity
     speed, axis = 0.0, "x"
     for c in spec.constraints:
         if isinstance(c, AverageVelocity):
@@ -120,9 +122,7 @@ def _balance(system, problem, x) -> None:
     rounds of: the least change of λ that balances the unactuated rows of D q̈ + H - Jᵀλ (not touching a
     contact that its force guard has ended), a Newton step on the spring rows for the deflections; then the
     actuated rows give u."""
-    from ..gait.verify import Mechanics  # pinocchio dynamics with the springs
-
-    mech = Mechanics(system)
+    mech = Mechanics(system)  # pinocchio dynamics with the springs
     springs = {mech.mb.index(sp.joint): sp.stiffness for sp in system.springs if sp.stiffness > 0}
     for dom in system.domains:
         edge = system.edge_from(dom.index)
@@ -190,7 +190,6 @@ def _resample(table: dict, system) -> dict:
 def file_guess(system, problem, path: str, loc=None) -> np.ndarray:
     """Start from a previous solution (`solution.npz` of a result directory), matched by variable name; a domain
     solved with another number of nodes is resampled onto this problem's nodes."""
-    import os
     if os.path.isdir(path):
         path = os.path.join(path, "solution.npz")
     try:
