@@ -163,12 +163,15 @@ def _bernstein(coef: np.ndarray, tau: float) -> np.ndarray:
     return coef @ basis
 
 
-def bezier(alpha: np.ndarray, tau: float) -> tuple:
-    """B(τ), B'(τ), B''(τ) for every output (rows of α), from the forward differences of the coefficients."""
+def bezier(alpha: np.ndarray, tau: float, derivatives: int = 2) -> tuple:
+    """B(τ) and its first `derivatives` derivatives (B'(τ), B''(τ)) for every output (rows of α), from the forward
+    differences of the coefficients. Each derivative costs as much as B: the closed-loop simulator needs only B'."""
     m = alpha.shape[1] - 1
-    d1 = m * np.diff(alpha, axis=1)
-    d2 = (m - 1) * np.diff(d1, axis=1)
-    return _bernstein(alpha, tau), _bernstein(d1, tau), _bernstein(d2, tau)
+    out, coef = [_bernstein(alpha, tau)], alpha
+    for k in range(derivatives):
+        coef = (m - k) * np.diff(coef, axis=1)
+        out.append(_bernstein(coef, tau))
+    return tuple(out)
 
 
 def phase_variable(dom, nd, kin: Kinematics) -> tuple:

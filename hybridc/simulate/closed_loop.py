@@ -27,16 +27,17 @@ from __future__ import annotations
 import ctypes
 import time
 from dataclasses import dataclass, field
-from math import comb
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+from ..model.mechanics import bezier
+from ..model.numeric import PinocchioModel
 
 
 class _OutOfTime(Exception):
     """The integration of one domain exceeded its wall-clock budget."""
 
-from ..model.numeric import PinocchioModel
 
 INF = float("inf")
 UNKNOWNS = ("ddq", "u", "lambda")
@@ -87,20 +88,6 @@ def contact_blocks(dom) -> list:
         out.append((c, off, size, off + c.normal, tangential))
         off += size
     return out
-
-
-def bezier(alpha: np.ndarray, tau: float) -> tuple:
-    """B(τ), B'(τ) of every row of α (Bézier polynomials of order M = columns - 1)."""
-    m = alpha.shape[1] - 1
-
-    def bern(coef):
-        k = coef.shape[1] - 1
-        if k < 0:
-            return np.zeros(coef.shape[0])
-        basis = np.array([comb(k, j) * tau ** j * (1.0 - tau) ** (k - j) for j in range(k + 1)])
-        return coef @ basis
-
-    return bern(alpha), bern(m * np.diff(alpha, axis=1))
 
 
 def violation_kind(name: str) -> str:
@@ -300,7 +287,7 @@ class Domain:
         """Actual and desired position outputs and their rates: y^a, y^d(τ), ẏ^a, ẏ^d."""
         tau, tau_dot = self.tau(q, dq)
         ya = np.array([self.linear(e, q, dq) for _, e in self.outputs]).reshape(-1, 2)
-        b, b1 = bezier(self.alpha, tau) if len(self.outputs) else (np.zeros(0), np.zeros(0))
+        b, b1 = bezier(self.alpha, tau, derivatives=1)
         return ya[:, 0], b, ya[:, 1], b1 * tau_dot
 
     # -- the controller and the constrained dynamics ---------------------------------------------------------
