@@ -381,8 +381,8 @@ def test_mechanical_cost_of_transport_bounds_the_smoothed_cost(durus):
     f = float(ca.external("nlp_f", durus.library)(x, []))
     exact = _mechanical_cot(system, problem, x, d)
     s = system.cot.smoothing
-    from hybridc.nlp.problem import _simpson_weight
-    slack = s * sum(_simpson_weight(i, dom.intervals) * float(x[_index(durus, dom, i, "P")]) * len(dom.actuated)
+    from hybridc.nlp.problem import simpson_weight
+    slack = s * sum(simpson_weight(i, dom.intervals) * float(x[_index(durus, dom, i, "P")]) * len(dom.actuated)
                     for dom in system.domains for i in range(dom.nodes))
     slack /= system.model.total_mass * system.gravity * d
     assert f <= exact + 1e-12

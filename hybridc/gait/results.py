@@ -128,7 +128,7 @@ def _step_width(system, problem, x):
 def _mechanical_cot(system, problem, x, distance: float):
     """∫ Σ_j |u_j q̇_j| dt / (m g d) over the cycle (eq. 49 without smoothing, no regeneration), by the NLP's
     Simpson weights at the nodes; None without actuators or distance."""
-    from ..nlp.problem import _simpson_weight
+    from ..nlp.problem import simpson_weight
     if distance <= 0:
         return None
     work = 0.0
@@ -138,7 +138,7 @@ def _mechanical_cot(system, problem, x, distance: float):
         for i in range(dom.nodes):
             s = problem.node_slices[(dom.index, i)]
             u, dq, T = x[s["u"]], x[s["dq"]][dom.actuated], float(x[s["P"].start])
-            work += _simpson_weight(i, dom.intervals) * T * float(np.abs(u * dq).sum())
+            work += simpson_weight(i, dom.intervals) * T * float(np.abs(u * dq).sum())
     return work / (system.model.total_mass * system.gravity * distance)
 
 

@@ -223,7 +223,7 @@ def build_problem(system, derived: dict) -> Problem:
             for cost in system.costs:
                 if not dom.actuated:
                     continue
-                w = [_simpson_weight(i, N)]
+                w = [simpson_weight(i, N)]
                 if cost.type == "torque_squared":
                     place(f"cost_torque_{dom.name}", rng(s["u"]) + [s["P"].start], label, params=w)
                 elif cost.type == "cost_of_transport":
@@ -280,7 +280,7 @@ def _path_kernel_name(dom, constraint) -> str:
     return f"output_{dom.name}_{constraint.target}"
 
 
-def _simpson_weight(i: int, N: int) -> float:
+def simpson_weight(i: int, N: int) -> float:
     """Simpson quadrature weight of node i as a fraction of T (h = 2T/N per Simpson interval)."""
     h = 2.0 / N
     if i == 0 or i == N:
