@@ -12,9 +12,12 @@ import os
 import re
 
 import jinja2
+import numpy as np
 
 from .codegen.emit import TEMPLATES
 from .errors import SpecError
+from .model.multibody import load_multibody
+from .model.numeric import PinocchioModel
 from .model.urdf import parse_xml
 
 BASES = ("planar", "floating", "fixed")
@@ -79,11 +82,6 @@ def _leg_angle(up: dict, foot: str, coordinates) -> str | None:
 def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> str:
     """The text of a starting spec for the robot of `urdf` with `base`, to be written to `spec_file` (the URDF
     path in it is relative to that file's directory; to the working directory without one)."""
-    import numpy as np
-
-    from .model.multibody import load_multibody
-    from .model.numeric import PinocchioModel
-
     if not os.path.isfile(urdf):
         raise SpecError(None, f"URDF file '{urdf}' not found")
     mb = load_multibody(urdf, base)  # checks the URDF's structure first

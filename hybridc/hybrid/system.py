@@ -13,6 +13,9 @@ import numpy as np
 
 from ..errors import SpecError
 from ..model.multibody import Multibody
+from ..model.numeric import PinocchioModel
+from ..spec.types import PathConstraint
+from .numeric import holonomic_jacobian, linear_gradient
 
 AXES = {"x": 0, "y": 1, "z": 2}
 ROTATION_NAMES = ("roll", "pitch", "yaw")
@@ -301,8 +304,6 @@ def _phase_groups(domains: list, spec) -> None:
 
 
 def _path_constraints(system: HybridSystem, spec) -> None:
-    from ..spec.types import PathConstraint
-
     for c in spec.constraints:
         if not isinstance(c, PathConstraint):
             continue
@@ -337,8 +338,6 @@ def posed_configuration(mb: Multibody, spec) -> np.ndarray:
 
 def output_jacobian(mb: Multibody, outputs: list, q: np.ndarray) -> np.ndarray:
     """∂y^a/∂q of the outputs at q, point terms by pinocchio (built only when an output has point terms)."""
-    from ..model.numeric import PinocchioModel
-    from .numeric import linear_gradient
     num = PinocchioModel(mb) if any(o.expr.points for o in outputs) else None
     return np.array([linear_gradient(num, o.expr, q) for o in outputs])
 
@@ -348,9 +347,6 @@ def forced_directions(mb: Multibody, dom: DomainModel, spec) -> int:
     motion the actuators and the contact wrenches reach. It is min(n, m + n_v) unless some admissible motion v
     (J_v v = 0) moves no actuated coordinate (B_vᵀ v = 0): with both feet flat, the pelvis rising while both foot
     springs extend. Such a passive mode is left to the zero dynamics, and no output may claim it."""
-    from ..model.numeric import PinocchioModel
-    from .numeric import holonomic_jacobian
-
     B = np.zeros((mb.n, len(dom.actuated)))
     B[dom.actuated, np.arange(len(dom.actuated))] = 1.0
     if dom.n_eta == 0:

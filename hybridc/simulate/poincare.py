@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import BuildError
+from .closed_loop import expr_coeffs, expr_points, output_expr
 
 
 @dataclass
@@ -245,8 +246,6 @@ def ground_symmetries(loop) -> list:
     floating base's lateral position when nothing the controller or a guard measures depends on it (no output,
     phase variable or held coordinate has a BasePosY term, point terms only as differences of y). A reset that
     mirrors y -> -y would otherwise show it as an eigenvalue -1 that says nothing about the gait's stability."""
-    from .closed_loop import expr_coeffs, expr_points, output_expr
-
     mb = loop.mb
     if mb.base != "floating" or "BasePosY" not in mb.coordinates:
         return []
