@@ -4,7 +4,7 @@
     problem = hybridc.compile("specs/rabbit.yaml")
     result = problem.solve()
 """
-__version__ = "0.1.0"
+from .version import __version__  # noqa: F401
 
 _API = ("compile", "load", "CompiledProblem", "Result")
 

@@ -12,10 +12,13 @@ import os
 import re
 
 import jinja2
+import numpy as np
 
 from .codegen.emit import TEMPLATES
 from .errors import SpecError
-from .spec.checks import parse_xml, urdf_problem
+from .model.multibody import load_multibody
+from .model.numeric import PinocchioModel
+from .model.urdf import parse_xml
 
 BASES = ("planar", "floating", "fixed")
 _IDENTIFIER = re.compile(r"[^A-Za-z0-9_]+")
@@ -79,17 +82,9 @@ def _leg_angle(up: dict, foot: str, coordinates) -> str | None:
 def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> str:
     """The text of a starting spec for the robot of `urdf` with `base`, to be written to `spec_file` (the URDF
     path in it is relative to that file's directory; to the working directory without one)."""
-    import numpy as np
-
-    from .model.multibody import load_multibody
-    from .model.numeric import PinocchioModel
-
     if not os.path.isfile(urdf):
         raise SpecError(None, f"URDF file '{urdf}' not found")
-    problem = urdf_problem(urdf)
-    if problem is not None:
-        raise SpecError(None, f"cannot read URDF '{urdf}': {problem}")
-    mb = load_multibody(urdf, base)
+    mb = load_multibody(urdf, base)  # checks the URDF's structure first
     root, leaves, up = _tree(urdf)
     leaves = [name for name in leaves if name in mb.links]
     # the right side first: it is the stance leg, as in specs/rabbit.yaml

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import jinja2
 
-from .. import __version__
+from ..version import __version__
 from .printer import cse_block
 
 def _templates_dir() -> str:
