@@ -170,12 +170,11 @@ def build_problem(system, derived: dict) -> Problem:
     uses = {name: KernelUse(dk) for name, dk in derived.items()}
     g_lb, g_ub, g_names = [], [], []
 
-    def rng(s: slice) -> list:
-        return list(range(s.start, s.stop))
-
-    def place(kname, inputs, label, params=(), lower=None):
+    def place(kname, blocks: dict, label, params=(), lower=None):
+        """An instance of kernel `kname` with its input blocks bound by name: {block: slice, index or indices}."""
         use = uses[kname]
         k = use.derived.kernel
+        idx = _bind(k, blocks)
         row = -1
         if not k.objective:
             row = len(g_lb)
@@ -183,8 +182,6 @@ def build_problem(system, derived: dict) -> Problem:
             g_lb.extend(k.lower if lower is None else lower)
             g_ub.extend(k.upper)
             g_names.extend(f"{kname}:{label}:{o}" for o in k.output_names)
-        idx = np.array(inputs, dtype=np.int64)
-        assert len(idx) == len(k.input_symbols), kname
         assert len(set(idx.tolist())) == len(idx), f"{kname} uses a variable twice"
         use.instances.append(Instance(idx, np.array(params, dtype=float), row, label))
 
@@ -200,44 +197,41 @@ def build_problem(system, derived: dict) -> Problem:
         for i in range(dom.nodes):
             s = node_slices[(d, i)]
             label = f"{dom.name}[{i}]"
+            T = s["P"].start + dom.param_index("T")
             if i == 0:
-                place(f"initial_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["P"])
-                      + rng(domain_slices[d]["eta_bar"]), label)
-            place(f"dynamics_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["ddq"]) + rng(s["u"])
-                  + rng(s["lambda"]) + rng(s["P"]), label)
-            place(f"admissibility_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["lambda"]), label,
+                place(f"initial_{dom.name}", {**_pick(s, "q", "dq", "P"), "eta_bar": domain_slices[d]["eta_bar"]},
+                      label)
+            place(f"dynamics_{dom.name}", _pick(s, "q", "dq", "ddq", "u", "lambda", "P"), label)
+            place(f"admissibility_{dom.name}", _pick(s, "q", "dq", "lambda"), label,
                   lower=_admissibility_lower(uses[f"admissibility_{dom.name}"].derived.kernel, dom, edge, i))
             for constraint in path.get(i, []):
-                kname = _path_kernel_name(dom, constraint)
-                ins = rng(s["q"]) + (rng(s["dq"]) if constraint.type == "point_velocity" else [])
-                place(kname, ins, label)
+                place(_path_kernel_name(dom, constraint),
+                      _pick(s, "q", "dq") if constraint.type == "point_velocity" else _pick(s, "q"), label)
             if i % 2 == 1:
                 a, b = node_slices[(d, i - 1)], node_slices[(d, i + 1)]
-                ins = []
-                for blk in (a, s, b):
-                    ins += rng(blk["q"]) + rng(blk["dq"]) + rng(blk["ddq"])
-                ins.append(s["P"].start)  # T of the interior node
-                place("collocation", ins, label, params=[2.0 / N])
+                ins = {f"{blk}_{tag}": node[blk] for tag, node in (("a", a), ("m", s), ("b", b))
+                       for blk in ("q", "dq", "ddq")}
+                place("collocation", {**ins, "T": T}, label, params=[2.0 / N])
             if i > 0 and copies:
-                place(f"tie{len(dom.param_names)}", rng(node_slices[(d, i - 1)]["P"]) + rng(s["P"]), label)
+                place(f"tie{len(dom.param_names)}", {"a": node_slices[(d, i - 1)]["P"], "b": s["P"]}, label)
             for cost in system.costs:
                 if not dom.actuated:
                     continue
                 w = [_simpson_weight(i, N)]
                 if cost.type == "torque_squared":
-                    place(f"cost_torque_{dom.name}", rng(s["u"]) + [s["P"].start], label, params=w)
+                    place(f"cost_torque_{dom.name}", {"u": s["u"], "T": T}, label, params=w)
                 elif cost.type == "cost_of_transport":
-                    dq_act = [s["dq"].start + j for j in dom.actuated]
-                    place(f"cost_transport_{dom.name}", rng(s["u"]) + dq_act + [s["P"].start,
-                          s["P"].start + dom.param_index("distance")], label, params=w)
+                    d_index = s["P"].start + dom.param_index("distance")
+                    place(f"cost_transport_{dom.name}", {"u": s["u"], "dq": [s["dq"].start + j for j in dom.actuated],
+                                                         "T": T, "d": d_index}, label, params=w)
             if i == N:
-                place(f"terminal_{dom.name}", rng(s["q"]) + rng(s["dq"]) + rng(s["lambda"]) + rng(s["P"]), label)
+                place(f"terminal_{dom.name}", _pick(s, "q", "dq", "lambda", "P"), label)
         # reset into the next domain
         last = node_slices[(d, N)]
         first = node_slices[(edge.target, 0)]
-        ins = rng(last["q"]) + rng(last["dq"]) + rng(first["q"]) + rng(first["dq"])
+        ins = {"q_minus": last["q"], "dq_minus": last["dq"], "q_plus": first["q"], "dq_plus": first["dq"]}
         if edge.impact:
-            ins += rng(domain_slices[d]["impulse"])
+            ins["impulse"] = domain_slices[d]["impulse"]
         place(f"reset_{edge.name}", ins, edge.name)
 
     # values shared across domains (eqs. 39-40), between the last node of v and the first of v+
@@ -246,23 +240,22 @@ def build_problem(system, derived: dict) -> Problem:
         ea, eb = domain_slices[dom.index]["eta_bar"].start, domain_slices[nxt.index]["eta_bar"].start
         a = [pa + i for i, _ in pairs] + [ea + i for i, _ in etas]
         b = [pb + j for _, j in pairs] + [eb + j for _, j in etas]
-        place(f"tie{len(a)}", a + b, f"{dom.name}->{nxt.name}")
+        place(f"tie{len(a)}", {"a": a, "b": b}, f"{dom.name}->{nxt.name}")
 
     cot = system.cot
     if cot is not None:
         x0 = node_slices[(0, 0)]["q"].start + cot.distance
         x1 = node_slices[(last_dom.index, last_dom.intervals)]["q"].start + cot.distance
-        place("distance", [x0, x1, node_slices[(0, 0)]["P"].start + system.domains[0].param_index("distance")],
-              "cycle")
+        place("distance", {"x_start": x0, "x_end": x1,
+                           "d": node_slices[(0, 0)]["P"].start + system.domains[0].param_index("distance")}, "cycle")
 
     from ..spec.types import AverageVelocity
     for c in spec.constraints:
         if not isinstance(c, AverageVelocity):
             continue
-        kname = f"average_velocity_{c.point}_{c.axis}"
-        ins = rng(node_slices[(0, 0)]["q"]) + rng(node_slices[(last_dom.index, last_dom.intervals)]["q"])
-        ins += [node_slices[(dm.index, 0)]["P"].start for dm in system.domains]
-        place(kname, ins, "cycle")
+        place(f"average_velocity_{c.point}_{c.axis}", {
+            "q_start": node_slices[(0, 0)]["q"], "q_end": node_slices[(last_dom.index, last_dom.intervals)]["q"],
+            "T": [node_slices[(dm.index, 0)]["P"].start for dm in system.domains]}, "cycle")
 
     prob = Problem(
         n_x=len(bld.names), x_names=bld.names, x_lb=np.array(bld.lb), x_ub=np.array(bld.ub),
@@ -270,6 +263,29 @@ def build_problem(system, derived: dict) -> Problem:
         kernels=[uses[k] for k in sorted(uses)], node_slices=node_slices, domain_slices=domain_slices)
     _global_sparsity(prob)
     return prob
+
+
+def _pick(node: dict, *blocks) -> dict:
+    return {b: node[b] for b in blocks}
+
+
+def _bind(kernel, blocks: dict) -> np.ndarray:
+    """Global indices of a kernel's inputs from its blocks given by name ({block: slice, index or indices}),
+    concatenated in the kernel's own block order: every block it takes, with its size, and no other."""
+    names = [b for b, _ in kernel.inputs]
+    missing, extra = [b for b in names if b not in blocks], [b for b in blocks if b not in names]
+    if missing:
+        raise ValueError(f"kernel {kernel.name} takes blocks {names}: {missing} not given")
+    if extra:
+        raise ValueError(f"kernel {kernel.name} takes blocks {names}, not {extra}")
+    out = []
+    for b, syms in kernel.inputs:
+        v = blocks[b]
+        idx = list(range(v.start, v.stop)) if isinstance(v, slice) else [v] if np.ndim(v) == 0 else list(v)
+        if len(idx) != len(syms):
+            raise ValueError(f"kernel {kernel.name}: block {b} has {len(syms)} inputs, given {len(idx)} variables")
+        out += idx
+    return np.array(out, dtype=np.int64)
 
 
 def _path_kernel_name(dom, constraint) -> str:
