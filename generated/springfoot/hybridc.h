@@ -2,7 +2,15 @@
 #ifndef HYBRIDC_SPRINGFOOT_H
 #define HYBRIDC_SPRINGFOOT_H
 
-typedef long long int hc_int; /* CasADi's casadi_int */
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* the integer of index arrays, sparsity patterns and sizes: CasADi reads the entry points with its casadi_int
+ * (long long int unless CasADi was built otherwise), and hybridc's ctypes calls pass 64-bit integers */
+#ifndef hc_int
+#define hc_int long long int
+#endif
 
 void hc_admissibility_double_support_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_admissibility_double_support_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
@@ -92,5 +100,9 @@ void hc_model_point_right_foot_jac(const double *x, const hc_int *ix, const doub
 
 /* size of the work array every kernel above needs */
 hc_int hc_work_size(void);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
