@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import jinja2
 
 from .. import __version__
+from ..symbolic.families import reference
 from .printer import cse_block
 
 def _templates_dir() -> str:
@@ -85,6 +86,7 @@ def _split(fn: CFunction, kernel_name: str) -> list:
 
 def _function(suffix, comment, exprs, targets, kernel, extra_names=None, accumulate=False) -> CFunction:
     syms = kernel.input_symbols
+    labels = [_comment_safe(x) for x in kernel.input_labels()]
     names = {s: f"v{j}" for j, s in enumerate(syms)}
     names.update({s: f"p[{k}]" for k, s in enumerate(kernel.params)})
     names.update(extra_names or {})
@@ -93,7 +95,7 @@ def _function(suffix, comment, exprs, targets, kernel, extra_names=None, accumul
     text = "\n".join(temps + printed)
     refs = _input_refs(text)
     used = [j for j in range(len(syms)) if j in refs]
-    loads = [f"const double v{j} = x[ix[{j}]]; /* {syms[j]} */" for j in used]
+    loads = [f"const double v{j} = x[ix[{j}]]; /* {labels[j]} */" for j in used]
     op = "+=" if accumulate else "="
     body = [f"{t} {op} {e};" for t, e in zip(targets, printed)]
     sig = {"eval": "const double *x, const hc_int *ix, const double *p, double *out, double *w",
@@ -116,6 +118,11 @@ def _function(suffix, comment, exprs, targets, kernel, extra_names=None, accumul
     return CFunction(suffix, sig, comment, loads, [t for t in temps], body, unused, n_w)
 
 
+def _comment_safe(text: str) -> str:
+    """Names from the spec and the URDF inside a C comment, which they must not end."""
+    return text.replace("*/", "* /")
+
+
 def _mentions(text: str, token: str) -> bool:
     return re.search(r"(?<![A-Za-z0-9_\[])" + re.escape(token) + r"(?![0-9A-Za-z_])", text) is not None
 
@@ -128,7 +135,7 @@ def _input_refs(text: str) -> set:
     return {int(j) for j in _INPUT_REF.findall(text)}
 
 
-def kernel_source(dk, spec_name: str, description: str = "", functions=("eval", "jac", "hess")) -> tuple:
+def kernel_source(dk, spec_name: str, functions=("eval", "jac", "hess")) -> tuple:
     """C sources of one kernel ({'eval', 'jac', 'hess'} -> text) and the size of the work array it needs."""
     k = dk.kernel
     makers = {
@@ -149,7 +156,8 @@ def kernel_source(dk, spec_name: str, description: str = "", functions=("eval", 
     sources = {}
     for fn in fns:  # one file per function: gcc works on them in parallel and caches each
         sources[fn.suffix] = env.get_template("kernel.c.j2").render(
-            name=k.name, description=description or k.name, version=__version__, spec_name=spec_name,
+            name=k.name, description=_comment_safe(k.description), reference=reference(k.equations),
+            version=__version__, spec_name=spec_name,
             n_in=len(k.input_symbols), n_out=len(k.outputs), blocks=blocks, jac_nnz=len(dk.jac),
             hess_nnz=len(dk.hess), functions=[fn])
     return sources, max(f.n_w for f in fns)
@@ -161,26 +169,13 @@ def _pairs(pairs) -> str:
     return " ".join(f"({a},{b})" for a, b in pairs) or "none"
 
 
-DESCRIPTIONS = {
-    "collocation": "Hermite-Simpson defects zeta, delta at an interior node (eqs. 30-31)",
-    "dynamics": "constrained dynamics on the PHZD F_v = 0 (eq. 26, 32)",
-    "admissibility": "domain admissibility A_v >= 0 (eqs. 5-8, 33)",
-    "initial": "initial conditions at the first node (eqs. 34h-k)",
-    "terminal": "guard at the last node (eqs. 34e-f)",
-    "reset": "reset map with plastic impact and relabelling (eqs. 37-38)",
-    "tie": "per-node copies of T, alpha, theta tied together (eqs. 44-45)",
-    "average_velocity": "average velocity over the cycle",
-    "cost": "Simpson quadrature share of the running cost (eqs. 35-36)",
-}
-
-
 def generate(problem, derived: dict, spec_name: str, model: dict | None = None) -> dict:
     """All generated files: {relative path: text}. `model` holds the derived model kernels (value and
     Jacobian only, not looped over nodes)."""
     files = {}
     sz_w = 0
     for name in sorted(model or {}):
-        srcs, n_w = kernel_source(model[name], spec_name, "robot model quantity", functions=("eval", "jac"))
+        srcs, n_w = kernel_source(model[name], spec_name, functions=("eval", "jac"))
         sz_w = max(sz_w, n_w)
         for suffix, src in srcs.items():
             files[f"model/{name}_{suffix}.c"] = src
@@ -188,16 +183,13 @@ def generate(problem, derived: dict, spec_name: str, model: dict | None = None) 
     for use in problem.kernels:
         dk = use.derived
         k = dk.kernel
-        desc = DESCRIPTIONS.get(k.name.split("_")[0], k.name)
-        if k.name.startswith("average_velocity"):
-            desc = DESCRIPTIONS["average_velocity"]
-        srcs, n_w = kernel_source(dk, spec_name, desc)
+        srcs, n_w = kernel_source(dk, spec_name)
         for suffix, src in srcs.items():
             files[f"kernels/{k.name}_{suffix}.c"] = src
         sz_w = max(sz_w, n_w)
         inst = use.instances
-        info = dict(name=k.name, n_inst=len(inst), n_in=len(k.input_symbols), n_p=len(k.params),
-                    objective=k.objective, jac_nnz=len(dk.jac), hess_nnz=len(dk.hess),
+        info = dict(name=k.name, reference=reference(k.equations), n_inst=len(inst), n_in=len(k.input_symbols),
+                    n_p=len(k.params), objective=k.objective, jac_nnz=len(dk.jac), hess_nnz=len(dk.hess),
                     ix=[int(v) for i in inst for v in i.inputs],
                     p=[float(v) for i in inst for v in i.params],
                     row=[int(i.row) for i in inst],

@@ -17,6 +17,9 @@ class KernelInfo:
     n_params: int
     jac: list  # [(output, input)] in the order the generated Jacobian writes them
     hess: list  # [(input i, input j)], i <= j
+    input_labels: tuple = ()  # 'q[LeftKneePitch]' per input
+    description: str = ""
+    equations: str = ""  # of Hereid et al. 2018, as in symbolic/families.py
 
     @property
     def n_in(self) -> int:
@@ -39,7 +42,8 @@ class KernelInfo:
     def of(cls, dk) -> "KernelInfo":
         k = dk.kernel
         return cls(k.name, [(b, len(syms)) for b, syms in k.inputs], list(k.output_names), len(k.params),
-                   [(r, c) for r, c, _ in dk.jac], [(i, j) for i, j, _ in dk.hess])
+                   [(r, c) for r, c, _ in dk.jac], [(i, j) for i, j, _ in dk.hess], tuple(k.input_labels()), k.description,
+                   k.equations)
 
 _D = ctypes.POINTER(ctypes.c_double)
 _I = ctypes.POINTER(ctypes.c_longlong)

@@ -35,10 +35,18 @@ def cross_domain_ties(system) -> list:
 def build_kernels(system) -> dict:
     """name -> Kernel, in a deterministic order."""
     spec = system.spec
-    out = {"collocation": K.collocation_kernel(system.model.n)}
+    out = {"collocation": K.collocation_kernel(system.model.coordinates)}
 
     def add(k):
         out.setdefault(k.name, k)
+
+    ties = cross_domain_ties(system)
+    per_node = {len(dom.param_names) for dom in system.domains} if spec.parameter_copies else set()
+    shared = {len(pairs) + len(etas) for _, _, pairs, etas in ties}
+
+    def tie(size):  # one kernel per size, which may serve both kinds of tie
+        return K.tie_kernel(size, [f for f, sizes in (("parameter_ties", per_node), ("cross_domain_ties", shared))
+                                   if size in sizes])
 
     for dom in system.domains:
         ds = K.domain_symbols(system, dom)
@@ -48,18 +56,18 @@ def build_kernels(system) -> dict:
                   K.reset_kernel(system, edge, system.domains[edge.target])):
             add(k)
         if spec.parameter_copies:  # the ties of eqs. 44-45
-            add(K.tie_kernel(len(dom.param_names)))
+            add(tie(len(dom.param_names)))
         for cost in system.costs:
             if cost.type == "torque_squared" and dom.actuated:
-                add(K.torque_cost_kernel(dom, cost.weight))
+                add(K.torque_cost_kernel(system, dom, cost.weight))
             elif cost.type == "cost_of_transport" and dom.actuated:
                 add(K.cot_cost_kernel(system, dom, cost))
         for constraint, _ in dom.constraints:
             add(K.path_constraint_kernel(system, dom, ds, constraint))
-    for _, _, pairs, etas in cross_domain_ties(system):
-        add(K.tie_kernel(len(pairs) + len(etas)))
+    for _, _, pairs, etas in ties:
+        add(tie(len(pairs) + len(etas)))
     if system.cot is not None:
-        add(K.distance_kernel())
+        add(K.distance_kernel(system))
     from ..spec.types import AverageVelocity
     for c in spec.constraints:
         if isinstance(c, AverageVelocity):

@@ -1,9 +1,11 @@
-"""Node-local constraint and cost functions of the NLP (eqs. 26, 30–38, 44–45), as SymEngine expressions.
+"""Node-local constraint and cost functions of the NLP of eq. (34), as SymEngine expressions.
 
 Each `Kernel` is one constraint *type*: a small function of named input blocks (q, dq, ddq, u, λ, the domain
 parameters P = (T, α, [v_d], θ+, θ-, [d]), η̄, δF, ...) with default bounds per output. The NLP evaluates it at
-every node where it applies; code generation turns it into C functions (value, sparse Jacobian, Hessian) that
-are looped over those nodes.
+every node where it applies, binding its blocks by name; code generation turns it into C functions (value,
+sparse Jacobian, Hessian) that are looped over those nodes. A kernel carries its own description, the
+equations it imposes (numbered as in symbolic/families.py) and the names of its blocks' elements, all of which
+the generated C states.
 """
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ from math import comb
 import symengine as se
 
 from . import mechanics as M
+from .families import FAMILIES
 from .tape import Tape
 
 INF = float("inf")
@@ -30,6 +33,15 @@ class Kernel:
     params: list = field(default_factory=list)  # per-instance constants (symbols)
     objective: bool = False  # a cost term: one output, summed into f
     tape: Tape | None = None  # intermediate quantities the outputs refer to (recursive dynamics, kinematics)
+    description: str = ""  # what it imposes, for the header of its generated C (ASCII)
+    equations: str = ""  # of Hereid et al. 2018, numbered as in symbolic/families.py; "" where there are none
+    labels: dict = field(default_factory=dict)  # block name -> element names; blocks without are numbered
+
+    def __post_init__(self):
+        sizes = self.block_sizes()
+        self.labels = {b: list(names) for b, names in self.labels.items() if b in sizes}  # a domain's table
+        for b, names in self.labels.items():
+            assert len(names) == sizes[b], f"{self.name}: {len(names)} labels for block {b}[{sizes[b]}]"
 
     @property
     def input_symbols(self) -> list:
@@ -37,6 +49,23 @@ class Kernel:
 
     def block_sizes(self) -> dict:
         return {name: len(syms) for name, syms in self.inputs}
+
+    def input_labels(self) -> list:
+        """'q[LeftKneePitch]' per input: block and element; 'T' for a one-element block without labels."""
+        out = []
+        for b, syms in self.inputs:
+            names = self.labels.get(b)
+            if names is None:
+                out += [b] if len(syms) == 1 else [f"{b}[{k}]" for k in range(len(syms))]
+            else:
+                out += [f"{b}[{x}]" for x in names]
+        return out
+
+
+def about(family: str, detail: str = "") -> dict:
+    """description and equations of a kernel of `family`, the description followed by what is particular to it."""
+    f = FAMILIES[family]
+    return {"description": f.description + (f"; {detail}" if detail else ""), "equations": f.equations}
 
 
 # Up to this many coordinates, kernels are plain nested expressions, differentiated directly and then CSE'd:
@@ -200,12 +229,20 @@ def domain_symbols(system, dom) -> DomainSymbols:
                          tape, motion)
 
 
+def domain_labels(system, dom) -> dict:
+    """Element names of a domain's input blocks, for the generated C."""
+    coords = system.model.coordinates
+    return {"q": coords, "dq": coords, "ddq": coords, "u": [coords[j] for j in dom.actuated],
+            "lambda": dom.eta_names, "P": dom.param_names, "eta_bar": dom.eta_names}
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # Kernels
 
 
-def collocation_kernel(n: int) -> Kernel:
-    """Hermite–Simpson defects ζ and δ at an interior node (eqs. 30–31); Δt = h T with h = 2/N."""
+def collocation_kernel(coordinates: list) -> Kernel:
+    """Hermite–Simpson defects ζ and δ at an interior node (eqs. 34a–b (30–31)); Δt = h T with h = 2/N."""
+    n = len(coordinates)
     blocks = []
     xs = {}
     for tag in ("a", "m", "b"):  # node i-1, interior node i, node i+1
@@ -221,11 +258,14 @@ def collocation_kernel(n: int) -> Kernel:
     delta = [xm[k] - (xb[k] + xa[k]) / 2 - dt / 8 * (sa[k] - sb[k]) for k in range(2 * n)]
     outs = zeta + delta
     names = [f"zeta[{k}]" for k in range(2 * n)] + [f"delta[{k}]" for k in range(2 * n)]
-    return Kernel("collocation", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names, params=[h])
+    labels = {b: coordinates for b, _ in blocks if b != "T"}
+    return Kernel("collocation", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names, params=[h],
+                  labels=labels, **about("collocation"))
 
 
 def dynamics_kernel(system, dom, ds: DomainSymbols) -> Kernel:
-    """F_v of eq. (26): inverse dynamics, holonomic acceleration, output dynamics (eq. 32)."""
+    """F_v of eq. (26) at every node (eqs. 34c (26, 32)): inverse dynamics, holonomic acceleration, output
+    dynamics."""
     mb = system.model
     n = mb.n
     u = symbols("u", len(dom.actuated))
@@ -251,7 +291,8 @@ def dynamics_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     names = ([f"inverse_dynamics[{c}]" for c in mb.coordinates] + [f"holonomic_acceleration[{e}]" for e in
              dom.eta_names] + names_dyn)
     blocks = [("q", ds.q), ("dq", ds.dq), ("ddq", ds.ddq), ("u", u), ("lambda", lam), ("P", ds.P)]
-    return Kernel(f"dynamics_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names, tape=ds.tape)
+    return Kernel(f"dynamics_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names, tape=ds.tape,
+                  labels=domain_labels(system, dom), **about("dynamics"))
 
 
 def wrench_admissibility(contact, lam_c) -> tuple:
@@ -289,7 +330,7 @@ def wrench_admissibility(contact, lam_c) -> tuple:
 
 
 def admissibility_kernel(system, dom, ds: DomainSymbols) -> Kernel:
-    """A_v >= 0 (eqs. 5, 33): contact wrenches, unilateral h_v(q) >= min, and a monotonic phase variable."""
+    """A_v >= 0 (eqs. 34d (5-8, 33)): contact wrenches, unilateral h_v(q) >= min, a monotonic phase variable."""
     lam = symbols("lam", dom.n_eta)
     rows, names, lower = [], [], []
     off = 0
@@ -308,7 +349,8 @@ def admissibility_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     names.append("phase_rate")
     lower.append(0.0)
     blocks = [("q", ds.q), ("dq", ds.dq), ("lambda", lam)]
-    return Kernel(f"admissibility_{dom.name}", blocks, rows, lower, [INF] * len(rows), names, tape=ds.tape)
+    return Kernel(f"admissibility_{dom.name}", blocks, rows, lower, [INF] * len(rows), names, tape=ds.tape,
+                  labels=domain_labels(system, dom), **about("admissibility"))
 
 
 def same_constraint(dom, nxt, eta_name: str) -> bool:
@@ -373,7 +415,7 @@ def implied_outputs(system, prev, dom, exclude=()) -> set:
 
 
 def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
-    """Initial conditions at the first node (eqs. 34h–k) and τ(q0) = 0 where the phase variable starts."""
+    """Initial conditions at the first node (eqs. 34h–k (27–28)) and τ(q0) = 0 where the phase variable starts."""
     eta_bar = symbols("eta_bar", dom.n_eta)
     skip_eta, skip_out = continued_from(system, dom)
     ke = [i for i in range(dom.n_eta) if i not in skip_eta]
@@ -383,15 +425,18 @@ def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     names = ([f"holonomic[{dom.eta_names[i]}]" for i in ke] + [f"holonomic_velocity[{dom.eta_names[i]}]" for i in ke]
              + [f"output[{dom.outputs[i].name}]" for i in ko]
              + [f"output_velocity[{dom.outputs[i].name}]" for i in ko])
+    detail = ["not again for what continues across the identity edge into the domain"] if skip_eta or skip_out else []
     if dom.phase_starts:
         outs.append(ds.theta - ds.param(dom, "theta_plus"))
         names.append("phase_start")
+        detail.append("theta(q0) = theta+, where the phase variable starts")
     blocks = [("q", ds.q), ("dq", ds.dq), ("P", ds.P), ("eta_bar", eta_bar)]
-    return Kernel(f"initial_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names, tape=ds.tape)
+    return Kernel(f"initial_{dom.name}", blocks, outs, [0.0] * len(outs), [0.0] * len(outs), names, tape=ds.tape,
+                  labels=domain_labels(system, dom), **about("initial_conditions", "; ".join(detail)))
 
 
 def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
-    """Guard at the last node (eqs. 34e–f) and τ(qN) = 1 where the phase variable ends."""
+    """Guard at the last node (eqs. 34e–f (12, with 46 or 47)) and τ(qN) = 1 where the phase variable ends."""
     lam = symbols("lam", dom.n_eta)
     outs, names, lower, upper = [], [], [], []
     if edge.guard_contact is not None:  # normal force of a leaving contact (eq. 46)
@@ -405,23 +450,31 @@ def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
                   for k, e in enumerate(dom.eta_names[block])]
         lower += [0.0] * c.size
         upper += [0.0] * c.size
+        family, detail = "force_guard", [f"contact {c.name}"]
     else:  # a point's position (eq. 47), crossed in the given direction
         p, pd, _ = ds.motion.point(edge.guard_point.link, edge.guard_point.offset)
         outs += [p[edge.guard_axis], edge.guard_direction * pd[edge.guard_axis]]
         names += ["guard", "guard_rate"]
         lower += [0.0, float(edge.guard_min_speed)]
         upper += [0.0, INF]
+        crossing = "rising" if edge.guard_direction > 0 else "falling"
+        if edge.guard_min_speed > 0:
+            crossing += f" at {float(edge.guard_min_speed):g} m/s or faster"
+        family, detail = "position_guard", [f"{edge.guard_point.name} {'xyz'[edge.guard_axis]} {crossing}"]
     if dom.phase_ends:
         outs.append(ds.theta - ds.param(dom, "theta_minus"))
         names.append("phase_end")
         lower.append(0.0)
         upper.append(0.0)
+        detail.append("theta(qN) = theta-, where the phase variable ends")
     blocks = [("q", ds.q), ("dq", ds.dq), ("lambda", lam), ("P", ds.P)]
-    return Kernel(f"terminal_{dom.name}", blocks, outs, lower, upper, names, tape=ds.tape)
+    return Kernel(f"terminal_{dom.name}", blocks, outs, lower, upper, names, tape=ds.tape,
+                  labels=domain_labels(system, dom), **about(family, "; ".join(detail)))
 
 
 def reset_kernel(system, edge, target) -> Kernel:
-    """Reset map Δ_e with relabelling (eqs. 37–38); δF is a variable, with an admissible impulse."""
+    """Reset map Δ_e with relabelling (eq. 34g): with a plastic impact as eqs. (37)–(38), the impulse δF a variable
+    with admissible components; without, q+ = R q- and dq+ = R dq- (eqs. 14–15)."""
     mb = system.model
     n = mb.n
     qm, dqm, qp, dqp = symbols("qm", n), symbols("dqm", n), symbols("qp", n), symbols("dqp", n)
@@ -473,19 +526,34 @@ def reset_kernel(system, edge, target) -> Kernel:
             names.append(f"velocity_reset[{mb.coordinates[i]}]")
         lower += [0.0] * (len(outs) - len(lower))
         upper += [0.0] * (len(outs) - len(upper))
-    return Kernel(f"reset_{edge.name}", blocks, outs, lower, upper, names, tape=tape)
+    coords = mb.coordinates
+    relabelled = any(R[i][j] != (i == j) for i in range(n) for j in range(n))
+    detail = ["with relabelling R" if relabelled else "no relabelling, R = I"]
+    if edge.free:
+        detail.append("q+ free in " + ", ".join(coords[i] for i in edge.free))
+    labels = {"q_minus": coords, "dq_minus": coords, "q_plus": coords, "dq_plus": coords,
+              "impulse": target.eta_names}
+    return Kernel(f"reset_{edge.name}", blocks, outs, lower, upper, names, tape=tape, labels=labels,
+                  **about("reset_plastic_impact" if edge.impact else "reset_no_impact", "; ".join(detail)))
 
 
-def tie_kernel(size: int) -> Kernel:
-    """a - b = 0: per-node copies tied together (eqs. 44–45) and values shared across domains (eqs. 39–40)."""
+def tie_kernel(size: int, families: list) -> Kernel:
+    """a - b = 0 of one size, for each of `families` that has ties of that size: per-node copies tied together
+    ("parameter_ties", eqs. 44–45) and values shared across domains ("cross_domain_ties", eqs. 39–40)."""
     a, b = symbols("a", size), symbols("b", size)
     outs = [a[k] - b[k] for k in range(size)]
+    if len(families) == 1:
+        description = f"a - b = 0: {FAMILIES[families[0]].description}"
+    else:  # say which equations each purpose is
+        description = "a - b = 0 for " + " and for ".join(
+            f"{FAMILIES[f].description} (eqs. {FAMILIES[f].equations})" for f in families)
     return Kernel(f"tie{size}", [("a", a), ("b", b)], outs, [0.0] * size, [0.0] * size,
-                  [f"tie[{k}]" for k in range(size)])
+                  [f"tie[{k}]" for k in range(size)], description=description,
+                  equations=", ".join(FAMILIES[f].equations for f in families))
 
 
 def average_velocity_kernel(system, constraint, n_domains: int) -> Kernel:
-    """(p(q_end) - p(q_start)) - v Σ T_v = 0 over the whole cycle, before the last relabelling."""
+    """(p(q_end) - p(q_start)) - v Σ T_v = 0 over the whole cycle, before the last relabelling (not in the paper)."""
     mb = system.model
     qs, qe = symbols("qs", mb.n), symbols("qe", mb.n)
     Ts = symbols("T", n_domains)
@@ -495,24 +563,28 @@ def average_velocity_kernel(system, constraint, n_domains: int) -> Kernel:
     ps = M.point_position(mb, M.world_poses(mb, qs, tape), point.link, point.offset)[axis]
     pe = M.point_position(mb, M.world_poses(mb, qe, tape), point.link, point.offset)[axis]
     out = pe - ps - M._num(constraint.value) * sum(Ts, se.Integer(0))
+    labels = {"q_start": mb.coordinates, "q_end": mb.coordinates, "T": [d.name for d in system.domains]}
     return Kernel(f"average_velocity_{constraint.point}_{constraint.axis}", [("q_start", qs), ("q_end", qe),
-                  ("T", Ts)], [out], [0.0], [0.0], ["average_velocity"], tape=tape)
+                  ("T", Ts)], [out], [0.0], [0.0], ["average_velocity"], tape=tape, labels=labels,
+                  **about("average_velocity", f"point {constraint.point} along {constraint.axis}, "
+                                              f"v = {float(constraint.value):g} m/s"))
 
 
-def distance_kernel() -> Kernel:
+def distance_kernel(system) -> Kernel:
     """d = x_end - x_start: the distance travelled over the cycle, for the cost of transport (eq. 49)."""
     xs, xe, d = se.Symbol("x_start"), se.Symbol("x_end"), se.Symbol("d")
+    x = system.model.coordinates[system.cot.distance]
     return Kernel("distance", [("x_start", [xs]), ("x_end", [xe]), ("d", [d])], [d - (xe - xs)], [0.0], [0.0],
-                  ["distance"])
+                  ["distance"], labels={"x_start": [x], "x_end": [x]}, **about("distance", f"x = {x}"))
 
 
-def torque_cost_kernel(dom, weight: float) -> Kernel:
+def torque_cost_kernel(system, dom, weight: float) -> Kernel:
     """w_i T Σ u² : one node's share of ∫ ||u||² dt by Simpson's rule (eqs. 35–36); w_i is per node."""
     u = symbols("u", len(dom.actuated))
     T, w = se.Symbol("T"), se.Symbol("w")
     out = M._num(weight) * w * T * sum((x * x for x in u), se.Integer(0))
     return Kernel(f"cost_torque_{dom.name}", [("u", u), ("T", [T])], [out], [-INF], [INF], ["cost"], params=[w],
-                  objective=True)
+                  objective=True, labels=domain_labels(system, dom), **about("torque_squared"))
 
 
 def cot_cost_kernel(system, dom, cost) -> Kernel:
@@ -525,8 +597,10 @@ def cot_cost_kernel(system, dom, cost) -> Kernel:
     power = sum((se.sqrt((u[k] * dq[k]) ** 2 + s ** 2) - s for k in range(len(u))), se.Integer(0))
     mg = M._num(system.model.total_mass * system.gravity)
     out = M._num(cost.weight) * w * T * power / (mg * d)
+    actuated = [system.model.coordinates[j] for j in dom.actuated]
     return Kernel(f"cost_transport_{dom.name}", [("u", u), ("dq", dq), ("T", [T]), ("d", [d])], [out], [-INF], [INF],
-                  ["cost"], params=[w], objective=True)
+                  ["cost"], params=[w], objective=True, labels={"u": actuated, "dq": actuated},
+                  **about("cost_of_transport"))
 
 
 def path_constraint_kernel(system, dom, ds: DomainSymbols, constraint) -> Kernel:
@@ -537,16 +611,20 @@ def path_constraint_kernel(system, dom, ds: DomainSymbols, constraint) -> Kernel
         outs, names = euler_zyx(R), ["roll", "pitch", "yaw"]
         blocks = [("q", ds.q)]
         name = f"orientation_{constraint.target}"
+        family, detail = "orientation", f"link {constraint.target}"
     elif constraint.type == "point_velocity":
         pt = system.points[constraint.target]
         outs, names = list(ds.motion.point(pt.link, pt.offset)[1]), ["vx", "vy", "vz"]
         blocks = [("q", ds.q), ("dq", ds.dq)]
         name = f"point_velocity_{constraint.target}"
+        family, detail = "point_velocity", f"point {constraint.target}"
     else:
         o = next(o for o in dom.outputs if o.name == constraint.target)
         outs, names = [linear_value(system, o.expr, ds.q, ds.poses)], [o.name]
         blocks = [("q", ds.q)]
         name = f"output_{dom.name}_{constraint.target}"
+        family, detail = "output_value", f"output {constraint.target}"
     keep = constraint.bounded
     return Kernel(name, blocks, [outs[k] for k in keep], [constraint.lower[k] for k in keep],
-                  [constraint.upper[k] for k in keep], [names[k] for k in keep], tape=ds.tape)
+                  [constraint.upper[k] for k in keep], [names[k] for k in keep], tape=ds.tape,
+                  labels=domain_labels(system, dom), **about(family, detail))
