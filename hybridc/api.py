@@ -25,9 +25,9 @@ from .gait import directory as result_directory
 from .gait.results import gait_description
 from .gait.verify import VerificationReport, verify
 from .nlp.initial_guess import initial_guess, named_guess
-from .pipeline import Pipeline, record_analysis, simulate
+from .pipeline import Pipeline, generation_key, record_analysis, simulate
 from .solve.ipopt import Solution, solve
-from .spec.loader import normalise_overrides
+from .spec.loader import load_spec, normalise_overrides
 
 
 def compile(spec: str, overrides=None, *, build_dir: str = ".hybridc-build", quiet: bool = True,
@@ -71,6 +71,7 @@ class CompiledProblem:
         self.system = system
         self.problem = problem
         self.library = library  # path of the shared library
+        self.hessian = system.spec.solver.hessian == "exact"
         self._kernels = None
 
     @property
@@ -89,18 +90,21 @@ class CompiledProblem:
         return self._kernels
 
     def variant(self, overrides) -> tuple:
-        """(system, problem) of this spec with more overrides, on this compiled library."""
+        """(system, problem) of this spec with more overrides, on this compiled library: the spec is read and
+        checked again and the layout made anew; nothing is derived, generated or compiled. Overrides that
+        would change the generated code are an error."""
         extra = normalise_overrides(overrides)
         if not extra:
             return self.system, self.problem
         p = Pipeline(self.pipeline.spec_path, build_root=self.pipeline.build_root, quiet=True,
                      overrides=self.pipeline.overrides + extra)
-        system, problem, library = p.build()
-        if library != self.library:
+        spec = load_spec(p.spec_path, p.overrides)
+        system = p.system(spec, self.system.model)
+        if generation_key(system, self.hessian) != self.pipeline.key:
             keys = ", ".join(k for k, _ in extra)
             raise SpecError(None, f"{keys}: changes the generated code, not only its runtime values; compile with "
                                   "it instead (hybridc.compile(spec, overrides=...) or hybridc build --set)")
-        return system, problem
+        return system, self.pipeline.layout(system)
 
     def solve(self, overrides=None, guess=None, *, progress=None) -> "Result":
         """Solve with IPOPT. `guess`: None (the spec's initial guess), a Result or a result directory (matched by

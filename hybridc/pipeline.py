@@ -5,12 +5,11 @@ a line of progress per stage.
 """
 from __future__ import annotations
 
-import copy
 import dataclasses
 import hashlib
+import json
 import math
 import os
-import pickle
 import sys
 import time
 from dataclasses import dataclass, field
@@ -23,11 +22,11 @@ from .model.multibody import load_multibody
 from .hybrid.system import build_hybrid_system
 from .symbolic.build import build_kernels, derive_kernels
 from .symbolic.kernels import continued_from
+from .symbolic.info import KernelInfo
 from .symbolic.model_kernels import model_kernels
 from .nlp.problem import build_problem
 from .codegen.emit import generate
 from .compiler.build import build_library
-from .compiler.library import KernelInfo
 from .errors import BuildError
 from .fileio import atomic_write
 from .gait import directory as result_directory
@@ -70,6 +69,46 @@ def generation_key(system, hessian: bool) -> str:
     return h.hexdigest()[:20]
 
 
+CACHE_FORMAT = 1  # of the build cache's nlp-<key>.json
+
+
+def write_cache_entry(path: str, library: str, nlp: dict, model: dict) -> None:
+    """The kernels' interfaces of a compiled library, with the library's size and SHA-256, as JSON (reading it
+    runs no code, unlike a pickle: build directories may be shared)."""
+    library = os.path.abspath(library)
+    with open(library, "rb") as fh:
+        digest = hashlib.sha256(fh.read()).hexdigest()
+    entry = {"format": CACHE_FORMAT, "library": library, "library_size": os.path.getsize(library),
+             "library_sha256": digest, "nlp": {n: k.to_json() for n, k in nlp.items()},
+             "model": {n: k.to_json() for n, k in model.items()}}
+    atomic_write(path, json.dumps(entry) + "\n")
+
+
+def read_cache_entry(path: str) -> dict | None:
+    """A cache entry whose library is there and unchanged, else None (and a one-line note on stderr when the
+    entry itself is damaged: it is then rebuilt)."""
+    if not os.path.exists(path):
+        return None
+    try:
+        with open(path) as fh:
+            entry = json.load(fh)
+        if entry.get("format") != CACHE_FORMAT:
+            return None
+        library = entry["library"]
+        if not os.path.exists(library):
+            return None  # a cleaned build directory: compiled again, objects permitting
+        with open(library, "rb") as fh:
+            data = fh.read()
+        if len(data) != entry["library_size"] or hashlib.sha256(data).hexdigest() != entry["library_sha256"]:
+            raise ValueError(f"{os.path.basename(library)} changed since it was built")
+        return {"library": library, "nlp": {n: KernelInfo.from_json(k) for n, k in entry["nlp"].items()},
+                "model": {n: KernelInfo.from_json(k) for n, k in entry["model"].items()}}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        print(f"hybridc: cache entry {path} is damaged ({type(exc).__name__}: {exc}); rebuilding it",
+              file=sys.stderr)
+        return None
+
+
 @dataclass
 class Pipeline:
     spec_path: str
@@ -79,6 +118,8 @@ class Pipeline:
     stage_times: dict = field(default_factory=dict)
     out = None
     kernel_info = None  # name -> KernelInfo of every compiled kernel, set by build()
+    nlp_info = None  # the same for the NLP's kernels only
+    key = None  # the generation key of the last build()
 
     def stage(self, name: str, fn, *args, note=None):
         t0 = time.perf_counter()
@@ -141,36 +182,35 @@ class Pipeline:
                                          f"{problem.jacobian_nnz} Jacobian non-zeros")
 
     def build(self, hessian: bool | None = None):
-        """Everything up to a compiled library: (system, problem, library path). The NLP layout and the
-        library are cached under a key of the spec, the URDF and hybridc's own code, so an unchanged spec
-        skips the symbolic, generate and compile stages."""
+        """Everything up to a compiled library: (system, problem, library path). The kernels' interfaces and the
+        library are cached under the generation key, so a spec whose structure is unchanged (other runtime
+        values included) skips the symbolic, generate and compile stages; its layout is made anew from the
+        cached interfaces and the spec's values."""
         spec, mb = self.front()
         system = self.system(spec, mb)
         if hessian is None:
             hessian = spec.solver.hessian == "exact"
-        h = hashlib.sha256(generation_key(system, hessian).encode())
-        # the pickled layout holds the runtime values too (all but the solver's, the guess's and the tolerance)
-        h.update(repr(_canonical(dataclasses.replace(spec, solver=None, initial_guess=None, verify_tolerance=None,
-                                                     overrides=[]), runtime=True)).encode())
-        key = h.hexdigest()[:20]
-        cache = os.path.join(self.build_root, system.name, f"nlp-{key}.pickle")
-        if os.path.exists(cache):
-            with open(cache, "rb") as fh:
-                entry = pickle.load(fh)
-            if os.path.exists(entry["library"]):
-                for name in ("symbolic", "generate", "compile"):
-                    self.stage(name, lambda: None, note=lambda _: f"unchanged, cached ({key})")
-                self.kernel_info = entry["kernels"]
-                return system, entry["problem"], entry["library"]
+        self.key = key = generation_key(system, hessian)
+        path = os.path.join(self.build_root, system.name, f"nlp-{key}.json")
+        entry = read_cache_entry(path)
+        if entry is not None:
+            for name in ("symbolic", "generate", "compile"):
+                self.stage(name, lambda: None, note=lambda _: f"unchanged, cached ({key})")
+            self.nlp_info, model = entry["nlp"], entry["model"]
+            self.kernel_info = {**self.nlp_info, **model}
+            return system, build_problem(system, self.nlp_info), entry["library"]
         _, derived, model, problem = self._symbolic(system, hessian)
         files = self.generate(system, derived, model, problem)
         lib, _, _ = self.compile(system, files)
-        slim = copy.copy(problem)
-        slim.kernels = []  # the layout is all that solving and verifying need
-        self.kernel_info = {name: KernelInfo.of(dk) for name, dk in {**derived, **model}.items()}
-        atomic_write(cache, pickle.dumps({"problem": slim, "library": os.path.abspath(lib),
-                                          "kernels": self.kernel_info}), mode="wb")
+        self.nlp_info = {name: KernelInfo.of(dk) for name, dk in derived.items()}
+        model_info = {name: KernelInfo.of(dk) for name, dk in model.items()}
+        self.kernel_info = {**self.nlp_info, **model_info}
+        write_cache_entry(path, lib, self.nlp_info, model_info)
         return system, problem, lib
+
+    def layout(self, system):
+        """The NLP of a system whose generation key is this build's: the cached kernels, the system's values."""
+        return build_problem(system, self.nlp_info)
 
     def compile(self, system, files):
         build_dir = os.path.join(self.build_root, system.name)

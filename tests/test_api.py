@@ -73,3 +73,50 @@ def test_overrides_apply_through_anchors_and_includes(tmp_path):
     spec = load_spec(tmp_path / "child.yaml", ["bounds.duration.all=[0.3, 0.9]"])
     assert (spec.bounds.duration["all"].lower, spec.bounds.duration["all"].upper) == (0.3, 0.9)
     assert spec.bounds.torque["all"].upper == 100 and spec.name == "child"
+
+
+def test_runtime_overrides_derive_generate_and_compile_nothing(tmp_path, monkeypatch):
+    """A solve with other runtime values reuses the compiled library: the symbolic, generate and compile stages
+    are not entered (they would raise here), and the gait follows the new values. A structural override is
+    refused with the way to do it."""
+    import hybridc
+    import hybridc.pipeline as pipeline
+    from hybridc.errors import SpecError
+
+    problem = hybridc.compile(RABBIT, {"domains.right_stance.cardinal_nodes": 7}, build_dir=str(tmp_path))
+    first = problem.solve()
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("a runtime override ran a code-generating stage")
+
+    for name in ("derive_kernels", "build_kernels", "generate", "build_library"):
+        monkeypatch.setattr(pipeline, name, forbidden)
+    result = problem.solve({"constraints[0].value": 0.6, "cost[0].weight": 2.0,
+                            "bounds.duration.all": [0.3, 0.9],
+                            "domains.right_stance.unilateral[0].min": 0.001,
+                            "edges[0].guard.min_speed": 0.2}, guess=first)
+    assert result.success, result.failure()
+    assert abs(result.gait["speed_mps"] - 0.6) < 1e-6
+    assert 0.3 - 1e-9 <= result.gait["period_s"] <= 0.9 + 1e-9
+    assert result.problem.g_lb[result.problem.g_names.index("terminal_right_stance:right_stance[12]:guard_rate")] == 0.2
+    again = hybridc.compile(RABBIT, {"domains.right_stance.cardinal_nodes": 7, "constraints[0].value": 0.6},
+                            build_dir=str(tmp_path))
+    assert again.library == problem.library  # the same code: the cache answers the compile too
+    with pytest.raises(SpecError, match="changes the generated code"):
+        problem.solve({"domains.right_stance.outputs.epsilon": 5})
+
+
+def test_a_damaged_cache_entry_is_rebuilt(tmp_path, capsys):
+    import glob
+
+    import hybridc
+
+    overrides = {"domains.right_stance.cardinal_nodes": 5}
+    first = hybridc.compile(RABBIT, overrides, build_dir=str(tmp_path))
+    (entry,) = glob.glob(str(tmp_path / "rabbit" / "nlp-*.json"))
+    text = open(entry).read()
+    open(entry, "w").write(text[: len(text) // 2])  # cut short, as a full disk or a killed copy would leave it
+    again = hybridc.compile(RABBIT, overrides, build_dir=str(tmp_path))
+    err = capsys.readouterr().err
+    assert f"hybridc: cache entry {entry} is damaged" in err and "rebuilding it" in err
+    assert again.library == first.library and again.solve().success

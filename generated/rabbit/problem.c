@@ -11,6 +11,9 @@
 #define JAC_NNZ 9476
 #define HESS_NNZ 10074
 #define SZ_W 2924
+/* the parameter vector p: every kernel instance's parameters (Simpson and cost weights, targets), given at run
+   time so that they change no code; kernel k's instances take theirs from p + its offset */
+#define N_P 38
 
 #ifdef _WIN32
 #define EXPORT __declspec(dllexport)
@@ -113,7 +116,6 @@ static const hc_int collocation_ix[768] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11,
   1204, 1205, 1206, 1207, 1208, 1242, 1243, 1244, 1245, 1246, 1247, 1248, 1249, 1250, 1251, 1252, 1253, 1254, 1255, 1256,
   1257, 1258, 1259, 1260, 1261, 1262, 1296, 1297, 1298, 1299, 1300, 1301, 1302, 1303, 1304, 1305, 1306, 1307, 1308, 1309,
   1310, 1311, 1312, 1313, 1314, 1315, 1316, 1269};
-static const double collocation_p[12] = {0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333, 0.08333333333333333};
 static const hc_int collocation_row[12] = {49, 167, 285, 403, 521, 639, 757, 875, 993, 1111, 1229, 1347};
 static const hc_int collocation_jmap[2016] = {1, 153, 593, 871, 950, 757, 6, 175, 604, 875, 967, 758, 36, 206, 620, 880, 984, 759, 54, 224,
   628, 898, 1006, 760, 70, 240, 636, 909, 1020, 761, 102, 267, 650, 920, 1034, 762, 134, 294, 664, 935,
@@ -252,8 +254,6 @@ static const hc_int cost_torque_right_stance_ix[125] = {21, 22, 23, 24, 27, 75, 
   885, 886, 887, 888, 891, 939, 940, 941, 942, 945, 993, 994, 995, 996, 999, 1047, 1048, 1049, 1050, 1053,
   1101, 1102, 1103, 1104, 1107, 1155, 1156, 1157, 1158, 1161, 1209, 1210, 1211, 1212, 1215, 1263, 1264, 1265, 1266, 1269,
   1317, 1318, 1319, 1320, 1323};
-static const double cost_torque_right_stance_p[25] = {0.013888888888888888, 0.05555555555555555, 0.027777777777777776, 0.05555555555555555, 0.027777777777777776, 0.05555555555555555, 0.027777777777777776, 0.05555555555555555, 0.027777777777777776, 0.05555555555555555, 0.027777777777777776, 0.05555555555555555, 0.027777777777777776, 0.05555555555555555, 0.027777777777777776, 0.05555555555555555, 0.027777777777777776, 0.05555555555555555, 0.027777777777777776, 0.05555555555555555,
-  0.027777777777777776, 0.05555555555555555, 0.027777777777777776, 0.05555555555555555, 0.013888888888888888};
 static const hc_int cost_torque_right_stance_jcol[5] = {0, 1, 2, 3, 4};
 static const hc_int cost_torque_right_stance_jcol_id[5] = {0, 1, 2, 3, 4};
 static const hc_int cost_torque_right_stance_hmap[200] = {82, 92, 83, 93, 84, 94, 85, 95, 463, 494, 464, 495, 465, 496, 466, 497, 887, 897, 888, 898,
@@ -1276,7 +1276,7 @@ static const hc_int tie27_jmap[1296] = {401, 785, 406, 788, 410, 791, 414, 794, 
 
 
 static const hc_int sp_x[3] = {N_X, 1, 1};
-static const hc_int sp_p[3] = {0, 1, 1};
+static const hc_int sp_p[3] = {N_P, 1, 1};
 static const hc_int sp_scalar[3] = {1, 1, 1};
 static const hc_int sp_g[3] = {N_G, 1, 1};
 static const hc_int sp_jac[10833] = {N_G, N_X, 0, 4, 9, 46, 62, 78, 110, 142, 164, 186, 217, 233, 249, 276, 303, 314, 325, 340, 348, 356,
@@ -2398,26 +2398,28 @@ static const double zeros_g[N_G + 1];
 
 EXPORT hc_int hc_work_size(void) { return SZ_W; }
 
-static double eval_f(const double *x, double *w)
+static double eval_f(const double *x, const double *p, double *w)
 {
   double f = 0.0, v;
   hc_int i;
+  (void)p;
   for (i = 0; i < 25; ++i) {
-    hc_cost_torque_right_stance_eval(x, cost_torque_right_stance_ix + i * 5, cost_torque_right_stance_p + i * 1, &v, w);
+    hc_cost_torque_right_stance_eval(x, cost_torque_right_stance_ix + i * 5, p + 13 + i * 1, &v, w);
     f += v;
   }
   return f;
 }
 
-static void eval_g(const double *x, double *g, double *w)
+static void eval_g(const double *x, const double *p, double *g, double *w)
 {
   hc_int i;
+  (void)p;
   for (i = 0; i < 25; ++i)
     hc_admissibility_right_stance_eval(x, admissibility_right_stance_ix + i * 16, 0, g + admissibility_right_stance_row[i], w);
   for (i = 0; i < 1; ++i)
-    hc_average_velocity_hip_x_eval(x, average_velocity_hip_x_ix + i * 15, 0, g + average_velocity_hip_x_row[i], w);
+    hc_average_velocity_hip_x_eval(x, average_velocity_hip_x_ix + i * 15, p + 0 + i * 1, g + average_velocity_hip_x_row[i], w);
   for (i = 0; i < 12; ++i)
-    hc_collocation_eval(x, collocation_ix + i * 64, collocation_p + i * 1, g + collocation_row[i], w);
+    hc_collocation_eval(x, collocation_ix + i * 64, p + 1 + i * 1, g + collocation_row[i], w);
   for (i = 0; i < 25; ++i)
     hc_dynamics_right_stance_eval(x, dynamics_right_stance_ix + i * 54, 0, g + dynamics_right_stance_row[i], w);
   for (i = 0; i < 1; ++i)
@@ -2430,27 +2432,29 @@ static void eval_g(const double *x, double *g, double *w)
     hc_tie27_eval(x, tie27_ix + i * 54, 0, g + tie27_row[i], w);
 }
 
-static void eval_grad_f(const double *x, double *grad, double *w)
+static void eval_grad_f(const double *x, const double *p, double *grad, double *w)
 {
   hc_int i, k;
   double *buf = w + SZ_W - 5;
+  (void)p;
   memset(grad, 0, N_X * sizeof(double));
   for (i = 0; i < 25; ++i) {
     const hc_int *ix = cost_torque_right_stance_ix + i * 5;
-    hc_cost_torque_right_stance_jac(x, ix, cost_torque_right_stance_p + i * 1, buf, cost_torque_right_stance_jcol_id, w);
+    hc_cost_torque_right_stance_jac(x, ix, p + 13 + i * 1, buf, cost_torque_right_stance_jcol_id, w);
     for (k = 0; k < 5; ++k) grad[ix[cost_torque_right_stance_jcol[k]]] += buf[k];
   }
 }
 
-static void eval_jac_g(const double *x, double *jac, double *w)
+static void eval_jac_g(const double *x, const double *p, double *jac, double *w)
 {
   hc_int i;
+  (void)p;
   for (i = 0; i < 25; ++i)
     hc_admissibility_right_stance_jac(x, admissibility_right_stance_ix + i * 16, 0, jac, admissibility_right_stance_jmap + i * 12, w);
   for (i = 0; i < 1; ++i)
-    hc_average_velocity_hip_x_jac(x, average_velocity_hip_x_ix + i * 15, 0, jac, average_velocity_hip_x_jmap + i * 3, w);
+    hc_average_velocity_hip_x_jac(x, average_velocity_hip_x_ix + i * 15, p + 0 + i * 1, jac, average_velocity_hip_x_jmap + i * 3, w);
   for (i = 0; i < 12; ++i)
-    hc_collocation_jac(x, collocation_ix + i * 64, collocation_p + i * 1, jac, collocation_jmap + i * 168, w);
+    hc_collocation_jac(x, collocation_ix + i * 64, p + 1 + i * 1, jac, collocation_jmap + i * 168, w);
   for (i = 0; i < 25; ++i)
     hc_dynamics_right_stance_jac(x, dynamics_right_stance_ix + i * 54, 0, jac, dynamics_right_stance_jmap + i * 223, w);
   for (i = 0; i < 1; ++i)
@@ -2463,16 +2467,17 @@ static void eval_jac_g(const double *x, double *jac, double *w)
     hc_tie27_jac(x, tie27_ix + i * 54, 0, jac, tie27_jmap + i * 54, w);
 }
 
-static void eval_hess(const double *x, double lam_f, const double *lam_g, double *h, double *w)
+static void eval_hess(const double *x, const double *p, double lam_f, const double *lam_g, double *h, double *w)
 {
   hc_int i;
+  (void)p;
   memset(h, 0, HESS_NNZ * sizeof(double));
   for (i = 0; i < 25; ++i)
     hc_admissibility_right_stance_hess(x, admissibility_right_stance_ix + i * 16, 0, lam_g + admissibility_right_stance_row[i], h, admissibility_right_stance_hmap + i * 6, w);
   for (i = 0; i < 12; ++i)
-    hc_collocation_hess(x, collocation_ix + i * 64, collocation_p + i * 1, lam_g + collocation_row[i], h, collocation_hmap + i * 43, w);
+    hc_collocation_hess(x, collocation_ix + i * 64, p + 1 + i * 1, lam_g + collocation_row[i], h, collocation_hmap + i * 43, w);
   for (i = 0; i < 25; ++i)
-    hc_cost_torque_right_stance_hess(x, cost_torque_right_stance_ix + i * 5, cost_torque_right_stance_p + i * 1, &lam_f, h, cost_torque_right_stance_hmap + i * 8, w);
+    hc_cost_torque_right_stance_hess(x, cost_torque_right_stance_ix + i * 5, p + 13 + i * 1, &lam_f, h, cost_torque_right_stance_hmap + i * 8, w);
   for (i = 0; i < 25; ++i)
     hc_dynamics_right_stance_hess(x, dynamics_right_stance_ix + i * 54, 0, lam_g + dynamics_right_stance_row[i], h, dynamics_right_stance_hmap + i * 373, w);
   for (i = 0; i < 1; ++i)
@@ -2488,7 +2493,7 @@ static void eval_hess(const double *x, double lam_f, const double *lam_g, double
 EXPORT int nlp_f(const double **arg, double **res, hc_int *iw, double *w, int mem)
 {
   (void)iw; (void)mem;
-  if (res[0]) res[0][0] = eval_f(arg[0], w);
+  if (res[0]) res[0][0] = eval_f(arg[0], arg[1], w);
   return 0;
 }
 EXPORT hc_int nlp_f_n_in(void) { return 2; }
@@ -2522,7 +2527,7 @@ EXPORT int nlp_f_work(hc_int *sz_arg, hc_int *sz_res, hc_int *sz_iw, hc_int *sz_
 EXPORT int nlp_g(const double **arg, double **res, hc_int *iw, double *w, int mem)
 {
   (void)iw; (void)mem;
-  if (res[0]) eval_g(arg[0], res[0], w);
+  if (res[0]) eval_g(arg[0], arg[1], res[0], w);
   return 0;
 }
 EXPORT hc_int nlp_g_n_in(void) { return 2; }
@@ -2556,8 +2561,8 @@ EXPORT int nlp_g_work(hc_int *sz_arg, hc_int *sz_res, hc_int *sz_iw, hc_int *sz_
 EXPORT int nlp_grad_f(const double **arg, double **res, hc_int *iw, double *w, int mem)
 {
   (void)iw; (void)mem;
-  if (res[0]) res[0][0] = eval_f(arg[0], w);
-  if (res[1]) eval_grad_f(arg[0], res[1], w);
+  if (res[0]) res[0][0] = eval_f(arg[0], arg[1], w);
+  if (res[1]) eval_grad_f(arg[0], arg[1], res[1], w);
   return 0;
 }
 EXPORT hc_int nlp_grad_f_n_in(void) { return 2; }
@@ -2591,8 +2596,8 @@ EXPORT int nlp_grad_f_work(hc_int *sz_arg, hc_int *sz_res, hc_int *sz_iw, hc_int
 EXPORT int nlp_jac_g(const double **arg, double **res, hc_int *iw, double *w, int mem)
 {
   (void)iw; (void)mem;
-  if (res[0]) eval_g(arg[0], res[0], w);
-  if (res[1]) eval_jac_g(arg[0], res[1], w);
+  if (res[0]) eval_g(arg[0], arg[1], res[0], w);
+  if (res[1]) eval_jac_g(arg[0], arg[1], res[1], w);
   return 0;
 }
 EXPORT hc_int nlp_jac_g_n_in(void) { return 2; }
@@ -2626,7 +2631,7 @@ EXPORT int nlp_jac_g_work(hc_int *sz_arg, hc_int *sz_res, hc_int *sz_iw, hc_int 
 EXPORT int nlp_hess_l(const double **arg, double **res, hc_int *iw, double *w, int mem)
 {
   (void)iw; (void)mem;
-  if (res[0]) eval_hess(arg[0], arg[2] ? arg[2][0] : 0.0, arg[3] ? arg[3] : zeros_g, res[0], w);
+  if (res[0]) eval_hess(arg[0], arg[1], arg[2] ? arg[2][0] : 0.0, arg[3] ? arg[3] : zeros_g, res[0], w);
   return 0;
 }
 EXPORT hc_int nlp_hess_l_n_in(void) { return 4; }

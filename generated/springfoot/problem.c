@@ -11,6 +11,9 @@
 #define JAC_NNZ 9162
 #define HESS_NNZ 6731
 #define SZ_W 5514
+/* the parameter vector p: every kernel instance's parameters (Simpson and cost weights, targets), given at run
+   time so that they change no code; kernel k's instances take theirs from p + its offset */
+#define N_P 20
 
 #ifdef _WIN32
 #define EXPORT __declspec(dllexport)
@@ -100,7 +103,6 @@ static const hc_int collocation_ix[600] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11,
   842, 843, 844, 845, 846, 847, 848, 849, 850, 851, 852, 853, 854, 855, 856, 857, 858, 859, 860, 861,
   862, 863, 864, 865, 866, 867, 907, 908, 909, 910, 911, 912, 913, 914, 915, 916, 917, 918, 919, 920,
   921, 922, 923, 924, 925, 926, 927, 928, 929, 930, 931, 932, 933, 934, 935, 936, 937, 938, 939, 877};
-static const double collocation_p[6] = {0.5, 0.5, 0.25, 0.25, 0.25, 0.25};
 static const hc_int collocation_row[6] = {85, 235, 439, 603, 767, 931};
 static const hc_int collocation_jmap[1584] = {2, 297, 1025, 1481, 1629, 1375, 7, 331, 1042, 1485, 1652, 1376, 40, 369, 1061, 1489, 1675, 1377, 70, 397,
   1073, 1511, 1700, 1378, 98, 423, 1086, 1525, 1718, 1379, 124, 447, 1098, 1540, 1737, 1380, 147, 469, 1109, 1554,
@@ -210,7 +212,6 @@ static const hc_int cost_transport_double_support_ix[70] = {33, 34, 35, 36, 37, 
   83, 84, 85, 79, 80, 81, 110, 129, 163, 164, 165, 166, 167, 168, 148, 149, 150, 144, 145, 146,
   175, 194, 228, 229, 230, 231, 232, 233, 213, 214, 215, 209, 210, 211, 240, 259, 293, 294, 295, 296,
   297, 298, 278, 279, 280, 274, 275, 276, 305, 324};
-static const double cost_transport_double_support_p[5] = {0.08333333333333333, 0.3333333333333333, 0.16666666666666666, 0.3333333333333333, 0.08333333333333333};
 static const hc_int cost_transport_double_support_jcol[14] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13};
 static const hc_int cost_transport_double_support_jcol_id[14] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13};
 static const hc_int cost_transport_double_support_hmap[220] = {203, 202, 248, 395, 205, 204, 249, 396, 207, 206, 250, 397, 209, 208, 251, 398, 211, 210, 252, 399,
@@ -234,7 +235,6 @@ static const hc_int cost_transport_single_support_ix[126] = {364, 365, 366, 367,
   706, 707, 733, 762, 796, 797, 798, 799, 800, 801, 781, 782, 783, 777, 778, 779, 805, 834, 868, 869,
   870, 871, 872, 873, 853, 854, 855, 849, 850, 851, 877, 906, 940, 941, 942, 943, 944, 945, 925, 926,
   927, 921, 922, 923, 949, 978};
-static const double cost_transport_single_support_p[9] = {0.041666666666666664, 0.16666666666666666, 0.08333333333333333, 0.16666666666666666, 0.08333333333333333, 0.16666666666666666, 0.08333333333333333, 0.16666666666666666, 0.041666666666666664};
 static const hc_int cost_transport_single_support_jcol[14] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13};
 static const hc_int cost_transport_single_support_jcol_id[14] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13};
 static const hc_int cost_transport_single_support_hmap[396] = {2352, 2351, 2383, 2610, 2354, 2353, 2384, 2611, 2356, 2355, 2385, 2612, 2358, 2357, 2386, 2613, 2360, 2359, 2387, 2614,
@@ -1128,7 +1128,7 @@ static const hc_int tie30_jmap[480] = {3891, 4487, 3893, 4490, 3896, 4493, 3899,
 
 
 static const hc_int sp_x[3] = {N_X, 1, 1};
-static const hc_int sp_p[3] = {0, 1, 1};
+static const hc_int sp_p[3] = {N_P, 1, 1};
 static const hc_int sp_scalar[3] = {1, 1, 1};
 static const hc_int sp_g[3] = {N_G, 1, 1};
 static const hc_int sp_jac[10153] = {N_G, N_X, 0, 5, 10, 54, 80, 108, 134, 156, 184, 220, 256, 278, 312, 346, 384, 408, 434, 458, 480, 506,
@@ -2030,30 +2030,32 @@ static const double zeros_g[N_G + 1];
 
 EXPORT hc_int hc_work_size(void) { return SZ_W; }
 
-static double eval_f(const double *x, double *w)
+static double eval_f(const double *x, const double *p, double *w)
 {
   double f = 0.0, v;
   hc_int i;
+  (void)p;
   for (i = 0; i < 5; ++i) {
-    hc_cost_transport_double_support_eval(x, cost_transport_double_support_ix + i * 14, cost_transport_double_support_p + i * 1, &v, w);
+    hc_cost_transport_double_support_eval(x, cost_transport_double_support_ix + i * 14, p + 6 + i * 1, &v, w);
     f += v;
   }
   for (i = 0; i < 9; ++i) {
-    hc_cost_transport_single_support_eval(x, cost_transport_single_support_ix + i * 14, cost_transport_single_support_p + i * 1, &v, w);
+    hc_cost_transport_single_support_eval(x, cost_transport_single_support_ix + i * 14, p + 11 + i * 1, &v, w);
     f += v;
   }
   return f;
 }
 
-static void eval_g(const double *x, double *g, double *w)
+static void eval_g(const double *x, const double *p, double *g, double *w)
 {
   hc_int i;
+  (void)p;
   for (i = 0; i < 5; ++i)
     hc_admissibility_double_support_eval(x, admissibility_double_support_ix + i * 28, 0, g + admissibility_double_support_row[i], w);
   for (i = 0; i < 9; ++i)
     hc_admissibility_single_support_eval(x, admissibility_single_support_ix + i * 25, 0, g + admissibility_single_support_row[i], w);
   for (i = 0; i < 6; ++i)
-    hc_collocation_eval(x, collocation_ix + i * 100, collocation_p + i * 1, g + collocation_row[i], w);
+    hc_collocation_eval(x, collocation_ix + i * 100, p + 0 + i * 1, g + collocation_row[i], w);
   for (i = 0; i < 1; ++i)
     hc_distance_eval(x, distance_ix + i * 3, 0, g + distance_row[i], w);
   for (i = 0; i < 5; ++i)
@@ -2086,32 +2088,34 @@ static void eval_g(const double *x, double *g, double *w)
     hc_tie30_eval(x, tie30_ix + i * 60, 0, g + tie30_row[i], w);
 }
 
-static void eval_grad_f(const double *x, double *grad, double *w)
+static void eval_grad_f(const double *x, const double *p, double *grad, double *w)
 {
   hc_int i, k;
   double *buf = w + SZ_W - 14;
+  (void)p;
   memset(grad, 0, N_X * sizeof(double));
   for (i = 0; i < 5; ++i) {
     const hc_int *ix = cost_transport_double_support_ix + i * 14;
-    hc_cost_transport_double_support_jac(x, ix, cost_transport_double_support_p + i * 1, buf, cost_transport_double_support_jcol_id, w);
+    hc_cost_transport_double_support_jac(x, ix, p + 6 + i * 1, buf, cost_transport_double_support_jcol_id, w);
     for (k = 0; k < 14; ++k) grad[ix[cost_transport_double_support_jcol[k]]] += buf[k];
   }
   for (i = 0; i < 9; ++i) {
     const hc_int *ix = cost_transport_single_support_ix + i * 14;
-    hc_cost_transport_single_support_jac(x, ix, cost_transport_single_support_p + i * 1, buf, cost_transport_single_support_jcol_id, w);
+    hc_cost_transport_single_support_jac(x, ix, p + 11 + i * 1, buf, cost_transport_single_support_jcol_id, w);
     for (k = 0; k < 14; ++k) grad[ix[cost_transport_single_support_jcol[k]]] += buf[k];
   }
 }
 
-static void eval_jac_g(const double *x, double *jac, double *w)
+static void eval_jac_g(const double *x, const double *p, double *jac, double *w)
 {
   hc_int i;
+  (void)p;
   for (i = 0; i < 5; ++i)
     hc_admissibility_double_support_jac(x, admissibility_double_support_ix + i * 28, 0, jac, admissibility_double_support_jmap + i * 20, w);
   for (i = 0; i < 9; ++i)
     hc_admissibility_single_support_jac(x, admissibility_single_support_ix + i * 25, 0, jac, admissibility_single_support_jmap + i * 23, w);
   for (i = 0; i < 6; ++i)
-    hc_collocation_jac(x, collocation_ix + i * 100, collocation_p + i * 1, jac, collocation_jmap + i * 264, w);
+    hc_collocation_jac(x, collocation_ix + i * 100, p + 0 + i * 1, jac, collocation_jmap + i * 264, w);
   for (i = 0; i < 1; ++i)
     hc_distance_jac(x, distance_ix + i * 3, 0, jac, distance_jmap + i * 3, w);
   for (i = 0; i < 5; ++i)
@@ -2144,18 +2148,19 @@ static void eval_jac_g(const double *x, double *jac, double *w)
     hc_tie30_jac(x, tie30_ix + i * 60, 0, jac, tie30_jmap + i * 60, w);
 }
 
-static void eval_hess(const double *x, double lam_f, const double *lam_g, double *h, double *w)
+static void eval_hess(const double *x, const double *p, double lam_f, const double *lam_g, double *h, double *w)
 {
   hc_int i;
+  (void)p;
   memset(h, 0, HESS_NNZ * sizeof(double));
   for (i = 0; i < 9; ++i)
     hc_admissibility_single_support_hess(x, admissibility_single_support_ix + i * 25, 0, lam_g + admissibility_single_support_row[i], h, admissibility_single_support_hmap + i * 14, w);
   for (i = 0; i < 6; ++i)
-    hc_collocation_hess(x, collocation_ix + i * 100, collocation_p + i * 1, lam_g + collocation_row[i], h, collocation_hmap + i * 67, w);
+    hc_collocation_hess(x, collocation_ix + i * 100, p + 0 + i * 1, lam_g + collocation_row[i], h, collocation_hmap + i * 67, w);
   for (i = 0; i < 5; ++i)
-    hc_cost_transport_double_support_hess(x, cost_transport_double_support_ix + i * 14, cost_transport_double_support_p + i * 1, &lam_f, h, cost_transport_double_support_hmap + i * 44, w);
+    hc_cost_transport_double_support_hess(x, cost_transport_double_support_ix + i * 14, p + 6 + i * 1, &lam_f, h, cost_transport_double_support_hmap + i * 44, w);
   for (i = 0; i < 9; ++i)
-    hc_cost_transport_single_support_hess(x, cost_transport_single_support_ix + i * 14, cost_transport_single_support_p + i * 1, &lam_f, h, cost_transport_single_support_hmap + i * 44, w);
+    hc_cost_transport_single_support_hess(x, cost_transport_single_support_ix + i * 14, p + 11 + i * 1, &lam_f, h, cost_transport_single_support_hmap + i * 44, w);
   for (i = 0; i < 5; ++i)
     hc_dynamics_double_support_hess(x, dynamics_double_support_ix + i * 65, 0, lam_g + dynamics_double_support_row[i], h, dynamics_double_support_hmap + i * 365, w);
   for (i = 0; i < 9; ++i)
@@ -2179,7 +2184,7 @@ static void eval_hess(const double *x, double lam_f, const double *lam_g, double
 EXPORT int nlp_f(const double **arg, double **res, hc_int *iw, double *w, int mem)
 {
   (void)iw; (void)mem;
-  if (res[0]) res[0][0] = eval_f(arg[0], w);
+  if (res[0]) res[0][0] = eval_f(arg[0], arg[1], w);
   return 0;
 }
 EXPORT hc_int nlp_f_n_in(void) { return 2; }
@@ -2213,7 +2218,7 @@ EXPORT int nlp_f_work(hc_int *sz_arg, hc_int *sz_res, hc_int *sz_iw, hc_int *sz_
 EXPORT int nlp_g(const double **arg, double **res, hc_int *iw, double *w, int mem)
 {
   (void)iw; (void)mem;
-  if (res[0]) eval_g(arg[0], res[0], w);
+  if (res[0]) eval_g(arg[0], arg[1], res[0], w);
   return 0;
 }
 EXPORT hc_int nlp_g_n_in(void) { return 2; }
@@ -2247,8 +2252,8 @@ EXPORT int nlp_g_work(hc_int *sz_arg, hc_int *sz_res, hc_int *sz_iw, hc_int *sz_
 EXPORT int nlp_grad_f(const double **arg, double **res, hc_int *iw, double *w, int mem)
 {
   (void)iw; (void)mem;
-  if (res[0]) res[0][0] = eval_f(arg[0], w);
-  if (res[1]) eval_grad_f(arg[0], res[1], w);
+  if (res[0]) res[0][0] = eval_f(arg[0], arg[1], w);
+  if (res[1]) eval_grad_f(arg[0], arg[1], res[1], w);
   return 0;
 }
 EXPORT hc_int nlp_grad_f_n_in(void) { return 2; }
@@ -2282,8 +2287,8 @@ EXPORT int nlp_grad_f_work(hc_int *sz_arg, hc_int *sz_res, hc_int *sz_iw, hc_int
 EXPORT int nlp_jac_g(const double **arg, double **res, hc_int *iw, double *w, int mem)
 {
   (void)iw; (void)mem;
-  if (res[0]) eval_g(arg[0], res[0], w);
-  if (res[1]) eval_jac_g(arg[0], res[1], w);
+  if (res[0]) eval_g(arg[0], arg[1], res[0], w);
+  if (res[1]) eval_jac_g(arg[0], arg[1], res[1], w);
   return 0;
 }
 EXPORT hc_int nlp_jac_g_n_in(void) { return 2; }
@@ -2317,7 +2322,7 @@ EXPORT int nlp_jac_g_work(hc_int *sz_arg, hc_int *sz_res, hc_int *sz_iw, hc_int 
 EXPORT int nlp_hess_l(const double **arg, double **res, hc_int *iw, double *w, int mem)
 {
   (void)iw; (void)mem;
-  if (res[0]) eval_hess(arg[0], arg[2] ? arg[2][0] : 0.0, arg[3] ? arg[3] : zeros_g, res[0], w);
+  if (res[0]) eval_hess(arg[0], arg[1], arg[2] ? arg[2][0] : 0.0, arg[3] ? arg[3] : zeros_g, res[0], w);
   return 0;
 }
 EXPORT hc_int nlp_hess_l_n_in(void) { return 4; }

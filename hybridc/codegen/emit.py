@@ -181,7 +181,7 @@ def generate(problem, derived: dict, spec_name: str, model: dict | None = None) 
             files[f"model/{name}_{suffix}.c"] = src
     kinfo = []
     for use in problem.kernels:
-        dk = use.derived
+        dk = derived[use.info.name]
         k = dk.kernel
         srcs, n_w = kernel_source(dk, spec_name)
         for suffix, src in srcs.items():
@@ -190,8 +190,7 @@ def generate(problem, derived: dict, spec_name: str, model: dict | None = None) 
         inst = use.instances
         info = dict(name=k.name, reference=reference(k.equations), n_inst=len(inst), n_in=len(k.input_symbols),
                     n_p=len(k.params), objective=k.objective, jac_nnz=len(dk.jac), hess_nnz=len(dk.hess),
-                    ix=[int(v) for i in inst for v in i.inputs],
-                    p=[float(v) for i in inst for v in i.params],
+                    ix=[int(v) for i in inst for v in i.inputs], p_offset=use.p_offset,
                     row=[int(i.row) for i in inst],
                     jmap=[int(v) for i in inst for v in (i.jac_map if i.jac_map is not None else [])],
                     jcol=[int(j) for _, j, _ in dk.jac],
@@ -203,23 +202,23 @@ def generate(problem, derived: dict, spec_name: str, model: dict | None = None) 
     hess_sp = _csc(problem.hess_rows, problem.hess_cols, problem.n_x)
     entry = [
         dict(name="nlp_f", comment="objective f(x)", inputs=[("x", "sp_x"), ("p", "sp_p")],
-             outputs=[("f", "sp_scalar")], body="if (res[0]) res[0][0] = eval_f(arg[0], w);"),
+             outputs=[("f", "sp_scalar")], body="if (res[0]) res[0][0] = eval_f(arg[0], arg[1], w);"),
         dict(name="nlp_g", comment="constraints g(x)", inputs=[("x", "sp_x"), ("p", "sp_p")],
-             outputs=[("g", "sp_g")], body="if (res[0]) eval_g(arg[0], res[0], w);"),
+             outputs=[("g", "sp_g")], body="if (res[0]) eval_g(arg[0], arg[1], res[0], w);"),
         dict(name="nlp_grad_f", comment="objective and its gradient", inputs=[("x", "sp_x"), ("p", "sp_p")],
              outputs=[("f", "sp_scalar"), ("grad_f_x", "sp_x")],
-             body="if (res[0]) res[0][0] = eval_f(arg[0], w);\n  if (res[1]) eval_grad_f(arg[0], res[1], w);"),
+             body="if (res[0]) res[0][0] = eval_f(arg[0], arg[1], w);\n  if (res[1]) eval_grad_f(arg[0], arg[1], res[1], w);"),
         dict(name="nlp_jac_g", comment="constraints and their sparse Jacobian (CSC)",
              inputs=[("x", "sp_x"), ("p", "sp_p")], outputs=[("g", "sp_g"), ("jac_g_x", "sp_jac")],
-             body="if (res[0]) eval_g(arg[0], res[0], w);\n  if (res[1]) eval_jac_g(arg[0], res[1], w);"),
+             body="if (res[0]) eval_g(arg[0], arg[1], res[0], w);\n  if (res[1]) eval_jac_g(arg[0], arg[1], res[1], w);"),
         dict(name="nlp_hess_l", comment="upper triangle of the Hessian of the Lagrangian (CSC)",
              inputs=[("x", "sp_x"), ("p", "sp_p"), ("lam_f", "sp_scalar"), ("lam_g", "sp_g")],
              outputs=[("triu_hess_gamma_x_x", "sp_hess")],
-             body="if (res[0]) eval_hess(arg[0], arg[2] ? arg[2][0] : 0.0, arg[3] ? arg[3] : zeros_g, res[0], w);"),
+             body="if (res[0]) eval_hess(arg[0], arg[1], arg[2] ? arg[2][0] : 0.0, arg[3] ? arg[3] : zeros_g, res[0], w);"),
     ]
     env = _env()
     files["problem.c"] = env.get_template("problem.c.j2").render(
-        spec_name=spec_name, version=__version__, n_x=problem.n_x, n_g=problem.n_g,
+        spec_name=spec_name, version=__version__, n_x=problem.n_x, n_g=problem.n_g, n_p=len(problem.params),
         jac_nnz=problem.jacobian_nnz, hess_nnz=len(problem.hess_rows), sz_w=sz_w, kernels=kinfo,
         grad_buf=grad_buf, jac_sp=jac_sp, hess_sp=hess_sp, entry_points=entry)
     guard = "".join(ch if ch.isalnum() else "_" for ch in spec_name.upper())

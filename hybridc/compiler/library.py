@@ -2,48 +2,10 @@
 from __future__ import annotations
 
 import ctypes
-from dataclasses import dataclass
 
 import numpy as np
 
-
-@dataclass
-class KernelInfo:
-    """What calling a compiled kernel needs to know, without the symbolic expressions (picklable)."""
-
-    name: str
-    inputs: list  # [(block name, size)]
-    output_names: list
-    n_params: int
-    jac: list  # [(output, input)] in the order the generated Jacobian writes them
-    hess: list  # [(input i, input j)], i <= j
-    input_labels: tuple = ()  # 'q[LeftKneePitch]' per input
-    description: str = ""
-    equations: str = ""  # of Hereid et al. 2018, as in symbolic/families.py
-
-    @property
-    def n_in(self) -> int:
-        return sum(size for _, size in self.inputs)
-
-    @property
-    def n_out(self) -> int:
-        return len(self.output_names)
-
-    def block(self, name: str) -> slice:
-        """Where an input block sits in the kernel's input vector."""
-        start = 0
-        for block, size in self.inputs:
-            if block == name:
-                return slice(start, start + size)
-            start += size
-        raise KeyError(name)
-
-    @classmethod
-    def of(cls, dk) -> "KernelInfo":
-        k = dk.kernel
-        return cls(k.name, [(b, len(syms)) for b, syms in k.inputs], list(k.output_names), len(k.params),
-                   [(r, c) for r, c, _ in dk.jac], [(i, j) for i, j, _ in dk.hess], tuple(k.input_labels()), k.description,
-                   k.equations)
+from ..symbolic.info import KernelInfo
 
 _D = ctypes.POINTER(ctypes.c_double)
 _I = ctypes.POINTER(ctypes.c_longlong)

@@ -3,8 +3,14 @@
 Per domain v and node i the variables are (q, dq, ddq, u, λ, P) with P = (T, α, θ+, θ-) copied at every node
 (defect variables, Sec. IV-C) or, with `domain_parameters: per_domain`, one P per domain that every node refers
 to; then η̄_v (Remark 8) and, for an impact edge out of v, the impulse δF. Each
-constraint is a kernel instance: the global indices of its inputs, its per-instance constants and its rows.
+constraint is a kernel instance: the global indices of its inputs, its per-instance parameters and its rows.
 Kernels are instanced in node order, so the constraint Jacobian is banded.
+
+The layout needs only the kernels' interfaces (`KernelInfo`), not their expressions, and it reads every runtime
+value of the spec itself: variable bounds, the bounds of rows that kernels leave to it (RUNTIME_BOUND) and the
+per-instance parameters (Simpson and cost weights, an average velocity's target). The parameters reach the
+generated code as the NLP's parameter vector `params`, so a compiled problem is solved with other runtime
+values without generating or compiling anything.
 """
 from __future__ import annotations
 
@@ -12,7 +18,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..symbolic.derivatives import DerivedKernel
+from ..spec.types import AverageVelocity
+from ..symbolic.build import cross_domain_ties
+from ..symbolic.info import KernelInfo
 
 INF = float("inf")
 
@@ -27,8 +35,9 @@ class Instance:
 
 @dataclass
 class KernelUse:
-    derived: DerivedKernel
+    info: KernelInfo
     instances: list = field(default_factory=list)
+    p_offset: int = 0  # where its instances' parameters start in Problem.params
 
 
 @dataclass
@@ -40,9 +49,10 @@ class Problem:
     g_lb: np.ndarray
     g_ub: np.ndarray
     g_names: list  # "kernel:label:output"
-    kernels: list  # [KernelUse], constraints and costs
+    kernels: list  # [KernelUse], constraints and costs, by name
     node_slices: dict  # (domain index, node) -> {block: slice}
     domain_slices: dict  # domain index -> {'eta_bar': slice, 'impulse': slice or None}
+    params: np.ndarray = None  # the NLP's parameter vector: every instance's parameters, kernel by kernel
     jac_rows: np.ndarray = None  # global Jacobian triplets in CSC order
     jac_cols: np.ndarray = None
     hess_rows: np.ndarray = None  # upper triangle, CSC order
@@ -70,19 +80,26 @@ class _Builder:
 
 
 def _admissibility_lower(kernel, dom, edge, i: int) -> list:
-    """Lower bounds of the admissibility rows at node i. Unilateral conditions hold at the interior nodes: at
-    the first and last node the point is where the previous domain's contact and the guard put it, and the
-    inequality next to those equalities would make the active constraints dependent. At the last node of a
-    contact-force guard the leaving contact's wrench is 0 by the guard (all of it), so its rows are dropped
-    there for the same reason."""
+    """Lower bounds of the admissibility rows at node i: the unilateral minima of the spec. Unilateral
+    conditions hold at the interior nodes: at the first and last node the point is where the previous domain's
+    contact and the guard put it, and the inequality next to those equalities would make the active
+    constraints dependent. At the last node of a contact-force guard the leaving contact's wrench is 0 by the
+    guard (all of it), so its rows are dropped there for the same reason."""
     leaving = dom.contacts[edge.guard_contact].name + "." if edge.guard_contact is not None else None
+    minimum = {f"unilateral[{name}]": m for name, _, _, m in dom.unilateral}
     lower = list(kernel.lower)
     for k, name in enumerate(kernel.output_names):
-        if name.startswith("unilateral[") and i in (0, dom.intervals):
-            lower[k] = -INF
+        if name in minimum:
+            lower[k] = -INF if i in (0, dom.intervals) else float(minimum[name])
         elif leaving and i == dom.intervals and name.startswith(leaving):
             lower[k] = -INF
     return lower
+
+
+def _terminal_lower(kernel, edge) -> list:
+    """The guard's rows: 'guard_rate' at least the spec's min_speed in the crossing direction (eq. 34f)."""
+    return [float(edge.guard_min_speed) if name == "guard_rate" else v
+            for name, v in zip(kernel.output_names, kernel.lower)]
 
 
 def _bound_vector(names, table, default=None):
@@ -116,10 +133,9 @@ def _parameter_bounds(dom, spec) -> tuple:
     return lo, hi
 
 
-def build_problem(system, derived: dict) -> Problem:
-    """`derived` maps kernel name -> DerivedKernel (from symbolic.build)."""
-    from ..symbolic.build import cross_domain_ties
-
+def build_problem(system, kernels: dict) -> Problem:
+    """`kernels` maps kernel name -> KernelInfo (or DerivedKernel) of the kernels symbolic.build made for
+    `system`'s structure; the values come from `system`."""
     spec = system.spec
     mb = system.model
     n = mb.n
@@ -167,22 +183,26 @@ def build_problem(system, derived: dict) -> Problem:
                           [INF] * target.n_eta)
         domain_slices[dom.index] = {"eta_bar": eta, "impulse": imp}
 
-    uses = {name: KernelUse(dk) for name, dk in derived.items()}
+    uses = {name: KernelUse(k if isinstance(k, KernelInfo) else KernelInfo.of(k)) for name, k in kernels.items()}
     g_lb, g_ub, g_names = [], [], []
 
-    def place(kname, blocks: dict, label, params=(), lower=None):
-        """An instance of kernel `kname` with its input blocks bound by name: {block: slice, index or indices}."""
+    def place(kname, blocks: dict, label, params=(), lower=None, upper=None):
+        """An instance of kernel `kname` with its input blocks bound by name: {block: slice, index or indices};
+        `lower`/`upper` replace the kernel's bounds (and must, where it leaves them to the layout)."""
         use = uses[kname]
-        k = use.derived.kernel
+        k = use.info
         idx = _bind(k, blocks)
         row = -1
         if not k.objective:
             row = len(g_lb)
-            assert lower is None or len(lower) == len(k.output_names), kname
-            g_lb.extend(k.lower if lower is None else lower)
-            g_ub.extend(k.upper)
+            lo, hi = k.lower if lower is None else lower, k.upper if upper is None else upper
+            assert len(lo) == len(hi) == k.n_out, kname
+            assert not np.isnan(lo).any() and not np.isnan(hi).any(), f"{kname}: a runtime bound not supplied"
+            g_lb.extend(lo)
+            g_ub.extend(hi)
             g_names.extend(f"{kname}:{label}:{o}" for o in k.output_names)
         assert len(set(idx.tolist())) == len(idx), f"{kname} uses a variable twice"
+        assert len(params) == k.n_params, kname
         use.instances.append(Instance(idx, np.array(params, dtype=float), row, label))
 
     last_dom = system.domains[-1]
@@ -203,10 +223,12 @@ def build_problem(system, derived: dict) -> Problem:
                       label)
             place(f"dynamics_{dom.name}", _pick(s, "q", "dq", "ddq", "u", "lambda", "P"), label)
             place(f"admissibility_{dom.name}", _pick(s, "q", "dq", "lambda"), label,
-                  lower=_admissibility_lower(uses[f"admissibility_{dom.name}"].derived.kernel, dom, edge, i))
+                  lower=_admissibility_lower(uses[f"admissibility_{dom.name}"].info, dom, edge, i))
             for constraint in path.get(i, []):
+                keep = constraint.bounded
                 place(_path_kernel_name(dom, constraint),
-                      _pick(s, "q", "dq") if constraint.type == "point_velocity" else _pick(s, "q"), label)
+                      _pick(s, "q", "dq") if constraint.type == "point_velocity" else _pick(s, "q"), label,
+                      lower=[constraint.lower[k] for k in keep], upper=[constraint.upper[k] for k in keep])
             if i % 2 == 1:
                 a, b = node_slices[(d, i - 1)], node_slices[(d, i + 1)]
                 ins = {f"{blk}_{tag}": node[blk] for tag, node in (("a", a), ("m", s), ("b", b))
@@ -217,7 +239,7 @@ def build_problem(system, derived: dict) -> Problem:
             for cost in system.costs:
                 if not dom.actuated:
                     continue
-                w = [simpson_weight(i, N)]
+                w = [cost.weight * simpson_weight(i, N)]
                 if cost.type == "torque_squared":
                     place(f"cost_torque_{dom.name}", {"u": s["u"], "T": T}, label, params=w)
                 elif cost.type == "cost_of_transport":
@@ -225,7 +247,8 @@ def build_problem(system, derived: dict) -> Problem:
                     place(f"cost_transport_{dom.name}", {"u": s["u"], "dq": [s["dq"].start + j for j in dom.actuated],
                                                          "T": T, "d": d_index}, label, params=w)
             if i == N:
-                place(f"terminal_{dom.name}", _pick(s, "q", "dq", "lambda", "P"), label)
+                place(f"terminal_{dom.name}", _pick(s, "q", "dq", "lambda", "P"), label,
+                      lower=_terminal_lower(uses[f"terminal_{dom.name}"].info, edge))
         # reset into the next domain
         last = node_slices[(d, N)]
         first = node_slices[(edge.target, 0)]
@@ -249,18 +272,25 @@ def build_problem(system, derived: dict) -> Problem:
         place("distance", {"x_start": x0, "x_end": x1,
                            "d": node_slices[(0, 0)]["P"].start + system.domains[0].param_index("distance")}, "cycle")
 
-    from ..spec.types import AverageVelocity
     for c in spec.constraints:
         if not isinstance(c, AverageVelocity):
             continue
         place(f"average_velocity_{c.point}_{c.axis}", {
             "q_start": node_slices[(0, 0)]["q"], "q_end": node_slices[(last_dom.index, last_dom.intervals)]["q"],
-            "T": [node_slices[(dm.index, 0)]["P"].start for dm in system.domains]}, "cycle")
+            "T": [node_slices[(dm.index, 0)]["P"].start for dm in system.domains]}, "cycle", params=[c.value])
 
+    ordered = [uses[k] for k in sorted(uses)]
+    params, offset = [], 0
+    for use in ordered:
+        use.p_offset = offset
+        for inst in use.instances:
+            params += list(inst.params)
+        offset = len(params)
     prob = Problem(
         n_x=len(bld.names), x_names=bld.names, x_lb=np.array(bld.lb), x_ub=np.array(bld.ub),
         g_lb=np.array(g_lb, dtype=float), g_ub=np.array(g_ub, dtype=float), g_names=g_names,
-        kernels=[uses[k] for k in sorted(uses)], node_slices=node_slices, domain_slices=domain_slices)
+        kernels=ordered, node_slices=node_slices, domain_slices=domain_slices,
+        params=np.array(params, dtype=float))
     _global_sparsity(prob)
     return prob
 
@@ -279,11 +309,11 @@ def _bind(kernel, blocks: dict) -> np.ndarray:
     if extra:
         raise ValueError(f"kernel {kernel.name} takes blocks {names}, not {extra}")
     out = []
-    for b, syms in kernel.inputs:
+    for b, size in kernel.inputs:
         v = blocks[b]
         idx = list(range(v.start, v.stop)) if isinstance(v, slice) else [v] if np.ndim(v) == 0 else list(v)
-        if len(idx) != len(syms):
-            raise ValueError(f"kernel {kernel.name}: block {b} has {len(syms)} inputs, given {len(idx)} variables")
+        if len(idx) != size:
+            raise ValueError(f"kernel {kernel.name}: block {b} has {size} inputs, given {len(idx)} variables")
         out += idx
     return np.array(out, dtype=np.int64)
 
@@ -309,11 +339,11 @@ def _global_sparsity(prob: Problem) -> None:
     position of every kernel instance's non-zeros in them (`jac_map`, `hess_map` on each instance)."""
     jr, jc, hr, hc = [], [], [], []
     for use in prob.kernels:
-        dk = use.derived
-        krow = np.array([k for k, _, _ in dk.jac], dtype=np.int64)
-        kcol = np.array([j for _, j, _ in dk.jac], dtype=np.int64)
-        hi = np.array([i for i, _, _ in dk.hess], dtype=np.int64)
-        hj = np.array([j for _, j, _ in dk.hess], dtype=np.int64)
+        k = use.info
+        krow = np.array([r for r, _ in k.jac], dtype=np.int64)
+        kcol = np.array([j for _, j in k.jac], dtype=np.int64)
+        hi = np.array([i for i, _ in k.hess], dtype=np.int64)
+        hj = np.array([j for _, j in k.hess], dtype=np.int64)
         for inst in use.instances:
             if inst.row >= 0:
                 jr.append(inst.row + krow)
@@ -337,7 +367,7 @@ def _global_sparsity(prob: Problem) -> None:
     prob.hess_cols, prob.hess_rows = ukeys // prob.n_x, ukeys % prob.n_x
     jo = ho = 0
     for use in prob.kernels:
-        nj, nh = len(use.derived.jac), len(use.derived.hess)
+        nj, nh = len(use.info.jac), len(use.info.hess)
         for inst in use.instances:
             if inst.row >= 0:
                 inst.jac_map = pos[jo:jo + nj]

@@ -124,13 +124,15 @@ def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = Fals
     callback = _Iterations(problem, progress, interval)  # referenced until the solve returns
     opts["iteration_callback"] = callback
     x = ca.MX.sym("x", problem.n_x)
-    nlp = {"x": x, "f": f(x, ca.DM.zeros(0, 1)), "g": g(x, ca.DM.zeros(0, 1))}
+    # the layout's runtime parameters (Simpson and cost weights, targets): IPOPT's `p`, fixed during the solve
+    p = ca.MX.sym("p", len(problem.params))
+    nlp = {"x": x, "p": p, "f": f(x, p), "g": g(x, p)}
     s = ca.nlpsol("hybridc", "ipopt", nlp, opts)
     lbx, ubx = problem.x_lb, problem.x_ub  # unbounded entries are ±inf already
     x0 = np.clip(x0, lbx, ubx)
     t0 = callback.t0 = time.perf_counter()
     with _stop_on_interrupt(callback):
-        res = s(x0=x0, lbx=lbx, ubx=ubx, lbg=problem.g_lb, ubg=problem.g_ub)
+        res = s(x0=x0, p=problem.params, lbx=lbx, ubx=ubx, lbg=problem.g_lb, ubg=problem.g_ub)
     wall = time.perf_counter() - t0
     if callback.interrupted:
         raise KeyboardInterrupt

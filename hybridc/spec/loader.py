@@ -823,6 +823,15 @@ def _read_document(file: str, include=None, path: str | None = None) -> tuple:
 # is checked exactly as if it were written in the file
 
 
+def parse_override(text: str) -> tuple:
+    """'bounds.desired_velocity=[0.3, 0.3]' -> ('bounds.desired_velocity', '[0.3, 0.3]')."""
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise SpecError(None, f"--set '{text}': expected KEY=VALUE, e.g. bounds.desired_velocity=[0.3,0.3]")
+    return key, value
+
+
 def _with_line(node, mark):
     """The value node of an override, every mark moved to the line of the key it replaces."""
     node.start_mark = node.end_mark = mark

@@ -59,7 +59,7 @@ def build_kernels(system) -> dict:
             add(tie(len(dom.param_names)))
         for cost in system.costs:
             if cost.type == "torque_squared" and dom.actuated:
-                add(K.torque_cost_kernel(system, dom, cost.weight))
+                add(K.torque_cost_kernel(system, dom))
             elif cost.type == "cost_of_transport" and dom.actuated:
                 add(K.cot_cost_kernel(system, dom, cost))
         for constraint, _ in dom.constraints:

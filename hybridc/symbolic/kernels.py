@@ -19,6 +19,10 @@ from .families import FAMILIES
 from .tape import Tape
 
 INF = float("inf")
+# The bound of a row whose value is a runtime value of the spec (a unilateral minimum, a guard's speed, a path
+# constraint's limit): the NLP's layout supplies it from the spec at solve time, so it is no part of the kernel
+# and changing it changes no generated code.
+RUNTIME_BOUND = float("nan")
 CONE_SMOOTHING = 1e-2  # N: μ f_z >= sqrt(f_t² + ε²) - ε is differentiable at f_t = 0 and feasible at f = 0
 
 
@@ -344,7 +348,7 @@ def admissibility_kernel(system, dom, ds: DomainSymbols) -> Kernel:
         p = M.point_position(system.model, ds.poses, point.link, point.offset)
         rows.append(p[axis])
         names.append(f"unilateral[{name}]")
-        lower.append(float(minimum))
+        lower.append(RUNTIME_BOUND)
     rows.append(dom.phase_direction * ds.theta_dot)
     names.append("phase_rate")
     lower.append(0.0)
@@ -455,11 +459,9 @@ def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
         p, pd, _ = ds.motion.point(edge.guard_point.link, edge.guard_point.offset)
         outs += [p[edge.guard_axis], edge.guard_direction * pd[edge.guard_axis]]
         names += ["guard", "guard_rate"]
-        lower += [0.0, float(edge.guard_min_speed)]
+        lower += [0.0, RUNTIME_BOUND]  # the guard's min_speed
         upper += [0.0, INF]
-        crossing = "rising" if edge.guard_direction > 0 else "falling"
-        if edge.guard_min_speed > 0:
-            crossing += f" at {float(edge.guard_min_speed):g} m/s or faster"
+        crossing = ("rising" if edge.guard_direction > 0 else "falling") + " at min_speed or faster"
         family, detail = "position_guard", [f"{edge.guard_point.name} {'xyz'[edge.guard_axis]} {crossing}"]
     if dom.phase_ends:
         outs.append(ds.theta - ds.param(dom, "theta_minus"))
@@ -562,12 +564,12 @@ def average_velocity_kernel(system, constraint, n_domains: int) -> Kernel:
     tape = new_tape(system, "v_")
     ps = M.point_position(mb, M.world_poses(mb, qs, tape), point.link, point.offset)[axis]
     pe = M.point_position(mb, M.world_poses(mb, qe, tape), point.link, point.offset)[axis]
-    out = pe - ps - M._num(constraint.value) * sum(Ts, se.Integer(0))
+    v = se.Symbol("v")  # the constraint's value: a per-instance parameter, so a new target changes no code
+    out = pe - ps - v * sum(Ts, se.Integer(0))
     labels = {"q_start": mb.coordinates, "q_end": mb.coordinates, "T": [d.name for d in system.domains]}
     return Kernel(f"average_velocity_{constraint.point}_{constraint.axis}", [("q_start", qs), ("q_end", qe),
-                  ("T", Ts)], [out], [0.0], [0.0], ["average_velocity"], tape=tape, labels=labels,
-                  **about("average_velocity", f"point {constraint.point} along {constraint.axis}, "
-                                              f"v = {float(constraint.value):g} m/s"))
+                  ("T", Ts)], [out], [0.0], [0.0], ["average_velocity"], params=[v], tape=tape, labels=labels,
+                  **about("average_velocity", f"point {constraint.point} along {constraint.axis}, v = p[0]"))
 
 
 def distance_kernel(system) -> Kernel:
@@ -578,25 +580,27 @@ def distance_kernel(system) -> Kernel:
                   ["distance"], labels={"x_start": [x], "x_end": [x]}, **about("distance", f"x = {x}"))
 
 
-def torque_cost_kernel(system, dom, weight: float) -> Kernel:
-    """w_i T Σ u² : one node's share of ∫ ||u||² dt by Simpson's rule (eqs. 35–36); w_i is per node."""
+def torque_cost_kernel(system, dom) -> Kernel:
+    """w_i T Σ u² : one node's share of ∫ ||u||² dt by Simpson's rule (eqs. 35–36); w_i, per node, is the
+    Simpson weight times the cost's weight (a runtime value)."""
     u = symbols("u", len(dom.actuated))
     T, w = se.Symbol("T"), se.Symbol("w")
-    out = M._num(weight) * w * T * sum((x * x for x in u), se.Integer(0))
+    out = w * T * sum((x * x for x in u), se.Integer(0))
     return Kernel(f"cost_torque_{dom.name}", [("u", u), ("T", [T])], [out], [-INF], [INF], ["cost"], params=[w],
                   objective=True, labels=domain_labels(system, dom), **about("torque_squared"))
 
 
 def cot_cost_kernel(system, dom, cost) -> Kernel:
     """w_i T Σ_j |u_j dq_j| / (m g d): one node's share of the mechanical cost of transport (eq. 49), with the
-    power of every actuator and no regeneration; |x| is smoothed as sqrt(x² + s²) - s."""
+    power of every actuator and no regeneration; |x| is smoothed as sqrt(x² + s²) - s. w_i, per node, is the
+    Simpson weight times the cost's weight (a runtime value)."""
     u = symbols("u", len(dom.actuated))
     dq = symbols("dq", len(dom.actuated))
     T, d, w = se.Symbol("T"), se.Symbol("d"), se.Symbol("w")
     s = M._num(cost.smoothing)
     power = sum((se.sqrt((u[k] * dq[k]) ** 2 + s ** 2) - s for k in range(len(u))), se.Integer(0))
     mg = M._num(system.model.total_mass * system.gravity)
-    out = M._num(cost.weight) * w * T * power / (mg * d)
+    out = w * T * power / (mg * d)
     actuated = [system.model.coordinates[j] for j in dom.actuated]
     return Kernel(f"cost_transport_{dom.name}", [("u", u), ("dq", dq), ("T", [T]), ("d", [d])], [out], [-INF], [INF],
                   ["cost"], params=[w], objective=True, labels={"u": actuated, "dq": actuated},
@@ -624,7 +628,7 @@ def path_constraint_kernel(system, dom, ds: DomainSymbols, constraint) -> Kernel
         blocks = [("q", ds.q)]
         name = f"output_{dom.name}_{constraint.target}"
         family, detail = "output_value", f"output {constraint.target}"
-    keep = constraint.bounded
-    return Kernel(name, blocks, [outs[k] for k in keep], [constraint.lower[k] for k in keep],
-                  [constraint.upper[k] for k in keep], [names[k] for k in keep], tape=ds.tape,
+    keep = constraint.bounded  # which limits are finite is structure; their values are runtime bounds
+    return Kernel(name, blocks, [outs[k] for k in keep], [RUNTIME_BOUND] * len(keep),
+                  [RUNTIME_BOUND] * len(keep), [names[k] for k in keep], tape=ds.tape,
                   labels=domain_labels(system, dom), **about(family, detail))
