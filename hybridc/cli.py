@@ -13,6 +13,10 @@ import time
 
 from .errors import BuildError, HybridcError
 
+# The commands import the pipeline inside their functions: numpy, SymEngine, CasADi and pinocchio take about
+# 0.5 s to load, and a typo in a spec is reported before that (`hybridc check` on a bad key: 0.17 s against
+# 0.68 s with the pipeline loaded first).
+
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="hybridc", description="HZD gait optimisation compiler (Hereid et al. 2018).")

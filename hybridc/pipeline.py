@@ -31,8 +31,6 @@ from .errors import BuildError
 from .fileio import atomic_write
 from .gait import directory as result_directory
 from .provenance import source_digest
-from .report.html import report_files
-from .simulate.run import Analysis, GaitResult, analyse, orbit_words, simulation_arrays, summary_blocks
 
 def _canonical(obj, runtime: bool = False):
     """A spec as plain values without file positions and, unless `runtime`, without what the generated code does
@@ -222,23 +220,28 @@ class Pipeline:
 # -- after the solve: the closed loop and the report of a written gait ---------------------------------------------
 
 
-def simulate(result, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None) -> Analysis:
+def simulate(result, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None):
     """The closed-loop analysis of a solved gait (an api.Result): first step, Poincaré map, perturbed steps."""
+    # the simulator loads scipy.integrate, which doubles the time to import the pipeline (best of 5: 1.5 s
+    # against 3.3 s on a loaded machine): only what simulates pays for it, not `hybridc check` or --no-report
+    from .simulate.run import GaitResult, analyse
     gr = GaitResult(result.system, result.problem, result.compiled.kernels, result.x, result.directory,
                     result.summary or {})
     return analyse(gr, steps, perturb, seed, epsilon=epsilon)
 
 
-def record_analysis(result, a: Analysis, stage_times: dict | None = None, arrays: bool = False) -> None:
+def record_analysis(result, a, stage_times: dict | None = None, arrays: bool = False) -> None:
     """The analysis into the result's directory: the `stability` and `simulation` blocks of summary.json, and
     with `arrays` the simulation itself (simulation.npz)."""
+    from .simulate.run import simulation_arrays, summary_blocks  # scipy.integrate, as in simulate()
     result.summary = result_directory.update_summary(result.directory, summary_blocks(a), stage_times)
     if arrays:
         result_directory.write_arrays(result.directory, "simulation.npz", simulation_arrays(a))
 
 
-def write_report(result, a: Analysis, **render) -> str:
+def write_report(result, a, **render) -> str:
     """report.html (and animation.gif) of a written gait and its analysis; returns the report's path."""
+    from .report.html import report_files  # the simulator's modules, as in simulate()
     gait = result_directory.read(result.directory).gait
     files = report_files(result, a, gait, **render)
     for name, data in files.items():
@@ -250,6 +253,8 @@ def analyse_written(pipeline: Pipeline, result, steps: int = 3, perturb: float =
     """What `hybridc build` does after a verified gait is written: a short simulation with the stability
     analysis (`[ simulate]`), recorded in summary.json, then report.html (`[   report]`). The gait is verified
     and written already: a failure here is reported (on stderr and in summary.json) but does not undo it."""
+    from .simulate.run import orbit_words  # scipy.integrate, as in simulate()
+
     try:
         a = pipeline.stage(
             "simulate", simulate, result, steps, perturb, seed,

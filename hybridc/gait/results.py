@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model.numeric import PinocchioModel
+from ..nlp.problem import simpson_weight
+
 
 def trajectories(system, problem, x) -> dict:
     """Per domain: t, q, dq, ddq, u, λ at every node (arrays named '<domain>/<quantity>')."""
@@ -103,7 +106,6 @@ def _step_width(system, problem, x):
     contacts; None for planar models or without such a domain."""
     if system.model.base != "floating":
         return None
-    from ..model.numeric import PinocchioModel
     num = PinocchioModel(system.model, system.gravity)
     for dom in system.domains:
         if len(dom.contacts) >= 2:
@@ -116,7 +118,6 @@ def _step_width(system, problem, x):
 def _mechanical_cot(system, problem, x, distance: float):
     """∫ Σ_j |u_j q̇_j| dt / (m g d) over the cycle (eq. 49 without smoothing, no regeneration), by the NLP's
     Simpson weights at the nodes; None without actuators or distance."""
-    from ..nlp.problem import simpson_weight
     if distance <= 0:
         return None
     work = 0.0
@@ -134,7 +135,6 @@ def _value(mb, expr, q) -> float:
     """A linear expression at q (point terms by pinocchio)."""
     v = float(np.dot(expr.coeffs, q))
     if expr.points:
-        from ..model.numeric import PinocchioModel
         pm = PinocchioModel(mb)
         v += sum(c * float(pm.point(q, pt.link, pt.offset)[a]) for pt, a, c in expr.points)
     return v

@@ -11,6 +11,7 @@ import numpy as np
 from markupsafe import Markup
 
 from ..codegen.emit import TEMPLATES
+from ..simulate.run import friction_demand, violations_table
 
 # autoescaped: the spec's names and paths reach the page as text
 _ENV = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), autoescape=True, trim_blocks=True,
@@ -84,8 +85,6 @@ def _sim_peak_torques(a) -> dict:
 
 def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title: str) -> str:
     """The report as one HTML string: the numbers formatted here, the page in templates/report.html.j2."""
-    from ..simulate.run import friction_demand, violations_table
-
     st, sim, fe = a.stability, a.perturbed, a.first_error
     domains = a.loop.domains
     violations = violations_table(sim)
@@ -178,6 +177,8 @@ def report_files(result, a, gait: dict, *, gif_steps: int | None = None, fps: fl
     """{'report.html': text, 'animation.gif': bytes (when animated)}: the figures, plots and animation of a gait
     and its closed-loop analysis `a`, rendered; `gait` is its gait.yaml. Writing them is the result directory's
     business (gait/directory.py)."""
+    # plots and animation load matplotlib (about 0.4 s): only when a report is drawn, not for every import of
+    # the pipeline (`hybridc check` would pay it)
     from . import plots
     from .animation import gif_bytes
 

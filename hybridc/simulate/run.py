@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..provenance import source_digest
-from .closed_loop import ClosedLoop, Simulation
-from .poincare import Stability, gait_stability, perturbed_guard_state
+from .closed_loop import ClosedLoop, Simulation, contact_blocks
+from .poincare import Stability, gait_stability, perturbed_guard_state, state_names
 
 
 @dataclass
@@ -67,8 +67,6 @@ def _section_distance(stability: Stability, x, names) -> float:
 
 def analyse(result: GaitResult, steps: int = 20, perturb: float = 0.01, seed: int = 0, epsilon=None,
             samples: int = 80) -> Analysis:
-    from .poincare import state_names
-
     times = {}
     t0 = time.perf_counter()
     loop = ClosedLoop(result.system, result.problem, result.library, result.x, epsilon=epsilon)
@@ -106,7 +104,6 @@ def violations_table(sim: Simulation) -> list:
 
 def friction_demand(loop: ClosedLoop, sim: Simulation) -> dict:
     """Largest |λ_tangential| / λ_normal per contact over a simulation (the friction coefficient it needs)."""
-    from .closed_loop import contact_blocks
     out = {}
     for seg in sim.segments:
         dom = loop.domains[seg.domain].dom

@@ -1,6 +1,7 @@
 """Symbolic stage: every kernel the NLP of a hybrid system needs, with its exact derivatives."""
 from __future__ import annotations
 
+from ..spec.types import AverageVelocity
 from . import kernels as K
 from .derivatives import derive
 
@@ -68,7 +69,6 @@ def build_kernels(system) -> dict:
         add(tie(len(pairs) + len(etas)))
     if system.cot is not None:
         add(K.distance_kernel(system))
-    from ..spec.types import AverageVelocity
     for c in spec.constraints:
         if isinstance(c, AverageVelocity):
             add(K.average_velocity_kernel(system, c, len(system.domains)))

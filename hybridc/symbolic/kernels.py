@@ -14,6 +14,9 @@ from math import comb
 
 import symengine as se
 
+from ..hybrid import numeric as hn
+from ..hybrid.system import posed_configuration
+from ..model.numeric import PinocchioModel
 from . import mechanics as M
 from .families import FAMILIES
 from .tape import Tape
@@ -396,24 +399,20 @@ def implied_outputs(system, prev, dom, exclude=()) -> set:
     held flat by the contact that just ended). Their initial conditions (34j–k) hold already and would be
     redundant rows. Decided numerically at the nominal configuration (central differences of pinocchio
     kinematics; no solve-time numerics)."""
-    from ..hybrid.numeric import central_jacobian, holonomic_jacobian, in_row_space, linear_value
-    from ..hybrid.system import posed_configuration
-    from ..model.numeric import PinocchioModel
-
     if not prev.contacts and not prev.holonomic_coordinates:
         return set()
     mb = system.model
     num = PinocchioModel(mb, system.gravity)
     q0 = posed_configuration(mb, system.spec)
-    J = holonomic_jacobian(num, prev, q0)
+    J = hn.holonomic_jacobian(num, prev, q0)
     implied = set()
     fixed = {name for name, b in system.spec.bounds.alpha.items() if b.lower == b.upper}
     for i, o in enumerate(dom.outputs):
         # y2(0) = 0 and its rate fix α_0 and α_1 unless the coefficients are fixed: only then are they redundant
         if i in exclude or o.name not in fixed:
             continue
-        g = central_jacobian(lambda q: linear_value(num, o.expr, q), q0)[0]
-        if in_row_space(J, g)[0]:
+        g = hn.central_jacobian(lambda q: hn.linear_value(num, o.expr, q), q0)[0]
+        if hn.in_row_space(J, g)[0]:
             implied.add(i)
     return implied
 
