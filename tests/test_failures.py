@@ -89,7 +89,9 @@ def test_a_failed_solve_reports_why_and_keeps_the_good_gait(work):
                      r"\(not converged; earlier results untouched\)", message)
     assert m, message
     assert float(m.group(1)) > 1e-6
-    assert re.search(r"\b(dynamics|collocation|output_dynamics|impact|reset|initial|terminal)\b \d", m.group(2))
+    assert re.search(r"\b(dynamics\.inverse_dynamics|collocation|dynamics\.output_dynamics|reset_plastic_impact\.impact"
+                     r"|reset_plastic_impact\.position_reset|reset_no_impact|initial_conditions|force_guard"
+                     r"|position_guard)\b \d", m.group(2))
     assert re.search(r"right_stance\[\d+\]", m.group(3)), m.group(3)  # the domain and node
     assert os.path.abspath(m.group(4)) == str(out) + ".failed"  # relative to the working directory
 

@@ -67,9 +67,11 @@ def test_solves_from_its_random_start_and_verifies(springfoot):
     assert sol.iterations < 1000
     rep = verify(springfoot.system, springfoot.problem, sol.x)
     assert rep.max_violation <= springfoot.system.spec.verify_tolerance, rep.worst
-    assert {"admissibility", "collocation", "cross_domain_tie", "distance", "dynamics", "holonomic_acceleration",
-            "impact", "initial", "output_dynamics", "path_constraint", "reset", "terminal",
-            "tie"} <= set(rep.families)
+    assert {"admissibility", "collocation", "cross_domain_ties", "distance", "dynamics.inverse_dynamics",
+            "dynamics.holonomic_acceleration", "reset_plastic_impact.impact", "initial_conditions",
+            "dynamics.output_dynamics", "orientation", "point_velocity", "output_value",
+            "reset_plastic_impact.position_reset", "reset_no_impact", "force_guard", "position_guard",
+            "parameter_ties"} <= set(rep.families)
 
 
 def test_gait_is_a_walk_on_loaded_springs(springfoot):

@@ -18,13 +18,17 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from hybridc.gait import verify as verify_module
 from hybridc.gait.verify import shared_values, verify
 from hybridc.model.mechanics import Mechanics, bezier, holonomic_9_10, orientation_components
+from hybridc.symbolic.families import FAMILIES, reference
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-FAMILIES = {"collocation", "dynamics", "holonomic_acceleration", "output_dynamics", "admissibility", "initial",
-            "terminal", "reset", "impact", "tie", "average_velocity", "variable_bounds"}
+RABBIT_FAMILIES = {"collocation", "dynamics.inverse_dynamics", "dynamics.holonomic_acceleration",
+                   "dynamics.output_dynamics", "admissibility", "initial_conditions", "position_guard",
+                   "reset_plastic_impact.position_reset", "reset_plastic_impact.impact", "parameter_ties",
+                   "average_velocity", "variable_bounds"}
 
 
 def _g_violation(rabbit, x) -> np.ndarray:
@@ -57,10 +61,24 @@ def test_bezier_derivatives_match_finite_differences():
     np.testing.assert_allclose(bezier(alpha, 1.0)[0], alpha[:, -1])
 
 
+def test_families_follow_the_kernels_table():
+    """A family the verifier checks whole has a function named by its key (hybridc/symbolic/families.py), whose
+    docstring opens with the family's equations as the table writes them; costs and the resets (checked in parts)
+    have none."""
+    named = {k for k in FAMILIES if callable(getattr(verify_module, k, None))}
+    assert named == set(FAMILIES) - {"torque_squared", "cost_of_transport", "reset_plastic_impact", "reset_no_impact"}
+    for key in named:
+        doc = getattr(verify_module, key).__doc__
+        equations = FAMILIES[key].equations
+        assert doc.lower().startswith(f"{reference(equations)}:" if equations else "no equation in the paper:"), key
+    with pytest.raises(ValueError, match="no family"):
+        verify_module._equal("terminal", "terminal_x", "x[0]", ["guard"], [0.0])
+
+
 def test_solved_rabbit_gait_verifies(rabbit, rabbit_solution):
     assert rabbit_solution.success
     rep = verify(rabbit.system, rabbit.problem, rabbit_solution.x)
-    assert set(rep.families) == FAMILIES
+    assert set(rep.families) == RABBIT_FAMILIES
     assert rep.max_violation < 1e-6, rep.worst
     assert rep.max_violation == max(rep.families.values())
     assert rep.passed(rabbit.system.spec.verify_tolerance)
@@ -70,7 +88,7 @@ def test_solved_rabbit_gait_verifies(rabbit, rabbit_solution):
     assert len(rep.worst) == 10
     assert all(a[0] >= b[0] for a, b in zip(rep.worst, rep.worst[1:]))
     d = json.loads(json.dumps(rep.to_dict()))
-    assert set(d["families"]) == FAMILIES
+    assert set(d["families"]) == RABBIT_FAMILIES
     assert d["max_violation"] == pytest.approx(rep.max_violation)
 
 
@@ -103,19 +121,21 @@ def _eta_bar(rabbit, k=0):
     return rabbit.problem.domain_slices[0]["eta_bar"].start + k
 
 
-NODE_FAMILIES = {"collocation", "dynamics", "holonomic_acceleration", "output_dynamics", "admissibility"}
+NODE_FAMILIES = {"collocation", "dynamics.inverse_dynamics", "dynamics.holonomic_acceleration",
+                 "dynamics.output_dynamics", "admissibility"}
 
 
 @pytest.mark.parametrize("what, index, delta, expected, depends", [
     # a q at an interior node breaks the collocation defects around it and the dynamics at the node
-    ("q", lambda r: _slot(r, 5, "q", 2), 1e-2, {"collocation", "dynamics"}, NODE_FAMILIES),
-    ("u", lambda r: _slot(r, 4, "u", 1), 1.0, {"dynamics"}, {"dynamics"}),
-    ("alpha", lambda r: _slot(r, 4, "P", 3), 1e-2, {"tie", "output_dynamics"}, {"tie", "output_dynamics"}),
-    ("T", lambda r: _slot(r, 7, "P", 0), 1e-2, {"tie", "collocation"}, {"tie", "collocation"}),
-    ("impulse", lambda r: _impulse(r, 1), 1e-1, {"impact"}, {"impact"}),
-    ("eta_bar", lambda r: _eta_bar(r, 1), 1e-2, {"initial"}, {"initial"}),
-    ("u beyond its limit", lambda r: _slot(r, 4, "u", 0), 250.0, {"variable_bounds", "dynamics"},
-     {"variable_bounds", "dynamics"}),
+    ("q", lambda r: _slot(r, 5, "q", 2), 1e-2, {"collocation", "dynamics.inverse_dynamics"}, NODE_FAMILIES),
+    ("u", lambda r: _slot(r, 4, "u", 1), 1.0, {"dynamics.inverse_dynamics"}, {"dynamics.inverse_dynamics"}),
+    ("alpha", lambda r: _slot(r, 4, "P", 3), 1e-2, {"parameter_ties", "dynamics.output_dynamics"},
+     {"parameter_ties", "dynamics.output_dynamics"}),
+    ("T", lambda r: _slot(r, 7, "P", 0), 1e-2, {"parameter_ties", "collocation"}, {"parameter_ties", "collocation"}),
+    ("impulse", lambda r: _impulse(r, 1), 1e-1, {"reset_plastic_impact.impact"}, {"reset_plastic_impact.impact"}),
+    ("eta_bar", lambda r: _eta_bar(r, 1), 1e-2, {"initial_conditions"}, {"initial_conditions"}),
+    ("u beyond its limit", lambda r: _slot(r, 4, "u", 0), 250.0, {"variable_bounds", "dynamics.inverse_dynamics"},
+     {"variable_bounds", "dynamics.inverse_dynamics"}),
 ])
 def test_perturbation_is_reported_by_its_family(rabbit, rabbit_solution, what, index, delta, expected, depends):
     rep = _perturbed(rabbit, rabbit_solution, index(rabbit), delta)
@@ -133,7 +153,7 @@ def test_worst_entry_names_the_node(rabbit, rabbit_solution):
     violation, description = rep.worst[0]
     act = rabbit.system.domains[0].actuated[1]
     coord = rabbit.system.model.coordinates[act]
-    assert description == f"dynamics right_stance[4] inverse_dynamics[{coord}]"
+    assert description == f"dynamics.inverse_dynamics right_stance[4] inverse_dynamics[{coord}]"
     assert violation == pytest.approx(1.0, rel=1e-9)
 
 
@@ -276,10 +296,10 @@ def test_torsional_and_zmp_rows_are_named_and_measured(durus):
 
 @pytest.mark.parametrize("what, row, family", [
     # θ- of the last double-support node against the first single-support node (shared phase variable)
-    ("theta_minus", "tie{n}:double_support->single_support:tie[{k}]", "cross_domain_tie"),
+    ("theta_minus", "tie{n}:double_support->single_support:tie[{k}]", "cross_domain_ties"),
     ("distance", "distance:cycle:distance", "distance"),  # d - (x_end - x_start) (eq. 49)
-    ("LeftHipRoll", "output_single_support_swing_leg_roll:single_support[2]:swing_leg_roll", "path_constraint"),
-], ids=["cross_domain_tie", "distance", "output_bound"])
+    ("LeftHipRoll", "output_single_support_swing_leg_roll:single_support[2]:swing_leg_roll", "output_value"),
+], ids=["cross_domain_ties", "distance", "output_bound"])
 def test_new_families_measure_their_rows(durus, what, row, family):
     """A variable moved by 10 moves its row by exactly 10, here and in the generated constraints alike."""
     system, problem = durus.system, durus.problem

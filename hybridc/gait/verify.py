@@ -9,6 +9,13 @@ paths share only the variable layout (`problem.node_slices`, `problem.domain_sli
 `problem.g_names`.
 
 Violation of an equality row is |value|; of lower <= value <= upper it is max(lower - value, value - upper, 0).
+
+Rows are grouped by the family keys of hybridc.symbolic.families (the kernels' table, eq. 34). Where rows of one
+family are checked in parts, a part is labelled `family.part`: dynamics.inverse_dynamics,
+dynamics.holonomic_acceleration and dynamics.output_dynamics (34c), reset_plastic_impact.position_reset and
+reset_plastic_impact.impact (34g). The bounds on x, no rows of g, are `variable_bounds`. Function names carry no
+equation numbers (a function that checks a whole family is named by its key); each docstring opens with the
+equations it checks, a family's as the table writes them ("Eqs. 34h-k (27-28): ...").
 """
 from __future__ import annotations
 
@@ -21,6 +28,7 @@ from ..model.mechanics import (
     Holonomic, Kinematics, Mechanics, euler_zyx, holonomic_9_10, linear_motion, phase_variable, position_outputs_18,
 )
 from ..spec.types import AverageVelocity
+from ..symbolic.families import FAMILIES
 
 INF = float("inf")
 N_WORST = 10
@@ -36,7 +44,7 @@ CONE_SMOOTHING = 1e-2
 class Block:
     """Rows of one family at one place (a node, an edge, the cycle), with their bounds."""
 
-    family: str
+    family: str  # a key of FAMILIES, "key.part", or "variable_bounds"
     kernel: str  # the NLP kernel these rows mirror (to align with problem.g_names); None for variable bounds
     label: str  # "domain[node]", the edge name, "domain->next", "cycle"
     names: list  # the kernel's output names
@@ -44,6 +52,10 @@ class Block:
     lower: np.ndarray
     upper: np.ndarray
     display: list = None  # friendlier row names for reports (default: names)
+
+    def __post_init__(self):
+        if self.family.split(".")[0] not in FAMILIES and self.family != "variable_bounds":
+            raise ValueError(f"{self.family!r} is no family of hybridc.symbolic.families")
 
     def violations(self) -> np.ndarray:
         v = np.maximum(np.maximum(self.lower - self.values, self.values - self.upper), 0.0)
@@ -170,13 +182,13 @@ def _state(mech, problem, x, dom, i) -> State:
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# Contact wrenches (eqs. 6–8)
+# Contact wrenches and impulses (parts of 34d and 34g)
 
 
-def wrench_admissibility_6_8(contact, lam_c) -> tuple:
-    """ν λ >= 0 for one contact: normal force (6); friction (7) with μ less the friction margin, the smoothed cone
-    μ f_z - sqrt(f_t1² + f_t2² + ε²) + ε where the spec asks for a cone and two tangential forces exist, else the
-    pyramid; torsional friction γ f_z ± m_z (7) where the yaw is held; the centre of pressure
+def wrench_admissibility(contact, lam_c) -> tuple:
+    """Eqs. 6–8, ν λ >= 0 for one contact: normal force (6); friction (7) with μ less the friction margin, the
+    smoothed cone μ f_z - sqrt(f_t1² + f_t2² + ε²) + ε where the spec asks for a cone and two tangential forces
+    exist, else the pyramid; torsional friction γ f_z ± m_z (7) where the yaw is held; the centre of pressure
     (x, y) = (-m_y / f_z, m_x / f_z) inside the sole's extent (8) where pitch / roll are held."""
     npos = len(contact.axes)
     normal = lam_c[contact.normal]
@@ -212,7 +224,7 @@ def wrench_admissibility_6_8(contact, lam_c) -> tuple:
 def _contact_wrenches(dom, lam) -> tuple:
     rows, names, off = [], [], 0
     for c in dom.contacts:
-        r, nm = wrench_admissibility_6_8(c, lam[off:off + c.size])
+        r, nm = wrench_admissibility(c, lam[off:off + c.size])
         rows += r
         names += nm
         off += c.size
@@ -236,11 +248,12 @@ def impulse_admissibility(target, impulse) -> tuple:
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# Families, one function per equation of the paper
+# The families of eq. (34) and their parts
 
 
-def collocation_defects_30_31(system, problem, x, dom, i) -> list:
-    """Hermite–Simpson defects ζ (eq. 30) and δ (eq. 31) at interior node i, Δt = t_{i+1} - t_{i-1} = 2T/N."""
+def collocation(system, problem, x, dom, i) -> list:
+    """Eqs. 34a-b (30-31): Hermite–Simpson defects ζ (30) and δ (31) at interior node i,
+    Δt = t_{i+1} - t_{i-1} = 2T/N."""
     a, m, b = (_node(problem, x, dom, k) for k in (i - 1, i, i + 1))
     dt = 2.0 / dom.intervals * m.T  # the interior node's copy of T
     xa, xm, xb = (np.concatenate([nd.q, nd.dq]) for nd in (a, m, b))
@@ -256,51 +269,53 @@ def collocation_defects_30_31(system, problem, x, dom, i) -> list:
                    [f"delta.{s}" for s in state])]
 
 
-def constrained_dynamics_9(mech, dom, st: State, label) -> list:
-    """First row of F_v (eq. 26): D q̈ + H - B u - J_vᵀ λ, J_v with the orientation and coordinate rows."""
+def inverse_dynamics(mech, dom, st: State, label) -> list:
+    """Eq. 9, the first row of F_v (26): D q̈ + H - B u - J_vᵀ λ, J_v with the orientation and coordinate
+    rows."""
     mb = mech.mb
     nd = st.nd
     Bu = np.zeros(mb.n)
     Bu[dom.actuated] = nd.u
     residual = mech.inverse_dynamics(nd.q, nd.dq, nd.ddq) - Bu - st.hol.J.T @ nd.lam
-    return [_equal("dynamics", f"dynamics_{dom.name}", label, [f"inverse_dynamics[{c}]" for c in mb.coordinates],
-                   residual)]
+    return [_equal("dynamics.inverse_dynamics", f"dynamics_{dom.name}", label,
+                   [f"inverse_dynamics[{c}]" for c in mb.coordinates], residual)]
 
 
-def holonomic_acceleration_10(dom, st: State, label) -> list:
-    """J_v q̈ + J̇_v q̇ = 0 (eq. 10): the classical accelerations of the contact points and the components of
+def holonomic_acceleration(dom, st: State, label) -> list:
+    """Eq. 10, J_v q̈ + J̇_v q̇ = 0: the classical accelerations of the contact points and the components of
     R̈ = R (W² + Ẇ) of the contact links, from pinocchio's frame accelerations; q̈_i of held coordinates."""
-    return [_equal("holonomic_acceleration", f"dynamics_{dom.name}", label,
+    return [_equal("dynamics.holonomic_acceleration", f"dynamics_{dom.name}", label,
                    [f"holonomic_acceleration[{e}]" for e in dom.eta_names], st.hol.eta_ddot)]
 
 
-def velocity_output_20(dom, st: State, label) -> list:
-    """ẏ1 + ε y1 = 0 (eq. 20) with y1 = ẏ1^a - v_d (eq. 17, constant desired velocity)."""
+def velocity_output_dynamics(dom, st: State, label) -> list:
+    """Eq. 20, ẏ1 + ε y1 = 0 with y1 = ẏ1^a - v_d (17, constant desired velocity)."""
     if st.y1 is None:
         return []
     _, rate, acc = st.y1
     value = acc + dom.epsilon * (rate - st.nd.desired_velocity)
-    return [_equal("output_dynamics", f"dynamics_{dom.name}", label,
+    return [_equal("dynamics.output_dynamics", f"dynamics_{dom.name}", label,
                    [f"velocity_output_dynamics[{dom.velocity_output.name}]"], [value])]
 
 
-def position_outputs_21(dom, st: State, label) -> list:
-    """ÿ2 + 2ε ẏ2 + ε² y2 = 0 (eq. 21)."""
+def position_output_dynamics(dom, st: State, label) -> list:
+    """Eq. 21, ÿ2 + 2ε ẏ2 + ε² y2 = 0."""
     y, yd, ydd = st.y2
     eps = dom.epsilon
-    return [_equal("output_dynamics", f"dynamics_{dom.name}", label,
+    return [_equal("dynamics.output_dynamics", f"dynamics_{dom.name}", label,
                    [f"output_dynamics[{o.name}]" for o in dom.outputs], ydd + 2.0 * eps * yd + eps ** 2 * y)]
 
 
-def dynamics_26(mech, dom, st: State, label) -> list:
-    """F_v = 0 (eq. 26, at every node: eq. 32)."""
-    return (constrained_dynamics_9(mech, dom, st, label) + holonomic_acceleration_10(dom, st, label)
-            + velocity_output_20(dom, st, label) + position_outputs_21(dom, st, label))
+def dynamics(mech, dom, st: State, label) -> list:
+    """Eqs. 34c (26, 32): F_v = 0 (26) at every node (32), in its four parts (9, 10, 20, 21)."""
+    return (inverse_dynamics(mech, dom, st, label) + holonomic_acceleration(dom, st, label)
+            + velocity_output_dynamics(dom, st, label) + position_output_dynamics(dom, st, label))
 
 
-def admissibility_5(mech, dom, st: State, label, interior: bool = True, leaving=None) -> list:
-    """A_v >= 0 (eqs. 5, 33): contact wrenches (6–8), unilateral h_v(q) >= min at interior nodes, monotonic
-    phase variable. The rows of a `leaving` contact are not imposed (its guard holds its wrench at 0)."""
+def admissibility(mech, dom, st: State, label, interior: bool = True, leaving=None) -> list:
+    """Eqs. 34d (5-8, 33): A_v >= 0 (5) at every node (33): contact wrenches (6–8), unilateral h_v(q) >= min at
+    interior nodes, monotonic phase variable. The rows of a `leaving` contact are not imposed (its guard holds its
+    wrench at 0)."""
     rows, names = _contact_wrenches(dom, st.nd.lam)
     lower = [-INF if leaving and n.startswith(leaving + ".") else 0.0 for n in names]
     for name, point, axis, minimum in dom.unilateral:
@@ -366,9 +381,9 @@ def continued_from(mech, dom) -> tuple:
     return etas, outs | implied_outputs(mech, prev, dom, exclude=outs)
 
 
-def initial_conditions_27_28(mech, problem, x, dom, st: State, label) -> list:
-    """η(q0) = η̄ and J q̇0 = 0 (27), y2 = 0 and ẏ2 = 0 (28), and τ(q0) = 0 where the phase variable starts;
-    rows continued across an identity edge are left out."""
+def initial_conditions(mech, problem, x, dom, st: State, label) -> list:
+    """Eqs. 34h-k (27-28): η(q0) = η̄ and J q̇0 = 0 (27), y2 = 0 and ẏ2 = 0 (28), and τ(q0) = 0 where the phase
+    variable starts; rows continued across an identity edge are left out."""
     eta_bar = x[problem.domain_slices[dom.index]["eta_bar"]]
     skip_eta, skip_out = continued_from(mech, dom)
     ke = [i for i in range(dom.n_eta) if i not in skip_eta]
@@ -382,11 +397,12 @@ def initial_conditions_27_28(mech, problem, x, dom, st: State, label) -> list:
     if dom.phase_starts:
         values = np.append(values, st.theta[0] - st.nd.theta_plus)
         names.append("phase_start")
-    return [_equal("initial", f"initial_{dom.name}", label, names, values)]
+    return [_equal("initial_conditions", f"initial_{dom.name}", label, names, values)]
 
 
-def force_guard_46(dom, edge, st: State) -> tuple:
-    """H_e = λ^f of the leaving contact's normal force = 0 (eq. 46), and with it the contact's whole wrench."""
+def force_guard(dom, edge, st: State) -> tuple:
+    """Eqs. 34e-f (12, 46): H_e = λ^f of the leaving contact's normal force = 0 (46), and with it the
+    contact's whole wrench."""
     c = dom.contacts[edge.guard_contact]
     block = dom.wrench_slice(edge.guard_contact)
     names = [f"guard[{c.name}.normal_force]" if k == c.normal else f"guard[{e}]"
@@ -394,45 +410,49 @@ def force_guard_46(dom, edge, st: State) -> tuple:
     return list(st.nd.lam[block]), names, [0.0] * c.size, [0.0] * c.size
 
 
-def position_guard_47(edge, st: State) -> tuple:
-    """H_e = p^axis(q_N) = 0 (eq. 47), crossed in the given direction: direction · Ḣ_e >= min speed (eq. 12,
-    non-strict)."""
+def position_guard(edge, st: State) -> tuple:
+    """Eqs. 34e-f (12, 47): H_e = p^axis(q_N) = 0 (47), crossed in the given direction: direction · Ḣ_e >= min
+    speed (12, non-strict)."""
     p, pd, _ = st.kin.point(edge.guard_point.link, edge.guard_point.offset)
     return ([p[edge.guard_axis], edge.guard_direction * pd[edge.guard_axis]], ["guard", "guard_rate"],
             [0.0, float(edge.guard_min_speed)], [0.0, INF])
 
 
-def guard_12(dom, edge, st: State, label) -> list:
-    """The guard at the last node (eq. 12 via 46 or 47) and τ(q_N) = 1 where the phase variable ends."""
+def guard(dom, edge, st: State, label) -> list:
+    """Eqs. 34e-f: the guard at the last node, `force_guard` or `position_guard`, and τ(q_N) = 1 where the phase
+    variable ends."""
     if edge.guard_contact is not None:
-        values, names, lower, upper = force_guard_46(dom, edge, st)
+        family, (values, names, lower, upper) = "force_guard", force_guard(dom, edge, st)
     else:
-        values, names, lower, upper = position_guard_47(edge, st)
+        family, (values, names, lower, upper) = "position_guard", position_guard(edge, st)
     if dom.phase_ends:
         values.append(st.theta[0] - st.nd.theta_minus)
         names.append("phase_end")
         lower.append(0.0)
         upper.append(0.0)
-    return [_between("terminal", f"terminal_{dom.name}", label, names, values, lower, upper)]
+    return [_between(family, f"terminal_{dom.name}", label, names, values, lower, upper)]
 
 
-def reset_map_37(system, edge, minus: Node, plus: Node) -> list:
-    """q+ - R q- = 0 (eq. 37) on the coordinates the reset does not leave free; without an impact also
-    dq+ - R dq- = 0 (an identity edge, or a relabelling without impact)."""
+def reset(system, edge, minus: Node, plus: Node) -> list:
+    """Eqs. 34g (14-15), `reset_no_impact` on an edge without impact: q+ - R q- = 0 on the coordinates the reset
+    does not leave free, and dq+ - R dq- = 0 (an identity edge, or a relabelling without impact). On an edge with
+    a plastic impact only the positions, eq. 37, a part of `reset_plastic_impact`."""
     mb = system.model
     R = edge.relabel
     keep = [i for i in range(mb.n) if i not in edge.free]
-    blocks = [_equal("reset", f"reset_{edge.name}", edge.name,
+    family = "reset_plastic_impact.position_reset" if edge.impact else "reset_no_impact"
+    blocks = [_equal(family, f"reset_{edge.name}", edge.name,
                      [f"position_reset[{mb.coordinates[i]}]" for i in keep], (plus.q - R @ minus.q)[keep])]
     if not edge.impact:
-        blocks.append(_equal("reset", f"reset_{edge.name}", edge.name,
+        blocks.append(_equal(family, f"reset_{edge.name}", edge.name,
                              [f"velocity_reset[{c}]" for c in mb.coordinates], plus.dq - R @ minus.dq))
     return blocks
 
 
-def impact_map_38(mech, problem, x, edge, minus: Node, plus: State) -> list:
-    """D(q+)(dq+ - R dq-) - J_{v+}ᵀ(q+) δF = 0 (eq. 38, plastic impact (13)), J_{v+} the target's holonomic
-    Jacobian (orientation and coordinate rows too); the impulse admissible."""
+def impact(mech, problem, x, edge, minus: Node, plus: State) -> list:
+    """Eq. 38, the impact part of `reset_plastic_impact`: D(q+)(dq+ - R dq-) - J_{v+}ᵀ(q+) δF = 0 (plastic
+    impact (13)), J_{v+} the target's holonomic Jacobian (orientation and coordinate rows too); the impulse
+    admissible."""
     if not edge.impact:
         return []
     system = mech.system
@@ -442,15 +462,16 @@ def impact_map_38(mech, problem, x, edge, minus: Node, plus: State) -> list:
     residual = mech.mass_matrix(plus.nd.q) @ (plus.nd.dq - edge.relabel @ minus.dq) - J.T @ impulse
     rows, names = impulse_admissibility(target, impulse)
     kernel = f"reset_{edge.name}"
-    return [_equal("impact", kernel, edge.name, [f"impact[{c}]" for c in system.model.coordinates], residual),
-            _between("impact", kernel, edge.name, names, rows, 0.0, INF)]
+    family = "reset_plastic_impact.impact"
+    return [_equal(family, kernel, edge.name, [f"impact[{c}]" for c in system.model.coordinates], residual),
+            _between(family, kernel, edge.name, names, rows, 0.0, INF)]
 
 
-def parameter_ties_44_45(dom, before: Node, node: Node, label) -> list:
-    """P^(i-1) - P^(i) = 0: T (eq. 44), α (eq. 45), v_d, θ± and d copied per node."""
+def parameter_ties(dom, before: Node, node: Node, label) -> list:
+    """Eqs. 44-45: P^(i-1) - P^(i) = 0, T (44), α (45), v_d, θ± and d copied per node."""
     pn = dom.param_names
-    return [_equal("tie", f"tie{len(pn)}", label, [f"tie[{k}]" for k in range(len(pn))], before.P - node.P,
-                   [f"tie.{p}" for p in pn])]
+    return [_equal("parameter_ties", f"tie{len(pn)}", label, [f"tie[{k}]" for k in range(len(pn))],
+                   before.P - node.P, [f"tie.{p}" for p in pn])]
 
 
 def shared_values(system) -> list:
@@ -481,55 +502,57 @@ def shared_values(system) -> list:
     return out
 
 
-def cross_domain_ties_39_40(problem, x, dom, nxt, pairs, etas) -> list:
-    """α_v[o] - α_v+[o] = 0 (39) and η̄_v[c] - η̄_v+[c] = 0 (40), with the other shared values, between the last
-    node of v and the first node of v+."""
+def cross_domain_ties(problem, x, dom, nxt, pairs, etas) -> list:
+    """Eqs. 39-40: α_v[o] - α_v+[o] = 0 (39) and η̄_v[c] - η̄_v+[c] = 0 (40), with the other shared values,
+    between the last node of v and the first node of v+."""
     pa, pb = x[problem.node_slices[(dom.index, dom.intervals)]["P"]], x[problem.node_slices[(nxt.index, 0)]["P"]]
     ea, eb = x[problem.domain_slices[dom.index]["eta_bar"]], x[problem.domain_slices[nxt.index]["eta_bar"]]
     values = [pa[i] - pb[j] for i, j in pairs] + [ea[i] - eb[j] for i, j in etas]
     display = [f"tie.{dom.param_names[i]}" for i, _ in pairs] + [f"tie.eta_bar[{dom.eta_names[i]}]" for i, _ in etas]
-    return [_equal("cross_domain_tie", f"tie{len(values)}", f"{dom.name}->{nxt.name}",
+    return [_equal("cross_domain_ties", f"tie{len(values)}", f"{dom.name}->{nxt.name}",
                    [f"tie[{k}]" for k in range(len(values))], values, display)]
 
 
-def _path_block(kernel, label, names, values, constraint) -> Block:
+def _path_block(family, kernel, label, names, values, constraint) -> Block:
     """The rows of a path constraint: its components with a finite limit (as the NLP has them)."""
     keep = constraint.bounded
-    return _between("path_constraint", kernel, label, [names[k] for k in keep], [values[k] for k in keep],
+    return _between(family, kernel, label, [names[k] for k in keep], [values[k] for k in keep],
                     [constraint.lower[k] for k in keep], [constraint.upper[k] for k in keep])
 
 
-def orientation_50(st: State, constraint, label) -> list:
-    """φ^min <= φ(q) <= φ^max (eq. 50): Z-Y-X Euler angles (roll, pitch, yaw) of a link."""
+def orientation(st: State, constraint, label) -> list:
+    """Eq. 50: φ^min <= φ(q) <= φ^max, Z-Y-X Euler angles (roll, pitch, yaw) of a link."""
     R = st.kin.rotation(constraint.target)[0]
-    return [_path_block(f"orientation_{constraint.target}", label, ["roll", "pitch", "yaw"], euler_zyx(R),
+    return [_path_block("orientation", f"orientation_{constraint.target}", label, ["roll", "pitch", "yaw"],
+                        euler_zyx(R), constraint)]
+
+
+def point_velocity(system, st: State, constraint, label) -> list:
+    """Eq. 51: v^min <= ṗ(q, q̇) <= v^max, a point's world velocity."""
+    pt = system.points[constraint.target]
+    v = st.kin.point(pt.link, pt.offset)[1]
+    return [_path_block("point_velocity", f"point_velocity_{constraint.target}", label, ["vx", "vy", "vz"], v,
                         constraint)]
 
 
-def point_velocity_51(system, st: State, constraint, label) -> list:
-    """v^min <= ṗ(q, q̇) <= v^max (eq. 51): a point's world velocity."""
-    pt = system.points[constraint.target]
-    v = st.kin.point(pt.link, pt.offset)[1]
-    return [_path_block(f"point_velocity_{constraint.target}", label, ["vx", "vy", "vz"], v, constraint)]
-
-
-def output_value_52(dom, st: State, constraint, label) -> list:
-    """φ^min <= y2^a(q) <= φ^max (eq. 52): the actual value of a position output."""
+def output_value(dom, st: State, constraint, label) -> list:
+    """Eq. 52: φ^min <= y2^a(q) <= φ^max, the actual value of a position output."""
     o = next(o for o in dom.outputs if o.name == constraint.target)
-    return [_path_block(f"output_{dom.name}_{constraint.target}", label, [o.name],
+    return [_path_block("output_value", f"output_{dom.name}_{constraint.target}", label, [o.name],
                         [linear_motion(o.expr, st.kin)[0]], constraint)]
 
 
-def path_constraints_50_52(system, dom, st: State, constraint, label) -> list:
+def path_constraints(system, dom, st: State, constraint, label) -> list:
+    """Eqs. 50-52: one path constraint at one node, `orientation`, `point_velocity` or `output_value`."""
     if constraint.type == "orientation":
-        return orientation_50(st, constraint, label)
+        return orientation(st, constraint, label)
     if constraint.type == "point_velocity":
-        return point_velocity_51(system, st, constraint, label)
-    return output_value_52(dom, st, constraint, label)
+        return point_velocity(system, st, constraint, label)
+    return output_value(dom, st, constraint, label)
 
 
-def distance_49(system, problem, x) -> list:
-    """d - (x_end - x_start) = 0: the distance the cost of transport (eq. 49) divides by, the coordinate's
+def distance(system, problem, x) -> list:
+    """Eq. 49: d - (x_end - x_start) = 0, the distance the cost of transport divides by, the coordinate's
     travel over the cycle before the last relabelling; d is the first node's copy."""
     cot = system.cot
     if cot is None:
@@ -542,7 +565,8 @@ def distance_49(system, problem, x) -> list:
 
 
 def average_velocity(mech, problem, x, constraint) -> list:
-    """p(q at the end of the cycle, before the last relabelling) - p(q at its start) - v Σ_v T_v = 0."""
+    """No equation in the paper: p(q at the end of the cycle, before the last relabelling) - p(q at its start)
+    - v Σ_v T_v = 0."""
     system = mech.system
     last = system.domains[-1]
     q_start = x[problem.node_slices[(0, 0)]["q"]]
@@ -603,24 +627,24 @@ def evaluate(system, problem, x, states=None) -> list:
             st = states[(dom.index, i)]
             label = f"{dom.name}[{i}]"
             if i == 0:
-                blocks += initial_conditions_27_28(mech, problem, x, dom, st, label)
-            blocks += dynamics_26(mech, dom, st, label)
+                blocks += initial_conditions(mech, problem, x, dom, st, label)
+            blocks += dynamics(mech, dom, st, label)
             leaving = dom.contacts[edge.guard_contact].name if edge.guard_contact is not None and i == N else None
-            blocks += admissibility_5(mech, dom, st, label, interior=0 < i < N, leaving=leaving)
+            blocks += admissibility(mech, dom, st, label, interior=0 < i < N, leaving=leaving)
             for constraint in path.get(i, []):
-                blocks += path_constraints_50_52(system, dom, st, constraint, label)
+                blocks += path_constraints(system, dom, st, constraint, label)
             if i % 2 == 1:
-                blocks += collocation_defects_30_31(system, problem, x, dom, i)
+                blocks += collocation(system, problem, x, dom, i)
             if i > 0 and system.spec.parameter_copies:
-                blocks += parameter_ties_44_45(dom, states[(dom.index, i - 1)].nd, st.nd, label)
+                blocks += parameter_ties(dom, states[(dom.index, i - 1)].nd, st.nd, label)
             if i == N:
-                blocks += guard_12(dom, edge, st, label)
+                blocks += guard(dom, edge, st, label)
         minus, plus = states[(dom.index, N)].nd, states[(edge.target, 0)]
-        blocks += reset_map_37(system, edge, minus, plus.nd)
-        blocks += impact_map_38(mech, problem, x, edge, minus, plus)
+        blocks += reset(system, edge, minus, plus.nd)
+        blocks += impact(mech, problem, x, edge, minus, plus)
     for dom, nxt, pairs, etas in shared_values(system):
-        blocks += cross_domain_ties_39_40(problem, x, dom, nxt, pairs, etas)
-    blocks += distance_49(system, problem, x)
+        blocks += cross_domain_ties(problem, x, dom, nxt, pairs, etas)
+    blocks += distance(system, problem, x)
     for c in system.spec.constraints:
         if isinstance(c, AverageVelocity):
             blocks += average_velocity(mech, problem, x, c)
