@@ -21,7 +21,7 @@ STEP = 1e-6
 JAC_TOL = 1e-6
 HESS_TOL = 1e-5
 N_POINTS = 5
-PARAMS = {"h": 0.1, "w": 0.05}
+PARAMS = {"h": 0.1, "w": 0.05, "v": 0.7}  # collocation step, quadrature weight, an average-velocity target
 
 
 def rel_err(a, fd) -> float:
@@ -168,11 +168,11 @@ def test_global_jacobian(rabbit, nlp):
     worst = 0.0
     for _ in range(2):
         x = random_x(prob, rng)
-        g, jac = fns["nlp_jac_g"](x, [])
-        g0 = np.array(fns["nlp_g"](x, [])).ravel()
+        g, jac = fns["nlp_jac_g"](x, prob.params)
+        g0 = np.array(fns["nlp_g"](x, prob.params)).ravel()
         assert np.array_equal(np.array(g).ravel(), g0)
         jac = np.array(jac.full())
-        fd = fd_columns(lambda v: np.array(fns["nlp_g"](v, [])).ravel(), x)  # every column (~0.5 s)
+        fd = fd_columns(lambda v: np.array(fns["nlp_g"](v, prob.params)).ravel(), x)  # every column (~0.5 s)
         e = rel_err(jac, fd)
         worst = max(worst, e)
         assert e <= JAC_TOL, f"nlp_jac_g: relative error {e:.2e}, worst column {prob.x_names[np.argmax(np.max(np.abs(jac - fd), axis=0))]}"
@@ -188,8 +188,8 @@ def test_global_hessian(rabbit, nlp):
     rng = np.random.default_rng(24)
 
     def grad_l(x, lam_f, lam_g):
-        _, grad_f = fns["nlp_grad_f"](x, [])
-        jac = fns["nlp_jac_g"](x, [])[1]
+        _, grad_f = fns["nlp_grad_f"](x, prob.params)
+        jac = fns["nlp_jac_g"](x, prob.params)[1]
         vals = np.array(jac.nonzeros())
         return lam_f * np.array(grad_f).ravel() + np.bincount(jcols, vals * lam_g[jrows], minlength=prob.n_x)
 
@@ -197,7 +197,7 @@ def test_global_hessian(rabbit, nlp):
     for _ in range(2):
         x = random_x(prob, rng)
         lam_f, lam_g = rng.uniform(0.5, 2.0), rng.uniform(-1.0, 1.0, prob.n_g)
-        upper = np.array(fns["nlp_hess_l"](x, [], lam_f, lam_g).full())
+        upper = np.array(fns["nlp_hess_l"](x, prob.params, lam_f, lam_g).full())
         assert np.all(np.tril(upper, -1) == 0)
         hess = upper + np.triu(upper, 1).T
         fd = fd_columns(lambda v: grad_l(v, lam_f, lam_g), x)  # every column (~2 s)

@@ -7,6 +7,8 @@ import re
 
 import pytest
 
+from hybridc.symbolic.info import KernelInfo
+
 from hybridc.nlp.problem import _bind
 from hybridc.pipeline import Pipeline
 from hybridc.symbolic.build import build_kernels
@@ -58,8 +60,8 @@ def test_generated_c_names_every_input(rabbit):
 
 
 def test_layout_binds_blocks_by_name(rabbit):
-    k = rabbit.derived["cost_torque_right_stance"].kernel
-    n_u = k.block_sizes()["u"]
+    k = KernelInfo.of(rabbit.derived["cost_torque_right_stance"])
+    n_u = dict(k.inputs)["u"]
     assert list(_bind(k, {"T": 100, "u": slice(10, 10 + n_u)})) == list(range(10, 10 + n_u)) + [100]
     with pytest.raises(ValueError, match=r"\['T'\] not given"):
         _bind(k, {"u": slice(10, 10 + n_u)})

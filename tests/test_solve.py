@@ -22,7 +22,7 @@ def test_progress_reports_iterations_and_leaves_the_solve_alone(rabbit, rabbit_s
     assert seconds == sorted(seconds) and seconds[-1] <= sol.wall_time_s
     # the last report is the solution: its objective and its largest violation of the NLP's bounds
     p = rabbit.problem
-    g = np.array(ca.external("nlp_g", rabbit.library)(sol.x, [])).ravel()
+    g = np.array(ca.external("nlp_g", rabbit.library)(sol.x, p.params)).ravel()
     assert seen[-1][1] == pytest.approx(sol.objective, rel=1e-12)
     assert seen[-1][2] == pytest.approx(max(np.max(np.maximum(p.g_lb - g, g - p.g_ub)), 0.0), abs=1e-14)
     assert seen[0][2] > 1e3 * seen[-1][2]  # the start is not feasible

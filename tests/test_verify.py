@@ -34,8 +34,8 @@ RABBIT_FAMILIES = {"collocation", "dynamics.inverse_dynamics", "dynamics.holonom
 def _g_violation(rabbit, x) -> np.ndarray:
     """Per-row violation of the NLP's constraints as IPOPT sees them: the generated nlp_g and g_lb/g_ub."""
     g = ca.external("nlp_g", rabbit.library)
-    gv = np.array(g(x, [])).ravel()
     p = rabbit.problem
+    gv = np.array(g(x, p.params)).ravel()
     return np.maximum(np.maximum(p.g_lb - gv, gv - p.g_ub), 0.0)
 
 
@@ -187,7 +187,7 @@ def walker_per_domain(build_spec):
 
 
 def _g(built, x) -> np.ndarray:
-    return np.array(ca.external("nlp_g", built.library)(x, [])).ravel()
+    return np.array(ca.external("nlp_g", built.library)(x, built.problem.params)).ravel()
 
 
 def _agreement(built, x) -> tuple:
@@ -398,7 +398,7 @@ def test_mechanical_cost_of_transport_bounds_the_smoothed_cost(durus):
     x = np.clip(x, problem.x_lb, problem.x_ub)
     ds = system.domains[0]
     d = float(x[_index(durus, ds, 0, "P", "distance")])
-    f = float(ca.external("nlp_f", durus.library)(x, []))
+    f = float(ca.external("nlp_f", durus.library)(x, problem.params))
     exact = _mechanical_cot(system, problem, x, d)
     s = system.cot.smoothing
     from hybridc.nlp.problem import simpson_weight
