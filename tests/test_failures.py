@@ -135,9 +135,11 @@ def test_a_failing_compiler_names_itself_and_its_first_error(work, tmp_path):
 
 
 def _start(spec, out, build):
+    # SIGINT as at a terminal, whatever the test runner inherited: a runner started in the background of a
+    # non-interactive shell ignores SIGINT, and its children (the build, its compilers) would too
     return subprocess.Popen([sys.executable, "-m", "hybridc.cli", "build", spec, "--out", str(out), "--build-dir",
                              str(build), "--no-report"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def _compilers_running(pgid: int) -> bool:
