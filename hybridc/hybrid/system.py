@@ -174,6 +174,17 @@ class CostModel:
 
 
 @dataclass
+class AddedMassModel:
+    """A point mass moving with `point` along the world axes `axes` (indices) only (spec: robot.added_masses)."""
+
+    name: str
+    point: PointRef
+    mass: float
+    axes: list
+    weight: bool  # its weight m g acts along -z (z is then among the axes)
+
+
+@dataclass
 class HybridSystem:
     name: str
     model: Multibody
@@ -184,6 +195,7 @@ class HybridSystem:
     points: dict
     costs: list = field(default_factory=list)  # [CostModel]
     spec: object = field(repr=False, default=None)
+    added_masses: list = field(default_factory=list)  # [AddedMassModel]
 
     def edge_from(self, domain_index: int) -> EdgeModel:
         return self.edges[domain_index]
@@ -279,8 +291,10 @@ def build_hybrid_system(spec, mb: Multibody) -> HybridSystem:
             free=[mb.index(f) for f in e.reset.free], loc=e.loc))
 
     _phase_groups(domains, spec)
+    added = [AddedMassModel(a.name, points[a.point], a.mass, [AXES[x] for x in a.axes], a.weight)
+             for a in spec.robot.added_masses]
     system = HybridSystem(spec.name, mb, domains, edges, spec.robot.gravity, list(spec.robot.springs), points,
-                          costs, spec)
+                          costs, spec, added)
     _path_constraints(system, spec)
     return system
 

@@ -112,6 +112,8 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
     for s in robot.springs:
         coordinate.check(s.joint, s.loc)
     _no_repeats([s.joint for s in robot.springs], robot.loc, "given a spring")
+    for a in robot.added_masses:
+        point.check(a.point, a.loc)
 
     axes = ("x", "y", "z")
 

@@ -18,7 +18,7 @@ from hybridc.errors import SpecError, did_you_mean
 from hybridc.spec.checks import check_cycle
 from hybridc.spec.paths import key_parts
 from hybridc.spec.types import (
-    AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc, Name,
+    AddedMass, AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc, Name,
     Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, SpecPath, Spring,
     Unilateral,
 )
@@ -297,6 +297,12 @@ def get_bound(n: _Node) -> Bound:
     return Bound(lower=lower, upper=upper, loc=n.loc)
 
 
+def get_bool(n: _Node) -> bool:
+    if not _is_scalar(n, _BOOL):
+        raise n.error(f"expected true or false, got {_describe(n)}")
+    return bool(n.construct())
+
+
 def get_vector3(n: _Node) -> tuple:
     if not isinstance(n.node, SequenceNode) or len(n.node.value) != 3:
         raise n.error(f"expected a list of 3 numbers [x, y, z], got {_describe(n)}")
@@ -383,8 +389,24 @@ def _spring(n: _Node) -> Spring:
     )
 
 
+def _added_mass(n: _Node) -> AddedMass:
+    f = _Fields(n, "name point mass axes", "weight")
+    axes = []
+    for item in get_list(f["axes"], nonempty=True):
+        axis = get_enum(item, AXES)
+        if axis in axes:
+            raise item.error(f"axis '{axis}' is given twice")
+        axes.append(axis)
+    weight = f.get("weight", get_bool, False)
+    if weight and "z" not in axes:
+        raise f.entries["weight"].error("a mass that does not move along z has no weight to carry; "
+                                        "add z to its axes or leave weight false")
+    return AddedMass(name=get_name(f["name"]), point=get_str(f["point"]), mass=get_float(f["mass"], positive=True),
+                     axes=axes, weight=weight, loc=n.loc)
+
+
 def _robot(n: _Node) -> Robot:
-    f = _Fields(n, "urdf base", "gravity points springs")
+    f = _Fields(n, "urdf base", "gravity points springs added_masses")
     urdf_n = f["urdf"]
     urdf = get_str(urdf_n)
     resolved = n.ctx.resolve(urdf)
@@ -397,6 +419,8 @@ def _robot(n: _Node) -> Robot:
         for key, child in get_map(f.entries["points"]).items():
             name = _check_identifier(child, key)
             points[name] = _point(name, child)
+    added_masses = [_added_mass(item) for item in f.items("added_masses")]
+    _unique_names(added_masses, "added mass name")
     return Robot(
         urdf=SpecPath(resolved, urdf_n.loc, str(urdf)),  # its structure is checked when the model is built
         base=base,
@@ -404,6 +428,7 @@ def _robot(n: _Node) -> Robot:
         points=points,
         springs=[_spring(item) for item in f.items("springs")],
         loc=n.loc,
+        added_masses=added_masses,
     )
 
 

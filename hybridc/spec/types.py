@@ -88,6 +88,20 @@ class Spring:
 
 
 @dataclass
+class AddedMass:
+    """Inertia outside the URDF tree: a point mass that moves with a named point along some world axes only,
+    kinetic energy ½ m Σ_a ṗ_a², as the boom that holds DURUS in the sagittal plane (Sec. V-C). Its weight acts
+    along -z only if `weight` is set (z then among the axes); by default whatever guides it carries it."""
+
+    name: str
+    point: str
+    mass: float  # kg
+    axes: list  # ['x', 'z', ...], distinct
+    weight: bool
+    loc: Loc
+
+
+@dataclass
 class Robot:
     urdf: SpecPath  # absolute path, resolved against the spec's directory
     base: str  # 'fixed' | 'planar' | 'floating'
@@ -95,6 +109,7 @@ class Robot:
     points: dict  # name -> Point
     springs: list  # [Spring]
     loc: Loc
+    added_masses: list = field(default_factory=list)  # [AddedMass]
 
 
 @dataclass
