@@ -146,7 +146,8 @@ def build_durus(build_dir: str):
     t0 = time.perf_counter()
     mb = load_multibody(DURUS_URDF, "floating")
     name, link, offset = DURUS_POINT
-    ns = types.SimpleNamespace(model=mb, gravity=9.81, springs=[], points={name: PointRef(name, link, offset)})
+    ns = types.SimpleNamespace(model=mb, gravity=9.81, springs=[], points={name: PointRef(name, link, offset)},
+                               added_masses=[])
     derived = derive_kernels(model_kernels(ns), hessian=False)
     times["symbolic"] = time.perf_counter() - t0
     full = os.environ.get("HYBRIDC_DURUS_FULL") == "1"

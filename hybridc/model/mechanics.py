@@ -1,6 +1,6 @@
 """Numerical mechanics of the robot and of a domain's quantities at one state, with pinocchio and numpy:
 kinematics of points and links, the holonomic constraints η_v (eqs. 9–10) with their Jacobians, the phase
-variable, the Bézier virtual constraints (eq. 18), and D(q)q̈ + H(q, q̇) with the springs.
+variable, the Bézier virtual constraints (eq. 18), and D(q)q̈ + H(q, q̇) with the springs and added masses.
 
 The initial guess balances its dynamics with it, and the independent verification (hybridc/gait/verify.py)
 re-evaluates the NLP's constraints with it, without the generated code. The domain objects (contacts, outputs,
@@ -223,13 +223,26 @@ class Mechanics:
         return h.eta, h.J, (h.eta_ddot if dq is not None else np.zeros(len(h.eta)))
 
     def inverse_dynamics(self, q, dq, ddq) -> np.ndarray:
-        """D(q) ddq + H(q, dq) (eq. 9), H including spring-dampers k (q - rest) + d dq."""
+        """D(q) ddq + H(q, dq) (eq. 9), H including spring-dampers k (q - rest) + d dq, and the added masses
+        m Σ_a J_aᵀ p̈_a (p̈ = J q̈ + J̇ q̇, pinocchio's classical frame acceleration), with m g on z if weighed."""
         tau = self.pin.inverse_dynamics(q, dq, ddq)
         for s in self.system.springs:
             k = self.mb.index(s.joint)
             tau[k] += s.stiffness * (q[k] - s.rest) + s.damping * dq[k]
+        if self.system.added_masses:
+            kin = self.kinematics(q, dq, ddq)
+            for a in self.system.added_masses:
+                pdd = kin.point(a.point.link, a.point.offset)[2]
+                pdd[2] += self.system.gravity if a.weight else 0.0
+                J = kin.point_jacobian(a.point.link, a.point.offset)
+                tau += a.mass * J[a.axes].T @ pdd[a.axes]
         return tau
 
     def mass_matrix(self, q) -> np.ndarray:
-        return self.pin.mass_matrix(q)
+        """D(q), with m Σ_a J_aᵀ J_a of every added mass."""
+        D = self.pin.mass_matrix(q)
+        for a in self.system.added_masses:
+            J = self.point_jacobian(q, a.point)[a.axes]
+            D = D + a.mass * J.T @ J
+        return D
 

@@ -279,7 +279,8 @@ def dynamics_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     lam = symbols("lam", dom.n_eta)
     # D ddq + H - J^T λ in one recursive pass, the contact wrenches applied as external forces
     rows, _ = M.inverse_dynamics_ext(mb, ds.q, ds.dq, ds.ddq, system.gravity, system.springs, tape=ds.tape,
-                                     wrenches=contact_wrenches(system, dom, ds.motion, lam), motion=ds.motion)
+                                     wrenches=contact_wrenches(system, dom, ds.motion, lam), motion=ds.motion,
+                                     added_masses=system.added_masses)
     rows = list(rows)
     off = sum(c.size for c in dom.contacts)
     for k, (_, i) in enumerate(dom.holonomic_coordinates):
@@ -495,9 +496,11 @@ def reset_kernel(system, edge, target) -> Kernel:
         jump = [dqp[i] - rdq[i] for i in range(n)]
         zero = [se.Integer(0)] * n
         # D(q+) (dq+ - R dq-) - J+ᵀ δF: the inertial part of the recursion with the impulse as external wrench
+        # (D includes the added masses' m Σ_a J_aᵀ J_a)
         motion = M.Motion(mb, qp, zero, jump, tape)
         momentum, _ = M.inverse_dynamics_ext(mb, qp, zero, jump, 0.0, tape=tape, motion=motion,
-                                             wrenches=contact_wrenches(system, target, motion, impulse))
+                                             wrenches=contact_wrenches(system, target, motion, impulse),
+                                             added_masses=system.added_masses)
         off = sum(c.size for c in target.contacts)
         for i in range(n):
             r = momentum[i]

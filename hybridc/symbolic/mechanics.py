@@ -124,9 +124,10 @@ def point_position(mb, poses, link_name, offset) -> Vec:
     return add(pw, mat_vec(rw, local))
 
 
-def inverse_dynamics(mb, q, dq, ddq, gravity: float, springs=(), tape=None) -> list:
-    """tau = D(q) ddq + H(q, dq) by recursive Newton–Euler; `springs` add k (q - rest) + d dq to H."""
-    return inverse_dynamics_ext(mb, q, dq, ddq, gravity, springs, tape)[0]
+def inverse_dynamics(mb, q, dq, ddq, gravity: float, springs=(), tape=None, added_masses=()) -> list:
+    """tau = D(q) ddq + H(q, dq) by recursive Newton–Euler; `springs` add k (q - rest) + d dq to H, and
+    `added_masses` their inertia (see added_mass_wrenches)."""
+    return inverse_dynamics_ext(mb, q, dq, ddq, gravity, springs, tape, added_masses=added_masses)[0]
 
 
 def _inertia_force(joint, w, v, dw, dv):
@@ -225,12 +226,30 @@ def orientation_rate_map(R) -> list:
     return [[R[2][2], z, -R[2][0]], [z, R[2][2], -R[2][1]], [z, -R[1][2], R[1][1]]]
 
 
-def inverse_dynamics_ext(mb, q, dq, ddq, gravity: float, springs=(), tape=None, wrenches=(), motion=None):
+def added_mass_wrenches(motion, gravity: float, added_masses) -> list:
+    """A mass m moving with a point along axes a only (kinetic energy ½ m Σ_a ṗ_a²) adds m Σ_a J_aᵀ J_a to D
+    and m Σ_a J_aᵀ J̇_a q̇ to H: in the recursion, the external force -m p̈_a along each axis at the point, and
+    -m g along z if it has weight."""
+    out = []
+    zero = se.Integer(0)
+    for a in added_masses:
+        pdd = motion.point(a.point.link, a.point.offset)[2]
+        f = [zero] * 3
+        for k in a.axes:
+            f[k] = -_num(a.mass) * (pdd[k] + _num(gravity) if a.weight and k == 2 else pdd[k])
+        out.append((a.point.link, a.point.offset, f, [zero] * 3))
+    return out
+
+
+def inverse_dynamics_ext(mb, q, dq, ddq, gravity: float, springs=(), tape=None, wrenches=(), motion=None,
+                         added_masses=()):
     """D(q) ddq + H(q, dq) - Σ J_cᵀ λ_c by recursive Newton–Euler, the contact wrenches applied as external
     forces in the backward pass (no contact Jacobian is formed). `wrenches`: (link, offset, force (world
-    frame, 3), moment (link frame, 3)); entries may be 0."""
+    frame, 3), moment (link frame, 3)); entries may be 0. `added_masses` (hybrid.system.AddedMassModel): inertia
+    outside the tree, applied the same way."""
     n = mb.n
     motion = motion or Motion(mb, q, dq, ddq, tape)
+    wrenches = list(wrenches) + added_mass_wrenches(motion, gravity, added_masses)
     force = []
     for i, joint in enumerate(mb.joints):
         w, v = motion.vel[i]

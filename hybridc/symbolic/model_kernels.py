@@ -21,15 +21,16 @@ def model_kernels(system) -> dict:
     q, dq, ddq = symbols("q", n), symbols("dq", n), symbols("ddq", n)
     zero = [se.Integer(0)] * n
     tape = new_tape(system, "m_")
-    tau = M.inverse_dynamics(mb, q, dq, ddq, system.gravity, system.springs, tape)
-    tau_static = M.inverse_dynamics(mb, q, zero, zero, system.gravity, system.springs, tape)
-    tau_inertial = M.inverse_dynamics(mb, q, zero, ddq, 0.0, (), tape)
+    added = system.added_masses
+    tau = M.inverse_dynamics(mb, q, dq, ddq, system.gravity, system.springs, tape, added)
+    tau_static = M.inverse_dynamics(mb, q, zero, zero, system.gravity, system.springs, tape, added)
+    tau_inertial = M.inverse_dynamics(mb, q, zero, ddq, 0.0, (), tape, added)
     mass = []
     for i in range(n):
         g = tape.gradient(tau_inertial[i]) if tape is not None else \
             {ddq[j]: se.diff(tau_inertial[i], ddq[j]) for j in range(n)}
         mass += [g.get(ddq[j], se.Integer(0)) for j in range(n)]
-    bias = M.inverse_dynamics(mb, q, dq, zero, system.gravity, system.springs, tape)
+    bias = M.inverse_dynamics(mb, q, dq, zero, system.gravity, system.springs, tape, added)
     coords = mb.coordinates
     out = {
         "model_inverse_dynamics": _kernel("model_inverse_dynamics", [("q", q), ("dq", dq), ("ddq", ddq)], tau,
