@@ -26,6 +26,11 @@ COORDINATES = ["BasePosX", "BasePosZ", "BaseRotY", "right_hip", "right_knee", "l
 JOINTS = COORDINATES[3:]
 LINKS = ["torso", "right_thigh", "right_shin", "left_thigh", "left_shin", "right_foot", "left_foot"]
 
+ADDED_MASS = """\
+  added_masses:
+    - {{name: boom, point: hip, mass: 5.0, axes: [x]}}
+    - {{name: {name}, point: left_foot, mass: 1.0, axes: {axes}}}
+"""
 SECOND_EDGE = """\
   - source: left_stance
     target: right_stance
@@ -339,6 +344,14 @@ LOAD_ERRORS = [
     ("domain_with_no_incoming_edge", [(SECOND_EDGE, "")],
      "spec.yaml:12: domains.right_stance: domain 'right_stance' is the target of no edge; "
      "a directed cycle needs exactly one"),
+    ("added_mass_axis_twice", [("domains:\n", ADDED_MASS.format(axes="[x, z, x]", name="sled") + "domains:\n")],
+     "spec.yaml:13: robot.added_masses[1].axes[2]: axis 'x' is given twice"),
+    ("added_mass_weight_not_a_boolean", [("domains:\n", ADDED_MASS.format(axes="[z], weight: 1", name="sled")
+                                          + "domains:\n")],
+     "spec.yaml:13: robot.added_masses[1].weight: expected true or false, got 1"),
+    ("added_mass_name_twice", [("domains:\n", ADDED_MASS.format(axes="[z]", name="boom") + "domains:\n")],
+     "spec.yaml:13: robot.added_masses[1].name: duplicate added mass name 'boom'; "
+     "robot.added_masses[0] already uses it"),
 ]
 
 
