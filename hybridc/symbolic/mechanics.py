@@ -236,7 +236,8 @@ def added_mass_wrenches(motion, gravity: float, added_masses) -> list:
         pdd = motion.point(a.point.link, a.point.offset)[2]
         f = [zero] * 3
         for k in a.axes:
-            f[k] = -_num(a.mass) * (pdd[k] + _num(gravity) if a.weight and k == 2 else pdd[k])
+            acc = pdd[k] + _num(gravity) if a.weight and k == 2 else pdd[k]  # gravity as an upward acceleration
+            f[k] = -_num(a.mass) * acc
         out.append((a.point.link, a.point.offset, f, [zero] * 3))
     return out
 
