@@ -18,9 +18,9 @@ from hybridc.errors import SpecError, did_you_mean
 from hybridc.spec.checks import check_cycle
 from hybridc.spec.paths import key_parts
 from hybridc.spec.types import (
-    AddedMass, AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc, Name,
-    Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, SpecPath, Spring,
-    Unilateral,
+    AddedMass, AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc,
+    Name, Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, SpecPath,
+    Spring, Unilateral,
 )
 
 LANGUAGE_VERSION = 1
@@ -391,6 +391,7 @@ def _spring(n: _Node) -> Spring:
 
 def _added_mass(n: _Node) -> AddedMass:
     f = _Fields(n, "name point mass axes", "weight")
+    name, point, mass = get_name(f["name"]), get_str(f["point"]), get_float(f["mass"], positive=True)
     axes = []
     for item in get_list(f["axes"], nonempty=True):
         axis = get_enum(item, AXES)
@@ -401,8 +402,7 @@ def _added_mass(n: _Node) -> AddedMass:
     if weight and "z" not in axes:
         raise f.entries["weight"].error("a mass that does not move along z has no weight to carry; "
                                         "add z to its axes or leave weight false")
-    return AddedMass(name=get_name(f["name"]), point=get_str(f["point"]), mass=get_float(f["mass"], positive=True),
-                     axes=axes, weight=weight, loc=n.loc)
+    return AddedMass(name=name, point=point, mass=mass, axes=axes, weight=weight, loc=n.loc)
 
 
 def _robot(n: _Node) -> Robot:
