@@ -36,7 +36,7 @@ def _canonical(obj, runtime: bool = False):
     """A spec as plain values without file positions and, unless `runtime`, without what the generated code does
     not depend on: RUNTIME fields (spec/types.py), and of FINITENESS fields only which limits are finite."""
     if dataclasses.is_dataclass(obj):
-        out = {}
+        out = {"__class__": type(obj).__name__}  # two constraint types may have the same fields
         for f in dataclasses.fields(obj):
             kind = None if runtime else f.metadata.get("runtime")
             if f.name in ("loc", "file") or kind == "value":
