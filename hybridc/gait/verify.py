@@ -27,7 +27,7 @@ from ..hybrid.system import posed_configuration
 from ..model.mechanics import (
     Holonomic, Kinematics, Mechanics, euler_zyx, holonomic_9_10, linear_motion, phase_variable, position_outputs_18,
 )
-from ..spec.types import AverageVelocity
+from ..spec.types import AverageVelocity, StepLength
 from ..symbolic.families import FAMILIES
 
 INF = float("inf")
@@ -579,6 +579,19 @@ def average_velocity(mech, problem, x, constraint) -> list:
                    ["average_velocity"], [value])]
 
 
+def step_length(mech, problem, x, constraint) -> list:
+    """No equation in the paper: p(q at the end of the cycle, before the last relabelling) - p(q at its start)
+    = L, the point's displacement along one axis."""
+    last = mech.system.domains[-1]
+    q_start = x[problem.node_slices[(0, 0)]["q"]]
+    q_end = x[problem.node_slices[(last.index, last.intervals)]["q"]]
+    point = mech.system.points[constraint.point]
+    axis = "xyz".index(constraint.axis)
+    value = mech.point(q_end, point)[axis] - mech.point(q_start, point)[axis]
+    return [_between("step_length", f"step_length_{constraint.point}_{constraint.axis}", "cycle", ["step_length"],
+                     [value], constraint.value, constraint.value)]
+
+
 def variable_bounds(problem, x) -> list:
     """x_lb <= x <= x_ub (torque, joint, velocity and duration limits; pinned coordinates)."""
     finite = np.isfinite(problem.x_lb) | np.isfinite(problem.x_ub)
@@ -648,6 +661,8 @@ def evaluate(system, problem, x, states=None) -> list:
     for c in system.spec.constraints:
         if isinstance(c, AverageVelocity):
             blocks += average_velocity(mech, problem, x, c)
+        elif isinstance(c, StepLength):
+            blocks += step_length(mech, problem, x, c)
     blocks += variable_bounds(problem, x)
     return blocks
 

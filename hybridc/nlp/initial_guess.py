@@ -16,7 +16,7 @@ from ..errors import SpecError
 from ..hybrid.numeric import holonomic_values, linear_gradient, linear_value
 from ..model.mechanics import Mechanics
 from ..model.numeric import PinocchioModel
-from ..spec.types import AverageVelocity
+from ..spec.types import AverageVelocity, StepLength
 
 
 def _mid(lo, hi, fallback=0.0):
@@ -44,11 +44,14 @@ def nominal_guess(system, problem) -> np.ndarray:
         s = problem.node_slices[(dom.index, 0)]
         durations.append(_mid(problem.x_lb[s["P"].start], problem.x_ub[s["P"].start], 0.5))
     period = sum(durations)
-    # the base moves forward at the gait's speed: an average-velocity constraint, or a desired velocity
+    # the base moves forward at the gait's speed: an average-velocity constraint, a step length over the guessed
+    # period, or a desired velocity
     speed, axis = 0.0, "x"
     for c in spec.constraints:
         if isinstance(c, AverageVelocity):
             speed, axis = c.value, c.axis
+        elif isinstance(c, StepLength) and speed == 0.0:
+            speed, axis = c.value / period, c.axis
     b = spec.bounds.desired_velocity
     if speed == 0.0 and b is not None and np.isfinite(b.lower) and np.isfinite(b.upper):
         speed = 0.5 * (b.lower + b.upper)

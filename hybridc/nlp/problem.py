@@ -8,9 +8,9 @@ Kernels are instanced in node order, so the constraint Jacobian is banded.
 
 The layout needs only the kernels' interfaces (`KernelInfo`), not their expressions, and it reads every runtime
 value of the spec itself: variable bounds, the bounds of rows that kernels leave to it (RUNTIME_BOUND) and the
-per-instance parameters (Simpson and cost weights, an average velocity's target). The parameters reach the
-generated code as the NLP's parameter vector `params`, so a compiled problem is solved with other runtime
-values without generating or compiling anything.
+per-instance parameters (Simpson and cost weights, an average velocity's target; a step length is both bounds
+of its row). The parameters reach the generated code as the NLP's parameter vector `params`, so a compiled
+problem is solved with other runtime values without generating or compiling anything.
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..spec.types import AverageVelocity
+from ..spec.types import AverageVelocity, StepLength
 from ..symbolic.build import cross_domain_ties
 from ..symbolic.info import KernelInfo
 
@@ -272,12 +272,14 @@ def build_problem(system, kernels: dict) -> Problem:
         place("distance", {"x_start": x0, "x_end": x1,
                            "d": node_slices[(0, 0)]["P"].start + system.domains[0].param_index("distance")}, "cycle")
 
+    cycle = {"q_start": node_slices[(0, 0)]["q"], "q_end": node_slices[(last_dom.index, last_dom.intervals)]["q"]}
     for c in spec.constraints:
-        if not isinstance(c, AverageVelocity):
-            continue
-        place(f"average_velocity_{c.point}_{c.axis}", {
-            "q_start": node_slices[(0, 0)]["q"], "q_end": node_slices[(last_dom.index, last_dom.intervals)]["q"],
-            "T": [node_slices[(dm.index, 0)]["P"].start for dm in system.domains]}, "cycle", params=[c.value])
+        if isinstance(c, AverageVelocity):
+            place(f"average_velocity_{c.point}_{c.axis}", {
+                **cycle, "T": [node_slices[(dm.index, 0)]["P"].start for dm in system.domains]}, "cycle",
+                params=[c.value])
+        elif isinstance(c, StepLength):
+            place(f"step_length_{c.point}_{c.axis}", cycle, "cycle", lower=[c.value], upper=[c.value])
 
     ordered = [uses[k] for k in sorted(uses)]
     params, offset = [], 0

@@ -13,7 +13,7 @@ carry their own Loc; for names built by hand the Loc of the enclosing node is us
 from __future__ import annotations
 
 from hybridc.errors import SpecError, did_you_mean
-from hybridc.spec.types import AverageVelocity, Spec, loc_of
+from hybridc.spec.types import AverageVelocity, Spec, StepLength, loc_of
 
 
 def _where(thing) -> str:
@@ -179,7 +179,7 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
         if c.distance is not None:
             coordinate.check(c.distance, c.loc)
     for c in spec.constraints:
-        if isinstance(c, AverageVelocity):
+        if isinstance(c, (AverageVelocity, StepLength)):
             point.check(c.point, c.loc)
             continue
         for name in c.domains:

@@ -20,7 +20,7 @@ from hybridc.spec.paths import key_parts
 from hybridc.spec.types import (
     AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc, Name,
     Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, SpecPath, Spring,
-    Unilateral,
+    StepLength, Unilateral,
 )
 
 LANGUAGE_VERSION = 1
@@ -45,7 +45,7 @@ GUARD_DIRECTIONS = ("falling", "rising")
 PHASE_DIRECTIONS = ("increasing", "decreasing")
 IMPACTS = ("plastic", "none")
 COST_TYPES = ("torque_squared", "cost_of_transport")
-CONSTRAINT_TYPES = ("average_velocity", "orientation", "point_velocity", "output")
+CONSTRAINT_TYPES = ("average_velocity", "step_length", "orientation", "point_velocity", "output")
 NODE_SELECTIONS = ("all", "first", "last")
 INITIAL_GUESS_TYPES = ("nominal", "random", "file")
 HESSIANS = ("exact", "limited-memory")
@@ -592,10 +592,11 @@ def _constraint(n: _Node):
     if kind_n is None:
         raise n.error("missing required key 'type'")
     kind = get_enum(kind_n, CONSTRAINT_TYPES)
-    if kind == "average_velocity":
+    if kind in ("average_velocity", "step_length"):
         f = _Fields(n, "type point axis value")
-        return AverageVelocity(point=get_str(f["point"]), axis=get_enum(f["axis"], AXES),
-                               value=get_float(f["value"]), loc=n.loc)
+        cls = AverageVelocity if kind == "average_velocity" else StepLength
+        return cls(point=get_str(f["point"]), axis=get_enum(f["axis"], AXES), value=get_float(f["value"]),
+                   loc=n.loc)
     target_key = {"orientation": "link", "point_velocity": "point", "output": "output"}[kind]
     f = _Fields(n, f"type {target_key} min max", "domains nodes")
     size = 1 if kind == "output" else 3

@@ -247,6 +247,17 @@ class AverageVelocity:
 
 
 @dataclass
+class StepLength:
+    """p(q at end of cycle) - p(q at start) = value, for one axis of a point: the step length of a one-step cycle
+    when the point is one that relabelling maps to itself (the hip, the pelvis)."""
+
+    point: str
+    axis: str
+    value: float = field(metadata=RUNTIME)
+    loc: Loc = None
+
+
+@dataclass
 class PathConstraint:
     """A physical constraint evaluated at chosen nodes of chosen domains (eqs. 50–52):
     'orientation' of a link (Z-Y-X Euler angles roll, pitch, yaw), 'point_velocity' of a point (x, y, z),
@@ -317,7 +328,7 @@ class Spec:
     domains: dict  # name -> Domain, in the order of the file
     edges: list  # [Edge]
     cost: list  # [CostTerm]
-    constraints: list  # [AverageVelocity | PathConstraint]
+    constraints: list  # [AverageVelocity | StepLength | PathConstraint]
     bounds: Bounds = field(metadata=RUNTIME)  # on variables: the layout reads them, the kernels do not
     solver: Solver = None
     initial_guess: InitialGuess = field(default=None, metadata=RUNTIME)

@@ -1,7 +1,7 @@
 """Symbolic stage: every kernel the NLP of a hybrid system needs, with its exact derivatives."""
 from __future__ import annotations
 
-from ..spec.types import AverageVelocity
+from ..spec.types import AverageVelocity, StepLength
 from . import kernels as K
 from .derivatives import derive
 
@@ -72,6 +72,8 @@ def build_kernels(system) -> dict:
     for c in spec.constraints:
         if isinstance(c, AverageVelocity):
             add(K.average_velocity_kernel(system, c, len(system.domains)))
+        elif isinstance(c, StepLength):
+            add(K.step_length_kernel(system, c))
     return out
 
 

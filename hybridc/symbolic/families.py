@@ -44,6 +44,8 @@ FAMILIES = {f.key: f for f in (
     Family("output_value", "a position output's actual value within bounds", "52"),
     Family("average_velocity", "average velocity over the cycle, (p(q_end) - p(q_start)) - v sum_v T_v = 0 "
                                "(no equation in the paper)", ""),
+    Family("step_length", "step length over the cycle, p(q_end) - p(q_start) = L, L a runtime bound "
+                          "(no equation in the paper)", ""),
 )}
 
 

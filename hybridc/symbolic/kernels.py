@@ -571,6 +571,22 @@ def average_velocity_kernel(system, constraint, n_domains: int) -> Kernel:
                   **about("average_velocity", f"point {constraint.point} along {constraint.axis}, v = p[0]"))
 
 
+def step_length_kernel(system, constraint) -> Kernel:
+    """p(q_end) - p(q_start) over the whole cycle, before the last relabelling (not in the paper); the length L is
+    both bounds of the row, supplied by the layout, so a new length changes no code."""
+    mb = system.model
+    qs, qe = symbols("qs", mb.n), symbols("qe", mb.n)
+    point = system.points[constraint.point]
+    axis = "xyz".index(constraint.axis)
+    tape = new_tape(system, "s_")
+    ps = M.point_position(mb, M.world_poses(mb, qs, tape), point.link, point.offset)[axis]
+    pe = M.point_position(mb, M.world_poses(mb, qe, tape), point.link, point.offset)[axis]
+    return Kernel(f"step_length_{constraint.point}_{constraint.axis}", [("q_start", qs), ("q_end", qe)], [pe - ps],
+                  [RUNTIME_BOUND], [RUNTIME_BOUND], ["step_length"], tape=tape,
+                  labels={"q_start": mb.coordinates, "q_end": mb.coordinates},
+                  **about("step_length", f"point {constraint.point} along {constraint.axis}"))
+
+
 def distance_kernel(system) -> Kernel:
     """d = x_end - x_start: the distance travelled over the cycle, for the cost of transport (eq. 49)."""
     xs, xe, d = se.Symbol("x_start"), se.Symbol("x_end"), se.Symbol("d")
