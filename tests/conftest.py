@@ -58,8 +58,8 @@ def build_spec(request, tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def durus(build_spec):
-    """specs/durus_flat.yaml with 3 cardinal nodes per domain, its exact Hessian, one held coordinate more and
-    one output fewer (below)."""
+    """specs/durus_flat.yaml with 3 cardinal nodes per domain, its exact Hessian, one held coordinate more, one
+    output fewer and a step length (below)."""
     text = open(os.path.join(ROOT, "specs", "durus_flat.yaml")).read()
     text = text.replace("urdf: robots/durus.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'durus.urdf')}")
     text, n = re.subn(r"cardinal_nodes: \d+", "cardinal_nodes: 3", text)
@@ -74,6 +74,11 @@ def durus(build_spec):
     assert text.count(line) == 2
     head, tail = text.rsplit(line, 1)
     text = head + tail
+    # a step length over the two-domain cycle (the paper's flat-footed 0.13 m), of a point on the pelvis
+    text, n = re.subn(r"(  points:\n)", r"\1    pelvis: {link: BaseRotZLink, offset: [0, 0, 0]}\n", text)
+    assert n == 1
+    text, n = re.subn(r"(constraints:.*\n)", r"\1  - {type: step_length, point: pelvis, axis: x, value: 0.13}\n", text)
+    assert n == 1
     return build_spec("durus", text)
 
 

@@ -76,6 +76,7 @@ def system(request):
     durus = request.getfixturevalue("durus")
     _, derived, model, _ = Pipeline(durus.spec_path, quiet=True).problem()
     assert all(dk.kernel.tape is not None for name, dk in derived.items() if name.startswith("dynamics_"))
+    assert "step_length_pelvis_x" in derived  # the fixture's step length: every constraint type is differentiated
     return KernelLibrary(durus.library, durus.kernel_info), derived, model
 
 

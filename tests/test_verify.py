@@ -248,6 +248,7 @@ DURUS_ROWS = [  # (kernel, label, output) patterns that the DURUS fixture must h
     ("point_velocity_left_foot", r"single_support\[4\]", r"vz"),
     ("output_single_support_swing_leg_roll", r"single_support\[\d\]", r"swing_leg_roll"),
     ("distance", r"cycle", r"distance"),
+    ("step_length_pelvis_x", r"cycle", r"step_length"),
 ]
 
 
@@ -299,7 +300,8 @@ def test_torsional_and_zmp_rows_are_named_and_measured(durus):
     ("theta_minus", "tie{n}:double_support->single_support:tie[{k}]", "cross_domain_ties"),
     ("distance", "distance:cycle:distance", "distance"),  # d - (x_end - x_start) (eq. 49)
     ("LeftHipRoll", "output_single_support_swing_leg_roll:single_support[2]:swing_leg_roll", "output_value"),
-], ids=["cross_domain_ties", "distance", "output_bound"])
+    ("BasePosX", "step_length_pelvis_x:cycle:step_length", "step_length"),  # the pelvis at the cycle's end
+], ids=["cross_domain_ties", "distance", "output_bound", "step_length"])
 def test_new_families_measure_their_rows(durus, what, row, family):
     """A variable moved by 10 moves its row by exactly 10, here and in the generated constraints alike."""
     system, problem = durus.system, durus.problem
@@ -310,6 +312,8 @@ def test_new_families_measure_their_rows(durus, what, row, family):
         row = row.format(n=len(pairs) + len(etas), k=[i for i, _ in pairs].index(ds.param_index("theta_minus")))
     elif what == "distance":
         index = _index(durus, ds, 0, "P", "distance")
+    elif what == "BasePosX":
+        index = _index(durus, ss, ss.intervals, "q", "BasePosX")
     else:  # swing_leg_roll = RightHipRoll - LeftHipRoll, bounded above by 0 (eq. 52)
         index = _index(durus, ss, 2, "q", "LeftHipRoll")
     x = durus.x0.copy()

@@ -564,17 +564,22 @@ def distance(system, problem, x) -> list:
     return [_equal("distance", "distance", "cycle", ["distance"], [d - (x_end - x_start)])]
 
 
+def _cycle_displacement(mech, problem, x, constraint) -> float:
+    """p(q at the end of the cycle, before the last relabelling) - p(q at its start), of the constraint's point
+    along its axis."""
+    last = mech.system.domains[-1]
+    q_start = x[problem.node_slices[(0, 0)]["q"]]
+    q_end = x[problem.node_slices[(last.index, last.intervals)]["q"]]
+    point = mech.system.points[constraint.point]
+    axis = "xyz".index(constraint.axis)
+    return float(mech.point(q_end, point)[axis] - mech.point(q_start, point)[axis])
+
+
 def average_velocity(mech, problem, x, constraint) -> list:
     """No equation in the paper: p(q at the end of the cycle, before the last relabelling) - p(q at its start)
     - v Σ_v T_v = 0."""
-    system = mech.system
-    last = system.domains[-1]
-    q_start = x[problem.node_slices[(0, 0)]["q"]]
-    q_end = x[problem.node_slices[(last.index, last.intervals)]["q"]]
-    period = sum(float(x[problem.node_slices[(d.index, 0)]["P"].start]) for d in system.domains)
-    point = system.points[constraint.point]
-    axis = "xyz".index(constraint.axis)
-    value = mech.point(q_end, point)[axis] - mech.point(q_start, point)[axis] - constraint.value * period
+    period = sum(float(x[problem.node_slices[(d.index, 0)]["P"].start]) for d in mech.system.domains)
+    value = _cycle_displacement(mech, problem, x, constraint) - constraint.value * period
     return [_equal("average_velocity", f"average_velocity_{constraint.point}_{constraint.axis}", "cycle",
                    ["average_velocity"], [value])]
 
@@ -582,14 +587,8 @@ def average_velocity(mech, problem, x, constraint) -> list:
 def step_length(mech, problem, x, constraint) -> list:
     """No equation in the paper: p(q at the end of the cycle, before the last relabelling) - p(q at its start)
     = L, the point's displacement along one axis."""
-    last = mech.system.domains[-1]
-    q_start = x[problem.node_slices[(0, 0)]["q"]]
-    q_end = x[problem.node_slices[(last.index, last.intervals)]["q"]]
-    point = mech.system.points[constraint.point]
-    axis = "xyz".index(constraint.axis)
-    value = mech.point(q_end, point)[axis] - mech.point(q_start, point)[axis]
     return [_between("step_length", f"step_length_{constraint.point}_{constraint.axis}", "cycle", ["step_length"],
-                     [value], constraint.value, constraint.value)]
+                     [_cycle_displacement(mech, problem, x, constraint)], constraint.value, constraint.value)]
 
 
 def variable_bounds(problem, x) -> list:

@@ -553,19 +553,26 @@ def tie_kernel(size: int, families: list) -> Kernel:
                   equations=", ".join(FAMILIES[f].equations for f in families))
 
 
-def average_velocity_kernel(system, constraint, n_domains: int) -> Kernel:
-    """(p(q_end) - p(q_start)) - v Σ T_v = 0 over the whole cycle, before the last relabelling (not in the paper)."""
+def _cycle_displacement(system, constraint, prefix: str):
+    """(q_start, q_end symbols, p(q_end) - p(q_start) along the constraint's axis for its point, the tape)."""
     mb = system.model
     qs, qe = symbols("qs", mb.n), symbols("qe", mb.n)
-    Ts = symbols("T", n_domains)
     point = system.points[constraint.point]
     axis = "xyz".index(constraint.axis)
-    tape = new_tape(system, "v_")
+    tape = new_tape(system, prefix)
     ps = M.point_position(mb, M.world_poses(mb, qs, tape), point.link, point.offset)[axis]
     pe = M.point_position(mb, M.world_poses(mb, qe, tape), point.link, point.offset)[axis]
+    return qs, qe, pe - ps, tape
+
+
+def average_velocity_kernel(system, constraint, n_domains: int) -> Kernel:
+    """(p(q_end) - p(q_start)) - v Σ T_v = 0 over the whole cycle, before the last relabelling (not in the paper)."""
+    qs, qe, displacement, tape = _cycle_displacement(system, constraint, "v_")
+    Ts = symbols("T", n_domains)
     v = se.Symbol("v")  # the constraint's value: a per-instance parameter, so a new target changes no code
-    out = pe - ps - v * sum(Ts, se.Integer(0))
-    labels = {"q_start": mb.coordinates, "q_end": mb.coordinates, "T": [d.name for d in system.domains]}
+    out = displacement - v * sum(Ts, se.Integer(0))
+    labels = {"q_start": system.model.coordinates, "q_end": system.model.coordinates,
+              "T": [d.name for d in system.domains]}
     return Kernel(f"average_velocity_{constraint.point}_{constraint.axis}", [("q_start", qs), ("q_end", qe),
                   ("T", Ts)], [out], [0.0], [0.0], ["average_velocity"], params=[v], tape=tape, labels=labels,
                   **about("average_velocity", f"point {constraint.point} along {constraint.axis}, v = p[0]"))
@@ -574,16 +581,10 @@ def average_velocity_kernel(system, constraint, n_domains: int) -> Kernel:
 def step_length_kernel(system, constraint) -> Kernel:
     """p(q_end) - p(q_start) over the whole cycle, before the last relabelling (not in the paper); the length L is
     both bounds of the row, supplied by the layout, so a new length changes no code."""
-    mb = system.model
-    qs, qe = symbols("qs", mb.n), symbols("qe", mb.n)
-    point = system.points[constraint.point]
-    axis = "xyz".index(constraint.axis)
-    tape = new_tape(system, "s_")
-    ps = M.point_position(mb, M.world_poses(mb, qs, tape), point.link, point.offset)[axis]
-    pe = M.point_position(mb, M.world_poses(mb, qe, tape), point.link, point.offset)[axis]
-    return Kernel(f"step_length_{constraint.point}_{constraint.axis}", [("q_start", qs), ("q_end", qe)], [pe - ps],
-                  [RUNTIME_BOUND], [RUNTIME_BOUND], ["step_length"], tape=tape,
-                  labels={"q_start": mb.coordinates, "q_end": mb.coordinates},
+    qs, qe, displacement, tape = _cycle_displacement(system, constraint, "s_")
+    return Kernel(f"step_length_{constraint.point}_{constraint.axis}", [("q_start", qs), ("q_end", qe)],
+                  [displacement], [RUNTIME_BOUND], [RUNTIME_BOUND], ["step_length"], tape=tape,
+                  labels={"q_start": system.model.coordinates, "q_end": system.model.coordinates},
                   **about("step_length", f"point {constraint.point} along {constraint.axis}"))
 
 
