@@ -1,6 +1,7 @@
 """The step_length constraint: p(q at the end of the cycle) - p(q at its start) = L along one axis. Its length is
-a runtime value (two lengths generate the same C), and RABBIT solved with a step length instead of an average
-velocity walks exactly that step, again with another length from the same compiled library."""
+a runtime value (two lengths generate the same C); RABBIT (one domain) solved with a step length instead of an
+average velocity walks exactly that step, again with another length from the same compiled library; and so does
+the two-domain flat-footed walker of tests/specs/springfoot.yaml."""
 from __future__ import annotations
 
 import os
@@ -8,7 +9,9 @@ import os
 import numpy as np
 
 from hybridc.codegen.emit import generate
+from hybridc.gait.verify import verify
 from hybridc.pipeline import Pipeline, generation_key
+from hybridc.solve.ipopt import solve
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RABBIT = os.path.join(ROOT, "specs", "rabbit.yaml")
@@ -63,3 +66,20 @@ def test_rabbit_walks_the_step_length_it_is_given(tmp_path, monkeypatch):
     assert abs(second.gait["step_length_m"] - 0.3) < 1e-6
     assert second.problem.params.size == first.problem.params.size
     assert not np.array_equal(second.x, first.x)
+
+
+def test_a_two_domain_cycle_walks_the_step_length_it_is_given(build_spec):
+    """Double support -> single support -> impact with relabelling: the pelvis moves by L from the first node of
+    double support to the last of single support."""
+    text = open(os.path.join(ROOT, "tests", "specs", "springfoot.yaml")).read()
+    text = text.replace("urdf: robots/", f"urdf: {os.path.join(ROOT, 'tests', 'specs', 'robots')}/")
+    text = text.replace("  points:\n", "  points:\n    pelvis: {link: torso, offset: [0, 0, 0]}\n", 1)
+    text = text.replace("constraints:\n", "constraints:\n  - {type: step_length, point: pelvis, axis: x, value: 0.25}\n", 1)
+    built = build_spec("springfoot_step", text)
+    sol = solve(built.problem, built.library, built.system.spec.solver, built.x0)
+    assert sol.success, sol.status
+    rep = verify(built.system, built.problem, sol.x)
+    assert rep.max_violation <= built.system.spec.verify_tolerance, rep.worst
+    row = built.problem.g_names.index("step_length_pelvis_x:cycle:step_length")
+    assert abs(rep.row_value[row] - 0.25) < 1e-6
+    assert rep.families["step_length"] < 1e-6
