@@ -35,6 +35,8 @@ def test_two_lengths_generate_the_same_code():
     key_b, files_b, nlp_b = _code([STEP % 0.45])
     assert key_a == key_b
     assert files_a == files_b
+    header = " ".join(files_a["kernels/step_length_hip_x_eval.c"].split("*/", 1)[0].replace("*", " ").split())
+    assert "step length over the cycle" in header and "no equation in the paper" in header
     row = nlp_a.g_names.index("step_length_hip_x:cycle:step_length")
     assert (nlp_a.g_lb[row], nlp_a.g_ub[row]) == (0.3, 0.3)
     assert (nlp_b.g_lb[row], nlp_b.g_ub[row]) == (0.45, 0.45)
