@@ -27,7 +27,7 @@ from ..hybrid.system import posed_configuration
 from ..model.mechanics import (
     Holonomic, Kinematics, Mechanics, euler_zyx, holonomic_9_10, linear_motion, phase_variable, position_outputs_18,
 )
-from ..spec.types import AverageVelocity
+from ..spec.types import AverageVelocity, StepLength
 from ..symbolic.families import FAMILIES
 
 INF = float("inf")
@@ -564,19 +564,31 @@ def distance(system, problem, x) -> list:
     return [_equal("distance", "distance", "cycle", ["distance"], [d - (x_end - x_start)])]
 
 
+def _cycle_displacement(mech, problem, x, constraint) -> float:
+    """p(q at the end of the cycle, before the last relabelling) - p(q at its start), of the constraint's point
+    along its axis."""
+    last = mech.system.domains[-1]
+    q_start = x[problem.node_slices[(0, 0)]["q"]]
+    q_end = x[problem.node_slices[(last.index, last.intervals)]["q"]]
+    point = mech.system.points[constraint.point]
+    axis = "xyz".index(constraint.axis)
+    return float(mech.point(q_end, point)[axis] - mech.point(q_start, point)[axis])
+
+
 def average_velocity(mech, problem, x, constraint) -> list:
     """No equation in the paper: p(q at the end of the cycle, before the last relabelling) - p(q at its start)
     - v Σ_v T_v = 0."""
-    system = mech.system
-    last = system.domains[-1]
-    q_start = x[problem.node_slices[(0, 0)]["q"]]
-    q_end = x[problem.node_slices[(last.index, last.intervals)]["q"]]
-    period = sum(float(x[problem.node_slices[(d.index, 0)]["P"].start]) for d in system.domains)
-    point = system.points[constraint.point]
-    axis = "xyz".index(constraint.axis)
-    value = mech.point(q_end, point)[axis] - mech.point(q_start, point)[axis] - constraint.value * period
+    period = sum(float(x[problem.node_slices[(d.index, 0)]["P"].start]) for d in mech.system.domains)
+    value = _cycle_displacement(mech, problem, x, constraint) - constraint.value * period
     return [_equal("average_velocity", f"average_velocity_{constraint.point}_{constraint.axis}", "cycle",
                    ["average_velocity"], [value])]
+
+
+def step_length(mech, problem, x, constraint) -> list:
+    """No equation in the paper: p(q at the end of the cycle, before the last relabelling) - p(q at its start)
+    = L, the point's displacement along one axis."""
+    return [_between("step_length", f"step_length_{constraint.point}_{constraint.axis}", "cycle", ["step_length"],
+                     [_cycle_displacement(mech, problem, x, constraint)], constraint.value, constraint.value)]
 
 
 def variable_bounds(problem, x) -> list:
@@ -648,6 +660,8 @@ def evaluate(system, problem, x, states=None) -> list:
     for c in system.spec.constraints:
         if isinstance(c, AverageVelocity):
             blocks += average_velocity(mech, problem, x, c)
+        elif isinstance(c, StepLength):
+            blocks += step_length(mech, problem, x, c)
     blocks += variable_bounds(problem, x)
     return blocks
 
