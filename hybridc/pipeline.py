@@ -98,6 +98,7 @@ def read_cache_entry(path: str) -> dict | None:
         with open(library, "rb") as fh:
             data = fh.read()
         if len(data) != entry["library_size"] or hashlib.sha256(data).hexdigest() != entry["library_sha256"]:
+            os.remove(library)  # linked again from its objects, which are checked by their own names
             raise ValueError(f"{os.path.basename(library)} changed since it was built")
         return {"library": library, "nlp": {n: KernelInfo.from_json(k) for n, k in entry["nlp"].items()},
                 "model": {n: KernelInfo.from_json(k) for n, k in entry["model"].items()}}

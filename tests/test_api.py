@@ -120,3 +120,16 @@ def test_a_damaged_cache_entry_is_rebuilt(tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"hybridc: cache entry {entry} is damaged" in err and "rebuilding it" in err
     assert again.library == first.library and again.solve().success
+
+
+def test_a_damaged_library_is_linked_again(tmp_path, capsys):
+    import hybridc
+
+    overrides = {"domains.right_stance.cardinal_nodes": 5}
+    first = hybridc.compile(RABBIT, overrides, build_dir=str(tmp_path))
+    open(first.library, "wb").close()  # emptied, as a full disk would leave it
+    again = hybridc.compile(RABBIT, overrides, build_dir=str(tmp_path))
+    err = capsys.readouterr().err
+    assert "is damaged" in err and "changed since it was built" in err and "rebuilding it" in err
+    assert again.library == first.library and os.path.getsize(again.library) > 0
+    assert again.solve().success
