@@ -54,12 +54,18 @@ def test_ctrl_c_stops_the_solve_at_the_next_iteration(rabbit):
         if iteration == 3:
             os.kill(os.getpid(), signal.SIGINT)
 
-    before = signal.getsignal(signal.SIGINT)
-    with pytest.raises(KeyboardInterrupt):
-        solve(rabbit.problem, rabbit.library, rabbit.system.spec.solver, initial_guess(rabbit.system, rabbit.problem),
-              progress=progress, progress_interval=0.0)
-    assert seen == [0, 1, 2, 3]
-    assert signal.getsignal(signal.SIGINT) is before
+    # SIGINT as at a terminal: a test runner started in the background of a shell inherits it ignored, and a
+    # process that ignores SIGINT keeps ignoring it during the solve too
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        before = signal.getsignal(signal.SIGINT)
+        with pytest.raises(KeyboardInterrupt):
+            solve(rabbit.problem, rabbit.library, rabbit.system.spec.solver,
+                  initial_guess(rabbit.system, rabbit.problem), progress=progress, progress_interval=0.0)
+        assert seen == [0, 1, 2, 3]
+        assert signal.getsignal(signal.SIGINT) is before
+    finally:
+        signal.signal(signal.SIGINT, inherited)
 
 
 def test_a_progress_report_that_cannot_be_written_does_not_stop_the_solve(rabbit, rabbit_solution):
