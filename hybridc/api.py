@@ -108,10 +108,13 @@ class CompiledProblem:
 
     def solve(self, overrides=None, guess=None, *, progress=None) -> "Result":
         """Solve with IPOPT. `guess`: None (the spec's initial guess), a Result or a result directory (matched by
-        variable name, resampled if its node counts differ; the barrier starts small), or an array of x.
+        variable name, resampled if its node counts differ), or an array of x.
         `progress(iteration, objective, violation, seconds)` is called every 10 s of a long solve."""
         system, problem = self.variant(overrides)
-        warm = guess is not None or system.spec.initial_guess.type == "file"
+        # a small initial barrier only for the spec's own `file` guess (a restart); a neighbouring gait of other
+        # runtime values starts from IPOPT's default barrier: on RABBIT 0.6 -> 0.7 m/s that took 11 iterations
+        # (27 from the nominal guess), where a barrier of 1e-5 stalled for 1000
+        warm = guess is None and system.spec.initial_guess.type == "file"
         x0 = self._start(system, problem, guess)
         spec_solver = system.spec.solver
         sol = self.pipeline.stage(
