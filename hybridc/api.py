@@ -96,10 +96,9 @@ class CompiledProblem:
         extra = normalise_overrides(overrides)
         if not extra:
             return self.system, self.problem
-        p = Pipeline(self.pipeline.spec_path, build_root=self.pipeline.build_root, quiet=True,
-                     overrides=self.pipeline.overrides + extra)
-        spec = load_spec(p.spec_path, p.overrides)
-        system = p.system(spec, self.system.model)
+        spec = load_spec(self.pipeline.spec_path, self.pipeline.overrides + extra)
+        Pipeline.check_names(spec, self.system.model)
+        system = Pipeline.system(spec, self.system.model)
         if generation_key(system, self.hessian) != self.pipeline.key:
             keys = ", ".join(k for k, _ in extra)
             raise SpecError(None, f"{keys}: changes the generated code, not only its runtime values; compile with "

@@ -144,8 +144,13 @@ class Pipeline:
 
     def _model(self, spec):
         mb = load_multibody(spec.robot.urdf, spec.robot.base, spec.robot.loc)
-        check_names(spec, mb.coordinates, mb.actuable, list(mb.links))
+        self.check_names(spec, mb)
         return mb
+
+    @staticmethod
+    def check_names(spec, mb) -> None:
+        """Every joint, coordinate and link the spec names exists in the model (did-you-mean where not)."""
+        check_names(spec, mb.coordinates, mb.actuable, list(mb.links))
 
     @staticmethod
     def system(spec, mb):

@@ -104,6 +104,8 @@ def test_runtime_overrides_derive_generate_and_compile_nothing(tmp_path, monkeyp
     assert again.library == problem.library  # the same code: the cache answers the compile too
     with pytest.raises(SpecError, match="changes the generated code"):
         problem.solve({"domains.right_stance.outputs.epsilon": 5})
+    with pytest.raises(SpecError, match="did you mean 'right_knee'"):  # checked against the model as in a build
+        problem.solve({"bounds.coordinates.right_kne": [0.0, 1.0]})
 
 
 def test_a_damaged_cache_entry_is_rebuilt(tmp_path, capsys):
