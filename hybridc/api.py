@@ -150,6 +150,7 @@ class Result:
     summary: dict | None = None  # summary.json, once written or read
     analysis: object = None  # the closed-loop Analysis, once simulated
     _report: VerificationReport | None = field(default=None, repr=False)
+    _gait: dict | None = field(default=None, repr=False)
 
     @property
     def x(self) -> np.ndarray:
@@ -162,8 +163,10 @@ class Result:
 
     @property
     def gait(self) -> dict:
-        """Period, step, speed, α, T, η̄ per domain ... as in gait.yaml."""
-        return gait_description(self.system, self.problem, self.x)
+        """Period, step, speed, α, T, η̄ per domain ... as in gait.yaml; computed once."""
+        if self._gait is None:
+            self._gait = gait_description(self.system, self.problem, self.x)
+        return self._gait
 
     def verify(self) -> VerificationReport:
         """Every constraint re-evaluated with pinocchio + numpy (not the generated C); computed once."""
@@ -198,11 +201,12 @@ class Result:
     def write(self, directory: str, stage_times: dict | None = None, wall_time_s: float | None = None) -> str:
         """gait.yaml, trajectories.npz, solution.npz and summary.json (and the simulation, if simulated) into
         `directory`, atomically; a failed solve goes to `<directory>.failed`. Returns the path written."""
-        summary = result_directory.summary(self.system, self.problem, self.solution, self.verify(), self.failure())
+        summary = result_directory.summary(self.system, self.problem, self.solution, self.verify(), self.gait,
+                                           self.failure())
         summary["stage_times_s"] = dict(stage_times or {"solve": self.solution.wall_time_s})
         summary["wall_time_s"] = wall_time_s
         self.directory = result_directory.write(directory, self.system, self.problem, self.solution, summary,
-                                                failed=not self.success)
+                                                self.gait, failed=not self.success)
         self.summary = summary
         if self.analysis is not None and self.success:
             record_analysis(self, self.analysis)

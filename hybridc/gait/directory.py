@@ -23,7 +23,7 @@ import yaml
 
 from ..errors import BuildError
 from ..fileio import atomic_write, new_directory_beside, swap_into_place
-from .results import gait_description, plain, trajectories
+from .results import plain, trajectories
 
 # 1: the summary below. A reader accepts a summary without the key (written before it was recorded) as 1.
 SCHEMA_VERSION = 1
@@ -32,12 +32,11 @@ ANALYSIS_FILES = ("report.html", "animation.gif", "simulation.npz")
 GAIT_FIGURES = ("period_s", "step_length_m", "speed_mps", "step_width_m", "desired_velocity_mps", "mechanical_cot")
 
 
-def summary(system, problem, solution, report, failure: dict | None = None) -> dict:
+def summary(system, problem, solution, report, gait: dict, failure: dict | None = None) -> dict:
     """summary.json of a solve: the spec, IPOPT's outcome, the NLP's size, the solve's times, the gait's figures
-    and the independent verification. `stage_times_s` and `wall_time_s` are filled in when it is written;
+    and the independent verification; `gait` is its `gait_description`. `stage_times_s` and `wall_time_s` are filled in when it is written;
     `stability` and `simulation` are added by the closed-loop analysis."""
     solver = system.spec.solver
-    gait = gait_description(system, problem, solution.x)
     tol = system.spec.verify_tolerance
     out = {
         "schema_version": SCHEMA_VERSION,
@@ -62,13 +61,13 @@ def summary(system, problem, solution, report, failure: dict | None = None) -> d
     return out
 
 
-def write(out_dir: str, system, problem, solution, summary_: dict, failed: bool) -> str:
+def write(out_dir: str, system, problem, solution, summary_: dict, gait: dict, failed: bool) -> str:
     """Write gait.yaml, trajectories.npz, solution.npz and summary.json as one directory; returns its path
     (`<out_dir>.failed` for a failed solve)."""
     target = os.path.abspath(out_dir.rstrip("/") + (".failed" if failed else ""))
     tmp = new_directory_beside(target)
     try:
-        gait = gait_description(system, problem, solution.x)
+        gait = dict(gait)
         gait["converged"] = not failed
         gait["cost"] = float(solution.objective)
         gait["spec"] = system.spec.file
