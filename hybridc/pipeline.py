@@ -62,8 +62,9 @@ def generation_key(system, hessian: bool) -> str:
         h.update(fh.read())
     h.update(b"exact" if hessian else b"lbfgs")
     for dom in system.domains:
-        etas, outs = continued_from(system, dom)
-        h.update(repr((dom.name, sorted(etas), sorted(outs))).encode())
+        c = continued_from(system, dom)
+        h.update(repr((dom.name, sorted(c.eta), sorted(c.eta_velocity), sorted(c.outputs),
+                       sorted(c.output_velocity))).encode())
     return h.hexdigest()[:20]
 
 

@@ -27,7 +27,7 @@ def _linear(mb, expr) -> dict:
 
 
 def _coordinate_forces(problem, x, dom) -> dict:
-    off = sum(c.size for c in dom.contacts)
+    off = sum(c.size for c in dom.held_frames)
     out = {}
     for k, (name, _) in enumerate(dom.holonomic_coordinates):
         vals = [x[problem.node_slices[(dom.index, i)]["lambda"]][off + k] for i in range(dom.nodes)]
@@ -146,6 +146,8 @@ def _edge(system, e) -> dict:
     src = system.domains[e.source]
     if getattr(e, "guard_contact", None) is not None:
         guard = {"contact": src.contacts[e.guard_contact].name, "quantity": "normal_force"}
+        if getattr(e, "guard_edge", None):
+            guard["quantity"] = f"{e.guard_edge}_edge_normal_force"
     else:
         guard = {"point": e.guard_point.name, "link": e.guard_point.link,
                  "offset": [float(v) for v in e.guard_point.offset], "axis": "xyz"[e.guard_axis]}

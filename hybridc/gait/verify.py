@@ -223,7 +223,7 @@ def wrench_admissibility(contact, lam_c) -> tuple:
 
 def _contact_wrenches(dom, lam) -> tuple:
     rows, names, off = [], [], 0
-    for c in dom.contacts:
+    for c in dom.contacts:  # the ground contacts, first in λ; held points have no admissibility
         r, nm = wrench_admissibility(c, lam[off:off + c.size])
         rows += r
         names += nm
@@ -315,9 +315,9 @@ def dynamics(mech, dom, st: State, label) -> list:
 def admissibility(mech, dom, st: State, label, interior: bool = True, leaving=None) -> list:
     """Eqs. 34d (5-8, 33): A_v >= 0 (5) at every node (33): contact wrenches (6–8), unilateral h_v(q) >= min at
     interior nodes, monotonic phase variable. The rows of a `leaving` contact are not imposed (its guard holds its
-    wrench at 0)."""
+    wrench at 0), nor a single row named `leaving` (an edge guard holds that edge's force at 0)."""
     rows, names = _contact_wrenches(dom, st.nd.lam)
-    lower = [-INF if leaving and n.startswith(leaving + ".") else 0.0 for n in names]
+    lower = [-INF if leaving and (n == leaving or n.startswith(leaving + ".")) else 0.0 for n in names]
     for name, point, axis, minimum in dom.unilateral:
         rows.append(st.kin.point(point.link, point.offset)[0][axis])
         names.append(f"unilateral[{name}]")
@@ -332,7 +332,7 @@ def implied_outputs(mech, prev, dom, exclude=()) -> set:
     """Outputs of `dom` that the holonomic constraints of `prev` fix at the switch: the output's gradient lies
     in the row space of J_prev (relative residual <= 1e-6 by least squares), both from pinocchio's Jacobians at
     the nominal configuration (the middle of the coordinate bounds with the spec's posture)."""
-    if not prev.contacts and not prev.holonomic_coordinates:
+    if not prev.held_frames and not prev.holonomic_coordinates:
         return set()
     system, mb = mech.system, mech.mb
     kin = mech.kinematics(posed_configuration(mb, system.spec))
@@ -355,45 +355,65 @@ def _same_held(a, b, eta_name: str) -> bool:
     """The η entry of this name holds the same thing in both domains: the same point and contact type, or the
     same coordinate (eq. 40 ties only constraints present in both)."""
     name = eta_name.split(".", 1)[0]
-    ca = next((c for c in a.contacts if c.name == name), None)
-    cb = next((c for c in b.contacts if c.name == name), None)
+    ca = next((c for c in a.held_frames if c.name == name), None)
+    cb = next((c for c in b.held_frames if c.name == name), None)
     if ca is not None and cb is not None:
-        return ca.point.name == cb.point.name and ca.type == cb.type
+        return ca.point.name == cb.point.name and ca.type == cb.type and (ca.axes, ca.rotations) == (cb.axes,
+                                                                                                     cb.rotations)
     ha, hb = dict(a.holonomic_coordinates), dict(b.holonomic_coordinates)
     return eta_name in ha and eta_name in hb and ha[eta_name] == hb[eta_name]
 
 
+def implied_constraints(mech, prev, dom, exclude=()) -> set:
+    """Rows of dom's η whose gradient lies in the row space of J_prev at the nominal configuration (a toe line on
+    a foot that was flat), by least squares on pinocchio's Jacobians."""
+    if not (prev.held_frames or prev.holonomic_coordinates) or not dom.n_eta:
+        return set()
+    kin = mech.kinematics(posed_configuration(mech.mb, mech.system.spec))
+    J, G = holonomic_9_10(prev, kin).J, holonomic_9_10(dom, kin).J
+    out = set()
+    for i in range(dom.n_eta):
+        coef, *_ = np.linalg.lstsq(J.T, G[i], rcond=None)
+        if i not in exclude and np.linalg.norm(J.T @ coef - G[i]) <= 1e-6 * max(np.linalg.norm(G[i]), 1e-12):
+            out.add(i)
+    return out
+
+
 def continued_from(mech, dom) -> tuple:
-    """(indices into η, indices of outputs) a domain carries on from its predecessor across an identity edge:
-    holonomic constraints of both domains, outputs of both under one phase variable, and outputs that the
-    predecessor's holonomic constraints fix. Their initial conditions (27–28) hold already up to collocation
-    error and are not imposed again."""
+    """(η rows, η velocity rows, output rows, output velocity rows) of the initial conditions (27–28) that a
+    domain carries on from its predecessor and that are not imposed again, as they hold already up to
+    collocation error. Across an identity edge: holonomic constraints of both domains, outputs of both under one
+    phase variable, the velocity of new constraints that the predecessor's constraints imply, and outputs that
+    they fix. Across an impact that keeps the positions: the positions of the shared constraints and outputs."""
     system = mech.system
     doms = system.domains
     prev = doms[(dom.index - 1) % len(doms)]
     edge = system.edge_from(prev.index)
-    if len(doms) == 1 or edge.target != dom.index or not edge.identity:
-        return set(), set()
+    if len(doms) == 1 or edge.target != dom.index or not edge.keeps_positions:
+        return set(), set(), set(), set()
     etas = {i for i, e in enumerate(dom.eta_names) if e in set(prev.eta_names) and _same_held(prev, dom, e)}
     outs = set()
     if prev.phase_group == dom.phase_group:
         outs = {i for i, o in enumerate(dom.outputs) if o.name in {p.name for p in prev.outputs}}
-    return etas, outs | implied_outputs(mech, prev, dom, exclude=outs)
+    if not edge.identity:
+        return etas, set(), outs, set()
+    outs |= implied_outputs(mech, prev, dom, exclude=outs)
+    return etas, etas | implied_constraints(mech, prev, dom, exclude=etas), outs, outs
 
 
 def initial_conditions(mech, problem, x, dom, st: State, label) -> list:
     """Eqs. 34h-k (27-28): η(q0) = η̄ and J q̇0 = 0 (27), y2 = 0 and ẏ2 = 0 (28), and τ(q0) = 0 where the phase
     variable starts; rows continued across an identity edge are left out."""
     eta_bar = x[problem.domain_slices[dom.index]["eta_bar"]]
-    skip_eta, skip_out = continued_from(mech, dom)
-    ke = [i for i in range(dom.n_eta) if i not in skip_eta]
-    ko = [i for i in range(len(dom.outputs)) if i not in skip_out]
+    skip_eta, skip_vel, skip_out, skip_out_vel = continued_from(mech, dom)
+    ke, kv = ([i for i in range(dom.n_eta) if i not in skip] for skip in (skip_eta, skip_vel))
+    ko, kw = ([i for i in range(len(dom.outputs)) if i not in skip] for skip in (skip_out, skip_out_vel))
     h = st.hol
     y, yd, _ = st.y2
-    values = np.concatenate([(h.eta - eta_bar)[ke], (h.J @ st.nd.dq)[ke], y[ko], yd[ko]])
-    names = ([f"holonomic[{dom.eta_names[i]}]" for i in ke] + [f"holonomic_velocity[{dom.eta_names[i]}]" for i in ke]
+    values = np.concatenate([(h.eta - eta_bar)[ke], (h.J @ st.nd.dq)[kv], y[ko], yd[kw]])
+    names = ([f"holonomic[{dom.eta_names[i]}]" for i in ke] + [f"holonomic_velocity[{dom.eta_names[i]}]" for i in kv]
              + [f"output[{dom.outputs[i].name}]" for i in ko]
-             + [f"output_velocity[{dom.outputs[i].name}]" for i in ko])
+             + [f"output_velocity[{dom.outputs[i].name}]" for i in kw])
     if dom.phase_starts:
         values = np.append(values, st.theta[0] - st.nd.theta_plus)
         names.append("phase_start")
@@ -410,6 +430,15 @@ def force_guard(dom, edge, st: State) -> tuple:
     return list(st.nd.lam[block]), names, [0.0] * c.size, [0.0] * c.size
 
 
+def edge_guard(dom, edge, st: State) -> tuple:
+    """Eqs. 34e-f (12, 46) on a sole resting on its edges: the normal force on the guard's edge is 0, the centre
+    of pressure on the opposite edge (its ZMP row over the sole's width)."""
+    c = dom.contacts[edge.guard_contact]
+    row, width = c.edge_force(edge.guard_edge)
+    rows, names = wrench_admissibility(c, st.nd.lam[dom.wrench_slice(edge.guard_contact)])
+    return [rows[names.index(row)] / width], [f"guard[{c.name}.{edge.guard_edge}_force]"], [0.0], [0.0]
+
+
 def position_guard(edge, st: State) -> tuple:
     """Eqs. 34e-f (12, 47): H_e = p^axis(q_N) = 0 (47), crossed in the given direction: direction · Ḣ_e >= min
     speed (12, non-strict)."""
@@ -421,7 +450,9 @@ def position_guard(edge, st: State) -> tuple:
 def guard(dom, edge, st: State, label) -> list:
     """Eqs. 34e-f: the guard at the last node, `force_guard` or `position_guard`, and τ(q_N) = 1 where the phase
     variable ends."""
-    if edge.guard_contact is not None:
+    if edge.guard_edge is not None:
+        family, (values, names, lower, upper) = "edge_guard", edge_guard(dom, edge, st)
+    elif edge.guard_contact is not None:
         family, (values, names, lower, upper) = "force_guard", force_guard(dom, edge, st)
     else:
         family, (values, names, lower, upper) = "position_guard", position_guard(edge, st)
@@ -641,7 +672,10 @@ def evaluate(system, problem, x, states=None) -> list:
             if i == 0:
                 blocks += initial_conditions(mech, problem, x, dom, st, label)
             blocks += dynamics(mech, dom, st, label)
-            leaving = dom.contacts[edge.guard_contact].name if edge.guard_contact is not None and i == N else None
+            leaving = None
+            if edge.guard_contact is not None and i == N:
+                c = dom.contacts[edge.guard_contact]
+                leaving = c.edge_force(edge.guard_edge)[0] if edge.guard_edge else c.name
             blocks += admissibility(mech, dom, st, label, interior=0 < i < N, leaving=leaving)
             for constraint in path.get(i, []):
                 blocks += path_constraints(system, dom, st, constraint, label)

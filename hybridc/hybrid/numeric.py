@@ -26,13 +26,13 @@ def holonomic_values(num, dom, q) -> tuple:
     """(η_v(q), the name of the constraint of each row): contact positions along the held axes, orientation
     components (R21, -R20, R10) of the contact link, then held coordinates."""
     values, owners = [], []
-    for c in dom.contacts:
+    for c in dom.held_frames:
         p = num.point(q, c.point.link, c.point.offset)
         values += [p[a] for a in c.axes]
         if c.rotations:
             R = num.link_rotation(q, c.point.link)
             values += [(R[2, 1], -R[2, 0], R[1, 0])[r] for r in c.rotations]
-        owners += [f"contact '{c.name}'"] * c.size
+        owners += [f"{'holonomic constraint' if c.type == 'hold' else 'contact'} '{c.name}'"] * c.size
     values += [q[i] for _, i in dom.holonomic_coordinates]
     owners += [f"holonomic constraint '{h}'" for h, _ in dom.holonomic_coordinates]
     return [float(v) for v in values], owners

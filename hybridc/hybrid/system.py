@@ -42,8 +42,11 @@ class LinearExpr:
 
 @dataclass
 class ContactModel:
+    """What a contact (or a bilateral `holonomic` entry on a point, type 'hold') holds: position axes of the
+    point, then orientation components of its link; λ has one component per held quantity, in that order."""
+
     name: str
-    type: str  # 'point' | 'line' | 'planar'
+    type: str  # 'point' | 'line' | 'planar' | 'hold'
     point: PointRef
     axes: list  # held position axes, e.g. [0, 2] (x, z) for a planar base
     rotations: list  # held orientation components of the point's link: 0 roll, 1 pitch, 2 yaw
@@ -66,6 +69,18 @@ class ContactModel:
     def component_names(self) -> list:
         return ["xyz"[a] for a in self.axes] + [ROTATION_NAMES[r] for r in self.rotations]
 
+    def edge_force(self, edge: str) -> tuple:
+        """(the ZMP row that vanishes with it, the sole's width across it) for the normal force on one edge of
+        the sole, the foot resting on its edges: f_heel = f_z (x_toe - x_cop) / (x_toe - x_heel) is the row
+        x_toe f_z + m_y >= 0 (x_cop <= x_toe) over the sole's length, and likewise for the other edges."""
+        row, axis = SOLE_EDGE_ROWS[edge]
+        lo, hi = self.zmp[axis]
+        return f"{self.name}.{row}", hi - lo
+
+
+# the ZMP row of `wrench_admissibility` that is the normal force on an edge of the sole, times the sole's width
+SOLE_EDGE_ROWS = {"heel": ("zmp_x+", "x"), "toe": ("zmp_x-", "x"), "right": ("zmp_y+", "y"), "left": ("zmp_y-", "y")}
+
 
 @dataclass
 class Output:
@@ -78,7 +93,7 @@ class DomainModel:
     name: str
     index: int
     cardinal_nodes: int
-    contacts: list  # [ContactModel]
+    contacts: list  # [ContactModel] with the ground: wrench admissibility, guards, impulses
     holonomic_coordinates: list  # [(name, coordinate index)]
     actuated: list  # coordinate indices
     unilateral: list  # [(name, PointRef, axis, min)]
@@ -94,6 +109,12 @@ class DomainModel:
     phase_ends: bool = True  # τ = 1 at the last node
     cot: bool = False  # the parameter block carries the cycle's distance d (cost of transport)
     loc: object = None
+    holds: list = field(default_factory=list)  # [ContactModel] of `holonomic` point entries: no admissibility
+
+    @property
+    def held_frames(self) -> list:
+        """Every constraint on a point and its link, in η order: the contacts, then the held points."""
+        return self.contacts + self.holds
 
     @property
     def intervals(self) -> int:
@@ -105,7 +126,7 @@ class DomainModel:
 
     @property
     def eta_names(self) -> list:
-        names = [f"{c.name}.{x}" for c in self.contacts for x in c.component_names]
+        names = [f"{c.name}.{x}" for c in self.held_frames for x in c.component_names]
         return names + [f"{h}" for h, _ in self.holonomic_coordinates]
 
     def wrench_slice(self, k: int) -> slice:
@@ -158,11 +179,17 @@ class EdgeModel:
     relabel: np.ndarray  # R, n x n
     free: list  # coordinate indices left free by the position reset
     loc: object = None
+    guard_edge: str | None = None  # with guard_contact: the sole's edge whose normal force is the guard
 
     @property
     def identity(self) -> bool:
         """No impact and no relabelling: the state flows on unchanged (e.g. double -> single support)."""
-        return not self.impact and not self.free and np.array_equal(self.relabel, np.eye(len(self.relabel)))
+        return not self.impact and self.keeps_positions
+
+    @property
+    def keeps_positions(self) -> bool:
+        """q+ = q-: no relabelling and no free coordinates (an impact may still change the velocities)."""
+        return not self.free and np.array_equal(self.relabel, np.eye(len(self.relabel)))
 
 
 @dataclass
@@ -242,6 +269,13 @@ def _contact_model(c, points, planar_base: bool) -> ContactModel:
                         c.friction_model, c.torsional_friction, zmp, c.friction_margin)
 
 
+def _hold_model(h, points) -> ContactModel:
+    """A `holonomic` entry on a point: its components in the canonical order (x, y, z, roll, pitch, yaw)."""
+    axes = [AXES[a] for a in "xyz" if a in h.hold]
+    rotations = [k for k, r in enumerate(ROTATION_NAMES) if r in h.hold]
+    return ContactModel(h.name, "hold", points[h.point], axes, rotations, -1, 0.0, "none")
+
+
 def build_hybrid_system(spec, mb: Multibody) -> HybridSystem:
     points = {name: PointRef(name, p.link, tuple(p.offset)) for name, p in spec.robot.points.items()}
     planar = spec.robot.base == "planar"
@@ -257,7 +291,8 @@ def build_hybrid_system(spec, mb: Multibody) -> HybridSystem:
         dom = DomainModel(
             name=dname, index=k, cardinal_nodes=d.cardinal_nodes,
             contacts=[_contact_model(c, points, planar) for c in d.contacts],
-            holonomic_coordinates=[(h.name, mb.index(h.coordinate)) for h in d.holonomic],
+            holonomic_coordinates=[(h.name, mb.index(h.coordinate)) for h in d.holonomic if h.coordinate],
+            holds=[_hold_model(h, points) for h in d.holonomic if h.coordinate is None],
             actuated=[mb.index(a) for a in d.actuated],
             unilateral=[(u.name, points[u.point], AXES[u.axis], u.min) for u in d.unilateral],
             phase=linear_expr(mb, points, pv.linear),
@@ -288,7 +323,7 @@ def build_hybrid_system(spec, mb: Multibody) -> HybridSystem:
             guard_axis=AXES[e.guard.axis] if e.guard.axis else None, guard_contact=guard_contact,
             guard_direction=-1 if e.guard.direction == "falling" else 1,
             guard_min_speed=e.guard.min_speed, impact=e.reset.impact == "plastic", relabel=r,
-            free=[mb.index(f) for f in e.reset.free], loc=e.loc))
+            free=[mb.index(f) for f in e.reset.free], loc=e.loc, guard_edge=e.guard.edge))
 
     _phase_groups(domains, spec)
     added = [AddedMassModel(a.name, points[a.point], a.mass, [AXES[x] for x in a.axes], a.weight)

@@ -140,7 +140,7 @@ def holonomic_coordinates_9(dom, kin: Kinematics) -> tuple:
 
 def holonomic_9_10(dom, kin: Kinematics) -> Holonomic:
     eta, eta_dot, eta_ddot, jac = [], [], [], []
-    for c in dom.contacts:
+    for c in dom.held_frames:
         for acc, part in zip((eta, eta_dot, eta_ddot, jac), contact_constraints_9(kin, c)):
             acc += part
     for acc, part in zip((eta, eta_dot, eta_ddot, jac), holonomic_coordinates_9(dom, kin)):

@@ -106,7 +106,7 @@ def _normal_forces(dom, edge, weight: float, s: float) -> np.ndarray:
     to the others linearly over the domain (s = 0 ... 1), so that its force is 0 at the guard."""
     lam = np.zeros(dom.n_eta)
     n = max(len(dom.contacts), 1)
-    leaving = edge.guard_contact if len(dom.contacts) > 1 else None
+    leaving = edge.guard_contact if len(dom.contacts) > 1 and edge.guard_edge is None else None
     off = 0
     for k, contact in enumerate(dom.contacts):
         if leaving is None:
@@ -116,6 +116,14 @@ def _normal_forces(dom, edge, weight: float, s: float) -> np.ndarray:
         else:
             share = weight * (1.0 - (1.0 - s) / n) / (n - 1)
         lam[off + contact.normal] = share
+        if edge.guard_edge is not None and k == edge.guard_contact:
+            # an edge guard: the centre of pressure moves to the opposite edge, where the guard's force is 0
+            axis, rotation, sign = {"heel": ("x", 1, -1.0), "toe": ("x", 1, -1.0),
+                                    "left": ("y", 0, 1.0), "right": ("y", 0, 1.0)}[edge.guard_edge]
+            lo, hi = contact.zmp[axis]
+            target = hi if edge.guard_edge in ("heel", "right") else lo
+            if rotation in contact.rotations:
+                lam[off + len(contact.axes) + contact.rotations.index(rotation)] = sign * s * target * share
         off += contact.size
     return lam
 

@@ -86,12 +86,14 @@ def _admissibility_lower(kernel, dom, edge, i: int) -> list:
     constraints dependent. At the last node of a contact-force guard the leaving contact's wrench is 0 by the
     guard (all of it), so its rows are dropped there for the same reason."""
     leaving = dom.contacts[edge.guard_contact].name + "." if edge.guard_contact is not None else None
+    if edge.guard_edge is not None:  # only the edge's own ZMP row, which the guard holds at 0
+        leaving = dom.contacts[edge.guard_contact].edge_force(edge.guard_edge)[0]
     minimum = {f"unilateral[{name}]": m for name, _, _, m in dom.unilateral}
     lower = list(kernel.lower)
     for k, name in enumerate(kernel.output_names):
         if name in minimum:
             lower[k] = -INF if i in (0, dom.intervals) else float(minimum[name])
-        elif leaving and i == dom.intervals and name.startswith(leaving):
+        elif leaving and i == dom.intervals and (name == leaving if edge.guard_edge else name.startswith(leaving)):
             lower[k] = -INF
     return lower
 

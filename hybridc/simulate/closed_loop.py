@@ -365,9 +365,10 @@ class Edge:
         if self.term.has("P"):
             self.term.set("P", self.source.P)
         # a force guard's terminal rows hold the leaving contact's whole wrench at 0 (symbolic/kernels.py);
-        # the guard itself is the normal force (eq. 46), a position guard the point's height (eq. 47)
+        # the guard itself is the normal force (eq. 46) or an edge guard's force on a sole's edge, a position
+        # guard the point's height (eq. 47)
         names = self.term.output_names
-        self.guard_row = next((k for k, nm in enumerate(names) if nm.endswith(".normal_force]")),
+        self.guard_row = next((k for k, nm in enumerate(names) if nm.startswith("guard[") and nm.endswith("_force]")),
                               names.index("guard") if "guard" in names else None)
         self.direction = int(edge.guard_direction)
         self.R = np.asarray(edge.relabel, dtype=float)

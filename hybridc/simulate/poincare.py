@@ -281,7 +281,7 @@ def holonomic_values(loop, dom, q) -> np.ndarray:
     import pinocchio as pin
     pm = loop.pin
     out = []
-    for c in dom.contacts:
+    for c in dom.held_frames:
         p = pm.point(q, c.point.link, c.point.offset)
         out += [p[a] for a in c.axes]
         rot = list(getattr(c, "rotations", []) or [])

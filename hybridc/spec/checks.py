@@ -85,6 +85,22 @@ class _Names:
         raise SpecError(loc, f"unknown {self.kind} '{name}'", did_you_mean(name, self.names))
 
 
+PLANAR_COMPONENTS = ("x", "z", "pitch")
+
+
+def _check_sole_edge(spec, source, guard) -> None:
+    """An edge guard needs a sole: a planar contact with a `zmp` extent, and an edge the base can roll onto."""
+    c = next(c for c in source.contacts if c.name == guard.contact)
+    where = loc_of(guard.edge, guard.loc)
+    if c.type != "planar" or c.zmp is None:
+        raise SpecError(where, f"guard edge '{guard.edge}' is an edge of a sole, but contact '{c.name}' is a "
+                               f"{c.type} contact{' without a zmp extent' if c.type == 'planar' else ''}",
+                        "give the contact type planar and a zmp extent, whose bounds are the sole's edges")
+    if guard.edge in ("left", "right") and spec.robot.base == "planar":
+        raise SpecError(where, f"guard edge '{guard.edge}' is a side of the sole, and a planar base cannot roll "
+                               "onto it", "use heel or toe")
+
+
 def _no_repeats(names, parent_loc, what: str) -> None:
     """`what` is e.g. 'actuated' in: joint 'x' is already actuated at <path>."""
     first = {}
@@ -140,8 +156,18 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
         for c in d.contacts:
             point.check(c.point, c.loc)
         for h in d.holonomic:
-            coordinate.check(h.coordinate, h.loc)
-        _no_repeats([h.coordinate for h in d.holonomic], d.loc, "held by a holonomic constraint")
+            if h.coordinate is not None:
+                coordinate.check(h.coordinate, h.loc)
+                continue
+            point.check(h.point, h.loc)
+            if spec.robot.base == "planar":
+                outside = [c for c in h.hold if c not in PLANAR_COMPONENTS]
+                if outside:
+                    raise SpecError(loc_of(outside[0], h.loc),
+                                    f"a planar base moves only in x, z and pitch; '{outside[0]}' of point "
+                                    f"'{h.point}' is held by the plane already", "hold only x, z or pitch")
+        _no_repeats([h.coordinate for h in d.holonomic if h.coordinate is not None], d.loc,
+                    "held by a holonomic constraint")
         for u in d.unilateral:
             point.check(u.point, u.loc)
         if d.phase_variable.name is None:
@@ -155,6 +181,8 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
             source = spec.domains[e.source]
             _Names(f"contact of domain '{e.source}'", [c.name for c in source.contacts]).check(
                 e.guard.contact, e.guard.loc)
+            if e.guard.edge is not None:
+                _check_sole_edge(spec, source, e.guard)
         else:
             point.check(e.guard.point, e.guard.loc)
         relabel = e.reset.relabel

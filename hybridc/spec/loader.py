@@ -42,6 +42,8 @@ CONTACT_TYPES = ("point", "line", "planar")
 FRICTION_MODELS = ("pyramid", "cone")
 AXES = ("x", "y", "z")
 GUARD_DIRECTIONS = ("falling", "rising")
+HELD_COMPONENTS = ("x", "y", "z", "roll", "pitch", "yaw")
+SOLE_EDGES = ("heel", "toe", "left", "right")
 PHASE_DIRECTIONS = ("increasing", "decreasing")
 IMPACTS = ("plastic", "none")
 COST_TYPES = ("torque_squared", "cost_of_transport")
@@ -470,8 +472,25 @@ def _margin(f) -> float:
 
 
 def _holonomic(n: _Node) -> Holonomic:
-    f = _Fields(n, "name coordinate")
-    return Holonomic(name=get_name(f["name"]), coordinate=get_str(f["coordinate"]), loc=n.loc)
+    f = _Fields(n, "name", "coordinate point hold")
+    name = get_name(f["name"])
+    if "coordinate" in f:
+        for key in ("point", "hold"):
+            if key in f:
+                raise f.entries[key].error("a holonomic constraint holds either a coordinate ('coordinate') or "
+                                           "components of a point ('point', 'hold'), not both")
+        return Holonomic(name=name, coordinate=get_str(f.entries["coordinate"]), loc=n.loc)
+    for key in ("point", "hold"):
+        if key not in f:
+            raise n.error(f"missing required key '{key}'", "a holonomic constraint holds a coordinate "
+                                                           "('coordinate') or components of a point ('point', 'hold')")
+    hold = []
+    for item in get_list(f.entries["hold"], nonempty=True):
+        component = get_enum(item, HELD_COMPONENTS)
+        if component in hold:
+            raise item.error(f"component '{component}' is held twice")
+        hold.append(component)
+    return Holonomic(name=name, coordinate=None, loc=n.loc, point=get_str(f.entries["point"]), hold=hold)
 
 
 def _unilateral(n: _Node) -> Unilateral:
@@ -535,8 +554,11 @@ def _domain(name: Name, n: _Node, shared: dict) -> Domain:
 
 
 def _guard(n: _Node) -> Guard:
-    f = _Fields(n, "direction", "point axis contact min_speed")
+    f = _Fields(n, "direction", "point axis contact edge min_speed")
     direction = get_enum(f["direction"], GUARD_DIRECTIONS)
+    if "edge" in f and "contact" not in f:
+        raise f.entries["edge"].error("'edge' names an edge of a contact's sole; give the contact as well "
+                                      "('contact')")
     if "contact" in f:
         for key in ("point", "axis"):
             if key in f:
@@ -548,7 +570,8 @@ def _guard(n: _Node) -> Guard:
         if "min_speed" in f:
             raise f.entries["min_speed"].error("'min_speed' applies to position guards only")
         return Guard(point=None, axis=None, direction=direction, min_speed=0.0, loc=n.loc,
-                     contact=get_str(f.entries["contact"]))
+                     contact=get_str(f.entries["contact"]),
+                     edge=get_enum(f.entries["edge"], SOLE_EDGES) if "edge" in f else None)
     for key in ("point", "axis"):
         if key not in f:
             raise n.error(f"missing required key '{key}'",

@@ -134,11 +134,15 @@ class Contact:
     friction_margin: float = 0.0  # the gait is designed with μ - margin, so that it does not ride the limit
 @dataclass
 class Holonomic:
-    """An extra holonomic constraint that holds one generalized coordinate at a constant value."""
+    """An extra (bilateral) holonomic constraint: one generalized coordinate held at a constant value, or some
+    components of a point: world position axes x/y/z and the link's orientation components roll/pitch/yaw, as a
+    contact holds them, but with no admissibility (a boom or a rail, Sec. V-C)."""
 
     name: str
-    coordinate: str
+    coordinate: Optional[str]
     loc: Loc
+    point: Optional[str] = None
+    hold: list = field(default_factory=list)  # ['y', 'roll', 'yaw'] for a point
 
 
 @dataclass
@@ -210,6 +214,8 @@ class Guard:
     min_speed: float = field(metadata=RUNTIME)
     loc: Loc = None
     contact: Optional[str] = None  # a contact name of the source domain: H = its normal force
+    # with `contact` (a sole): H = the normal force on that edge of the sole, heel/toe/left/right (eq. 46)
+    edge: Optional[str] = None
 
 
 @dataclass

@@ -23,6 +23,8 @@ FAMILIES = {f.key: f for f in (
                             "conditions, a monotonic phase variable", "34d (5-8, 33)"),
     Family("force_guard", "guard at the last node: the leaving contact's normal force, and with it its whole "
                           "wrench, is 0", "34e-f (12, 46)"),
+    Family("edge_guard", "guard at the last node: the normal force on one edge of a sole is 0, the centre of "
+                         "pressure at the opposite edge", "34e-f (12, 46)"),
     Family("position_guard", "guard at the last node: a point's position is 0 and crossed in the given "
                              "direction", "34e-f (12, 47)"),
     Family("reset_plastic_impact", "reset map with a plastic impact: q+ = R q-, D(q+) (dq+ - R dq-) = J+^T dF, "

@@ -172,7 +172,7 @@ def euler_zyx(R) -> list:
 def holonomic_motion(system, dom, motion, q, dq, ddq) -> tuple:
     """η_v, η̇_v = J dq and η̈_v = J ddq + J̇ dq, all from the forward recursion (no differentiation)."""
     eta, eta_dot, eta_ddot = [], [], []
-    for c in dom.contacts:
+    for c in dom.held_frames:
         p, pd, pdd = motion.point(c.point.link, c.point.offset)
         eta += [p[a] for a in c.axes]
         eta_dot += [pd[a] for a in c.axes]
@@ -194,7 +194,7 @@ def contact_wrenches(system, dom, motion, lam) -> list:
     applying them in the recursive Newton–Euler pass gives J_vᵀ λ (eq. 9)."""
     out, off = [], 0
     zero = se.Integer(0)
-    for c in dom.contacts:
+    for c in dom.held_frames:
         f = [zero] * 3
         for k, a in enumerate(c.axes):
             f[a] = lam[off + k]
@@ -282,7 +282,7 @@ def dynamics_kernel(system, dom, ds: DomainSymbols) -> Kernel:
                                      wrenches=contact_wrenches(system, dom, ds.motion, lam), motion=ds.motion,
                                      added_masses=system.added_masses)
     rows = list(rows)
-    off = sum(c.size for c in dom.contacts)
+    off = sum(c.size for c in dom.held_frames)
     for k, (_, i) in enumerate(dom.holonomic_coordinates):
         rows[i] = rows[i] - lam[off + k]
     for k, j in enumerate(dom.actuated):
@@ -366,32 +366,63 @@ def same_constraint(dom, nxt, eta_name: str) -> bool:
     point with the same contact type (a contact named 'stance_foot' on the right foot in one domain and on the
     left in the next is not), or the same coordinate."""
     contact = eta_name.split(".", 1)[0]
-    a = next((c for c in dom.contacts if c.name == contact), None)
-    b = next((c for c in nxt.contacts if c.name == contact), None)
+    a = next((c for c in dom.held_frames if c.name == contact), None)
+    b = next((c for c in nxt.held_frames if c.name == contact), None)
     if a is not None and b is not None:
-        return a.point.name == b.point.name and a.type == b.type
+        return a.point.name == b.point.name and a.type == b.type and (a.axes, a.rotations) == (b.axes, b.rotations)
     ha, hb = dict(dom.holonomic_coordinates), dict(nxt.holonomic_coordinates)
     return eta_name in ha and eta_name in hb and ha[eta_name] == hb[eta_name]
 
 
-def continued_from(system, dom) -> tuple:
-    """What a domain continues from its predecessor across an identity edge (no impact, no relabelling):
-    the indices into η of shared holonomic constraints and the indices of outputs shared under one phase
-    variable. Their initial conditions (34h–k) hold already, up to collocation error, and imposing them again
-    would make the constraints redundant; the shared values stay tied by eqs. (39)–(40)."""
+@dataclass(frozen=True)
+class Continued:
+    """The initial conditions (34h-k) of a domain that hold already when it starts, up to collocation error:
+    indices into η of η(q0) = η̄ and of J q̇0 = 0 rows, and indices of outputs of y2 = 0 and ẏ2 = 0 rows.
+    Imposing them again would make the constraints redundant."""
+
+    eta: frozenset = frozenset()
+    eta_velocity: frozenset = frozenset()
+    outputs: frozenset = frozenset()
+    output_velocity: frozenset = frozenset()
+
+
+def continued_from(system, dom) -> Continued:
+    """What a domain continues from its predecessor.
+
+    Across an identity edge (no impact, no relabelling): the holonomic constraints both domains have (same name,
+    same thing held), the outputs both have under one phase variable, new constraint rows that the predecessor's
+    constraints imply (a toe on a foot that was flat: its velocity, not its η̄, which is new), and outputs with
+    fixed coefficients that they fix. Across an impact that leaves the positions alone (a heel strike): the
+    positions of the shared constraints and outputs only; the velocities jump, and J q̇+ = 0, ẏ2+ = 0 are the
+    conditions of the impact (hybrid invariance). The shared values stay tied by eqs. (39)-(40)."""
     k = dom.index
     prev = system.domains[(k - 1) % len(system.domains)]
     edge = system.edge_from(prev.index)
-    if len(system.domains) == 1 or edge.target != k or not edge.identity:
-        return set(), set()
+    if len(system.domains) == 1 or edge.target != k or not edge.keeps_positions:
+        return Continued()
     prev_eta = set(prev.eta_names)
     etas = {i for i, e in enumerate(dom.eta_names) if e in prev_eta and same_constraint(prev, dom, e)}
     outs = set()
     if prev.phase_group == dom.phase_group:
         prev_outs = {o.name for o in prev.outputs}
         outs = {i for i, o in enumerate(dom.outputs) if o.name in prev_outs}
+    if not edge.identity:
+        return Continued(frozenset(etas), frozenset(), frozenset(outs), frozenset())
+    velocities = etas | implied_constraints(system, prev, dom, exclude=etas)
     outs |= implied_outputs(system, prev, dom, exclude=outs)
-    return etas, outs
+    return Continued(frozenset(etas), frozenset(velocities), frozenset(outs), frozenset(outs))
+
+
+def implied_constraints(system, prev, dom, exclude=()) -> set:
+    """Rows of `dom`'s η whose gradient lies in the span of prev's constraint gradients at the nominal
+    configuration, e.g. a toe line on a foot that was flat. Across an identity edge their velocity J q̇0 = 0
+    holds already."""
+    if not (prev.held_frames or prev.holonomic_coordinates) or not dom.n_eta:
+        return set()
+    num = PinocchioModel(system.model, system.gravity)
+    q0 = posed_configuration(system.model, system.spec)
+    J, G = hn.holonomic_jacobian(num, prev, q0), hn.holonomic_jacobian(num, dom, q0)
+    return {i for i in range(dom.n_eta) if i not in exclude and hn.in_row_space(J, G[i])[0]}
 
 
 def implied_outputs(system, prev, dom, exclude=()) -> set:
@@ -400,7 +431,7 @@ def implied_outputs(system, prev, dom, exclude=()) -> set:
     held flat by the contact that just ended). Their initial conditions (34j–k) hold already and would be
     redundant rows. Decided numerically at the nominal configuration (central differences of pinocchio
     kinematics; no solve-time numerics)."""
-    if not prev.contacts and not prev.holonomic_coordinates:
+    if not prev.held_frames and not prev.holonomic_coordinates:
         return set()
     mb = system.model
     num = PinocchioModel(mb, system.gravity)
@@ -421,15 +452,19 @@ def implied_outputs(system, prev, dom, exclude=()) -> set:
 def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     """Initial conditions at the first node (eqs. 34h–k (27–28)) and τ(q0) = 0 where the phase variable starts."""
     eta_bar = symbols("eta_bar", dom.n_eta)
-    skip_eta, skip_out = continued_from(system, dom)
-    ke = [i for i in range(dom.n_eta) if i not in skip_eta]
-    ko = [i for i in range(len(dom.outputs)) if i not in skip_out]
-    outs = ([ds.eta[i] - eta_bar[i] for i in ke] + [ds.eta_dot[i] for i in ke] + [ds.y2[i] for i in ko]
-            + [ds.y2_dot[i] for i in ko])
-    names = ([f"holonomic[{dom.eta_names[i]}]" for i in ke] + [f"holonomic_velocity[{dom.eta_names[i]}]" for i in ke]
+    cont = continued_from(system, dom)
+    ke, kv = ([i for i in range(dom.n_eta) if i not in skip] for skip in (cont.eta, cont.eta_velocity))
+    ko, kw = ([i for i in range(len(dom.outputs)) if i not in skip] for skip in (cont.outputs, cont.output_velocity))
+    outs = ([ds.eta[i] - eta_bar[i] for i in ke] + [ds.eta_dot[i] for i in kv] + [ds.y2[i] for i in ko]
+            + [ds.y2_dot[i] for i in kw])
+    names = ([f"holonomic[{dom.eta_names[i]}]" for i in ke] + [f"holonomic_velocity[{dom.eta_names[i]}]" for i in kv]
              + [f"output[{dom.outputs[i].name}]" for i in ko]
-             + [f"output_velocity[{dom.outputs[i].name}]" for i in ko])
-    detail = ["not again for what continues across the identity edge into the domain"] if skip_eta or skip_out else []
+             + [f"output_velocity[{dom.outputs[i].name}]" for i in kw])
+    detail = []
+    if cont.eta_velocity or cont.output_velocity:
+        detail.append("not again for what continues across the identity edge into the domain")
+    elif cont.eta or cont.outputs:
+        detail.append("positions not again for what continues across the impact into the domain")
     if dom.phase_starts:
         outs.append(ds.theta - ds.param(dom, "theta_plus"))
         names.append("phase_start")
@@ -443,7 +478,16 @@ def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
     """Guard at the last node (eqs. 34e–f (12, with 46 or 47)) and τ(qN) = 1 where the phase variable ends."""
     lam = symbols("lam", dom.n_eta)
     outs, names, lower, upper = [], [], [], []
-    if edge.guard_contact is not None:  # normal force of a leaving contact (eq. 46)
+    if edge.guard_edge is not None:  # the normal force on an edge of a sole: the CoP reaches the other edge
+        c = dom.contacts[edge.guard_contact]
+        row, width = c.edge_force(edge.guard_edge)
+        rows, row_names = wrench_admissibility(c, lam[dom.wrench_slice(edge.guard_contact)])
+        outs.append(rows[row_names.index(row)] / M._num(width))
+        names.append(f"guard[{c.name}.{edge.guard_edge}_force]")
+        lower.append(0.0)
+        upper.append(0.0)
+        family, detail = "edge_guard", [f"contact {c.name}, {edge.guard_edge} edge"]
+    elif edge.guard_contact is not None:  # normal force of a leaving contact (eq. 46)
         # with f_z = 0 admissibility leaves its whole wrench 0; saying so (and dropping its admissibility rows
         # at this node, nlp/problem.py) keeps the active constraints independent, where f_z = 0 next to
         # f_z >= 0 and the ZMP pairs would not be
@@ -501,7 +545,7 @@ def reset_kernel(system, edge, target) -> Kernel:
         momentum, _ = M.inverse_dynamics_ext(mb, qp, zero, jump, 0.0, tape=tape, motion=motion,
                                              wrenches=contact_wrenches(system, target, motion, impulse),
                                              added_masses=system.added_masses)
-        off = sum(c.size for c in target.contacts)
+        off = sum(c.size for c in target.held_frames)
         for i in range(n):
             r = momentum[i]
             for k, (_, j) in enumerate(target.holonomic_coordinates):
