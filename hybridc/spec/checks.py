@@ -88,14 +88,33 @@ class _Names:
 PLANAR_COMPONENTS = ("x", "z", "pitch")
 
 
+def _check_guard_contact(spec, edge) -> None:
+    """A contact-force guard watches a contact of the edge's source domain, not one of another domain."""
+    name, contacts = edge.guard.contact, [c.name for c in spec.domains[edge.source].contacts]
+    if name in contacts:
+        return
+    where = loc_of(name, edge.guard.loc)
+    listed = ", ".join(f"'{c}'" for c in contacts)
+    hint = f"its contact{'s are' if len(contacts) > 1 else ' is'} {listed}" if contacts else \
+        "it has no contacts: use a position guard ('point', 'axis')"
+    owner = next((d for d, dom in spec.domains.items() if name in [c.name for c in dom.contacts]), None)
+    if owner is not None:
+        raise SpecError(where, f"contact '{name}' belongs to domain '{owner}'; a contact-force guard watches a "
+                               f"contact of the edge's source domain '{edge.source}'", hint)
+    raise SpecError(where, f"unknown contact '{name}' of domain '{edge.source}'", did_you_mean(name, contacts) or hint)
+
+
 def _check_sole_edge(spec, source, guard) -> None:
     """An edge guard needs a sole: a planar contact with a `zmp` extent, and an edge the base can roll onto."""
     c = next(c for c in source.contacts if c.name == guard.contact)
     where = loc_of(guard.edge, guard.loc)
-    if c.type != "planar" or c.zmp is None:
+    if c.type != "planar":
         raise SpecError(where, f"guard edge '{guard.edge}' is an edge of a sole, but contact '{c.name}' is a "
-                               f"{c.type} contact{' without a zmp extent' if c.type == 'planar' else ''}",
-                        "give the contact type planar and a zmp extent, whose bounds are the sole's edges")
+                               f"{c.type} contact", "leave out 'edge' to guard the contact's whole normal force, "
+                                                    "or make it a planar contact with a zmp extent")
+    if c.zmp is None:
+        raise SpecError(where, f"guard edge '{guard.edge}' is an edge of a sole, but planar contact '{c.name}' has "
+                               f"no zmp extent", f"give it one at {c.loc.path}: the zmp bounds are the sole's edges")
     if guard.edge in ("left", "right") and spec.robot.base == "planar":
         raise SpecError(where, f"guard edge '{guard.edge}' is a side of the sole, and a planar base cannot roll "
                                "onto it", "use heel or toe")
@@ -168,6 +187,14 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
                                     f"'{h.point}' is held by the plane already", "hold only x, z or pitch")
         _no_repeats([h.coordinate for h in d.holonomic if h.coordinate is not None], d.loc,
                     "held by a holonomic constraint")
+        held = {}
+        for h in d.holonomic:
+            for component in h.hold:
+                where = loc_of(component, h.loc)
+                if (h.point, component) in held:
+                    raise SpecError(where, f"'{component}' of point '{h.point}' is already held by a holonomic "
+                                           f"constraint at {held[h.point, component].path}")
+                held[h.point, component] = where
         for u in d.unilateral:
             point.check(u.point, u.loc)
         if d.phase_variable.name is None:
@@ -178,11 +205,9 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
 
     for e in spec.edges:
         if e.guard.contact is not None:
-            source = spec.domains[e.source]
-            _Names(f"contact of domain '{e.source}'", [c.name for c in source.contacts]).check(
-                e.guard.contact, e.guard.loc)
+            _check_guard_contact(spec, e)
             if e.guard.edge is not None:
-                _check_sole_edge(spec, source, e.guard)
+                _check_sole_edge(spec, spec.domains[e.source], e.guard)
         else:
             point.check(e.guard.point, e.guard.loc)
         relabel = e.reset.relabel

@@ -480,6 +480,9 @@ def _holonomic(n: _Node) -> Holonomic:
                 raise f.entries[key].error("a holonomic constraint holds either a coordinate ('coordinate') or "
                                            "components of a point ('point', 'hold'), not both")
         return Holonomic(name=name, coordinate=get_str(f.entries["coordinate"]), loc=n.loc)
+    if "point" not in f and "hold" not in f:
+        raise n.error("missing required key 'coordinate', or 'point' and 'hold'", "a holonomic constraint holds a "
+                      "coordinate ('coordinate') or components of a point ('point', 'hold')")
     for key in ("point", "hold"):
         if key not in f:
             raise n.error(f"missing required key '{key}'", "a holonomic constraint holds a coordinate "
