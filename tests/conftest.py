@@ -1,4 +1,5 @@
-"""Shared fixtures: the RABBIT spec taken through the pipeline once per test session."""
+"""Shared fixtures: the RABBIT spec taken through the pipeline once per test session, and specs built (and
+solved) once per session."""
 from __future__ import annotations
 
 import os
@@ -80,6 +81,17 @@ def durus(build_spec):
     text, n = re.subn(r"(constraints:.*\n)", r"\1  - {type: step_length, point: pelvis, axis: x, value: 0.13}\n", text)
     assert n == 1
     return build_spec("durus", text)
+
+
+@pytest.fixture(scope="session")
+def springfoot(build_spec):
+    """tests/specs/springfoot.yaml (two domains, double and single support) built and solved from its seeded
+    start (`solution`)."""
+    from hybridc.solve.ipopt import solve
+
+    built = build_spec("springfoot", path=os.path.join(ROOT, "tests", "specs", "springfoot.yaml"))
+    built.solution = solve(built.problem, built.library, built.system.spec.solver, built.x0)
+    return built
 
 
 @pytest.fixture(scope="session")

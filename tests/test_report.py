@@ -25,6 +25,16 @@ def analysis(rabbit, rabbit_solution):
     return result, analyse(result, steps=2, samples=30)
 
 
+@pytest.fixture(scope="module")
+def springfoot_analysis(springfoot):
+    """The two-domain springfoot gait (double support, single support) and its closed-loop analysis."""
+    from hybridc.compiler.library import KernelLibrary
+    from hybridc.simulate.run import GaitResult, analyse
+    library = KernelLibrary(springfoot.library, springfoot.kernel_info)
+    result = GaitResult(springfoot.system, springfoot.problem, library, springfoot.solution.x, None, {})
+    return result, analyse(result, steps=2, samples=30)
+
+
 def _images(text: str) -> list:
     return re.findall(r"<img alt='([^']*)' src='data:(image/[a-z]+);base64,([A-Za-z0-9+/=]+)'>", text)
 
@@ -49,6 +59,32 @@ def test_report_renders_self_contained(analysis, tmp_path):
     assert gif.n_frames > 5
     assert "http://" not in text and "https://" not in text
     assert f"{a.stability.max_eigenvalue:.4f}" in text
+
+
+def test_report_shows_the_domains_and_their_contacts(springfoot_analysis):
+    """A two-domain gait's report: the contact timeline (the stance foot on the ground all cycle, the rear foot in
+    double support only) and the table of the domains in cycle order with their contacts, guards and resets."""
+    from hybridc.report.html import report_files
+    from hybridc.report.plots import contact_rows
+    result, a = springfoot_analysis
+    ds, ss = (d.T for d in a.loop.domains)
+    rows = [(foot, point, [(t0, t1, c.name) for t0, t1, c in bars]) for foot, point, bars in contact_rows(a.loop)]
+    assert rows == [("right_foot", "right_foot", [(0.0, ds + ss, "stance_foot")]),
+                    ("left_foot", "left_foot", [(0.0, ds, "swing_foot")])]
+
+    text = report_files(result, a, {}, animate=False)["report.html"]
+    timeline = next(d for alt, _, d in _images(text) if alt == "contact_timeline")
+    assert Image.open(io.BytesIO(base64.b64decode(timeline))).size[0] > 200
+    assert "over one cycle &#39;right&#39; is the stance leg" in text
+    table = text.split("<h2>Domains</h2>", 1)[1].split("</table>", 1)[0]
+    cells = [re.findall(r"<td>(.*?)</td>", row) for row in re.findall(r"<tr>(.*?)</tr>", table)[1:]]
+    assert [(c[0], c[2]) for c in cells] == [
+        ("double_support", "stance_foot (flat) on right_foot, swing_foot (flat) on left_foot"),
+        ("single_support", "stance_foot (flat) on right_foot")]
+    assert cells[0][3:5] == ["lift_off: swing_foot normal force falls to 0 → single_support", "no impact"]
+    assert cells[1][3:5] == ["strike: left_foot.z falls to 0 → double_support",
+                             "plastic impact; relabel left_hip ↔ right_hip, left_knee ↔ right_knee, left_ankle ↔ "
+                             "right_ankle, left_spring ↔ right_spring; BasePosX free"]
 
 
 def test_report_escapes_names_and_paths(analysis):
@@ -106,7 +142,7 @@ def test_build_simulate_report_commands(rabbit, tmp_path, capsys):
     assert main(["report", str(out), "--steps", "2", "--no-animation", "--build-dir", build]) == 0
     assert "wrote" in capsys.readouterr().out
     html = (out / "report.html").read_text()
-    assert len(_images(html)) == html.count("<img ") == 6
+    assert len(_images(html)) == html.count("<img ") == 7
 
 
 def test_simulate_a_directory_that_is_not_a_result(tmp_path, capsys):

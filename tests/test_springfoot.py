@@ -9,21 +9,15 @@ iterations (7-16 s beside other work), with violations 5e-11 ... 7e-9; six of th
 """
 from __future__ import annotations
 
-import os
 import re
 
 import numpy as np
-import pytest
 
 from hybridc.compiler.library import KernelLibrary
 from hybridc.gait.results import gait_description
 from hybridc.gait.verify import verify
 from hybridc.model.mechanics import Mechanics
 from hybridc.simulate.closed_loop import ClosedLoop
-from hybridc.solve.ipopt import solve
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SPEC = os.path.join(ROOT, "tests", "specs", "springfoot.yaml")
 
 # (kernel, node label, row) patterns of g that a flat-footed two-domain cycle must have, one per constraint family
 ROWS = [
@@ -45,13 +39,6 @@ ROWS = [
     ("output_single_support_swing_slope", r"single_support\[\d\]", r"swing_slope"),               # eq. (52)
     ("distance", r"cycle", r"distance"),                                                          # eq. (49)
 ]
-
-
-@pytest.fixture(scope="module")
-def springfoot(build_spec):
-    built = build_spec("springfoot", path=SPEC)
-    built.solution = solve(built.problem, built.library, built.system.spec.solver, built.x0)
-    return built
 
 
 def test_every_constraint_family_has_rows(springfoot):

@@ -92,7 +92,8 @@ def gait_description(system, problem, x) -> dict:
             "step_width_m": _step_width(system, problem, x),
             "desired_velocity_mps": velocity,  # v_d of the velocity output (eq. 48: the hip's, linearised)
             "mechanical_cot": _mechanical_cot(system, problem, x, step),
-            "cycle": [d.name for d in system.domains], "edges": [_edge(system, e) for e in system.edges],
+            "cycle": [d.name for d in system.domains],
+            "edges": [edge_description(system, e) for e in system.edges],
             "controller": {
                 "coordinates": list(mb.coordinates), "base": mb.base,
                 "law": "u = -A^-1 (L_f^2 y + 2 eps L_f y + eps^2 y), y = y^a(q) - B(tau(q), alpha) (Hereid et al. "
@@ -140,7 +141,7 @@ def _value(mb, expr, q) -> float:
     return v
 
 
-def _edge(system, e) -> dict:
+def edge_description(system, e) -> dict:
     """An edge for a controller: its guard (what crosses zero, in which direction) and its reset."""
     mb = system.model
     src = system.domains[e.source]

@@ -11,6 +11,7 @@ import numpy as np
 from markupsafe import Markup
 
 from ..codegen.emit import TEMPLATES
+from ..gait.results import edge_description
 from ..simulate.run import friction_demand, violations_table
 
 # autoescaped: the spec's names and paths reach the page as text
@@ -36,6 +37,34 @@ def _figure(data: bytes, mime: str, alt: str, caption: str) -> dict:
     return {"alt": alt, "src": Markup(f"data:{mime};base64,{base64.b64encode(data).decode()}"), "caption": caption}
 
 
+def _plot(figures: dict, name: str):
+    return _figure(figures[name], "image/png", name, CAPTIONS[name]) if name in figures else None
+
+
+CONTACT_TYPES = {"planar": "flat", "line": "line", "point": "point"}
+
+
+def contact_label(c) -> str:
+    """'stance_foot (flat)': a contact's name and what touches the ground (a sole, an edge, a point)."""
+    return f"{c.name} ({CONTACT_TYPES.get(c.type, c.type)})"
+
+
+def _edge_texts(system, e) -> tuple:
+    """(the guard that ends the source domain, the reset) of an edge in words, from its description in gait.yaml."""
+    desc = edge_description(system, e)
+    g, r = desc["guard"], desc["reset"]
+    what = f"{g['contact']} {g['quantity'].replace('_', ' ')}" if "contact" in g else f"{g['point']}.{g['axis']}"
+    guard = f"{e.name}: {what} {'falls' if g['direction'] == 'falling' else 'rises'} to 0 → {desc['target']}"
+    reset = ["plastic impact" if r["impact"] == "plastic" else "no impact"]
+    swaps = [f"{a} ↔ {b}" if r["relabel"].get(b) == a else f"{a} ← {b}" for a, b in r["relabel"].items()
+             if not (r["relabel"].get(b) == a and b < a)]  # a swap once
+    if swaps:
+        reset.append("relabel " + ", ".join(swaps))
+    if r["free"]:
+        reset.append(", ".join(r["free"]) + " free")
+    return guard, "; ".join(reset)
+
+
 def _complex(v) -> str:
     return f"{v.real:.4f}" if abs(v.imag) < 1e-12 else f"{v.real:.4f} {'+' if v.imag >= 0 else '-'} {abs(v.imag):.4f}i"
 
@@ -55,6 +84,13 @@ CAPTIONS = {
                       "friction coefficient μ (the margin to slipping).",
     "gait_trajectories": "The optimised gait's joint trajectories (nodes as dots, cubic Hermite interpolation), "
                          "domain switches dotted; the simulated first step dashed on top.",
+    "contact_timeline": "Contact timeline of one cycle of the optimised gait: a row per contact point, the rows of "
+                        "a foot together (the body its link is fixed to); a bar per contact held, with its name and "
+                        "type (flat: the sole, line: an edge of the sole, point). Domains shaded and named along "
+                        "the top; their switches as vertical lines, solid for an impact, dotted without, with their "
+                        "times on the time axis. Names are the model's: over one cycle 'right' is the stance leg, "
+                        "and the relabelling at the end of the cycle swaps the legs, so physically the next cycle "
+                        "repeats with left and right exchanged.",
     "animation": "Stick figure from the URDF's link frames, walking the perturbed simulation (legs coloured by "
                  "physical side).",
 }
@@ -134,12 +170,15 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
     if summary.get("stage_times_s"):
         solver_rows.append(("stages", ", ".join(f"{k} {v:.3f} s" for k, v in summary["stage_times_s"].items())))
     ver = summary.get("verification", {}) or {}
-    controller_rows = []
+    system = a.loop.system
+    domain_rows = []
     for d in domains:
         edge = a.loop.edges[d.dom.index].edge
-        controller_rows.append((d.dom.name, f"{d.T:.4g}", f"{d.epsilon:g}", ", ".join(nm for nm, _ in d.outputs),
-                                ", ".join(a.loop.mb.coordinates[j] for j in d.dom.actuated),
-                                f"{edge.name} → {a.loop.system.domains[edge.target].name}"))
+        domain_rows.append((d.dom.name, f"{d.T:.4g}",
+                            ", ".join(f"{contact_label(c)} on {c.point.name}" for c in d.dom.contacts) or "none",
+                            *_edge_texts(system, edge), f"{d.epsilon:g}",
+                            ", ".join(nm for nm, _ in d.outputs),
+                            ", ".join(a.loop.mb.coordinates[j] for j in d.dom.actuated)))
 
     plot_names = ("phase_portraits", "outputs", "torques", "contact_forces", "gait_trajectories")
     return _ENV.get_template("report.html.j2").render(
@@ -160,16 +199,15 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
                    "start_residual": f"{st.start_residual:.1e}", "distance_from_gait": f"{st.distance_from_gait:.1e}",
                    "notes": st.notes},
         eigenvalue_rows=[(k + 1, _complex(v), f"{abs(v):.4g}") for k, v in enumerate(st.eigenvalues)],
-        stability_figure=(_figure(figures["stability"], "image/png", "stability", CAPTIONS["stability"])
-                          if "stability" in figures else None),
-        plots=[_figure(figures[n], "image/png", n, CAPTIONS[n]) for n in plot_names if n in figures],
+        stability_figure=_plot(figures, "stability"), timeline=_plot(figures, "contact_timeline"),
+        plots=[_plot(figures, n) for n in plot_names if n in figures],
         animation=_figure(gif, "image/gif", "animation", CAPTIONS["animation"]) if gif else None,
         solver_rows=solver_rows,
         verification={"max_violation": _num(ver.get("max_violation"), "{:.3e}"),
                       "tolerance": _num(ver.get("tolerance")), "rows": ver.get("n_rows", "–")},
         family_rows=[(k, f"{v:.3e}") for k, v in (ver.get("families") or {}).items()],
         drift_rows=[(k, f"{v:.3e}") for k, v in (ver.get("drift") or {}).items()],
-        controller_rows=controller_rows)
+        domain_rows=domain_rows)
 
 
 def report_files(result, a, gait: dict, *, gif_steps: int | None = None, fps: float = 15.0, dpi: int = 80,

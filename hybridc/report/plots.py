@@ -1,5 +1,5 @@
-"""Figures of a simulated gait (matplotlib, PNG): phase portraits as in Fig. 10 of the paper, outputs, torques,
-contact forces, the optimised joint trajectories, and the Poincaré eigenvalues.
+"""Figures of a simulated gait (matplotlib, PNG): the contact timeline of the cycle, phase portraits as in Fig. 10
+of the paper, outputs, torques, contact forces, the optimised joint trajectories, and the Poincaré eigenvalues.
 
 Every function takes the analysis of `hybridc.simulate.run` and returns a matplotlib Figure (no pyplot state);
 `png` turns one into bytes.
@@ -14,8 +14,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.ticker import MaxNLocator, NullLocator
 
 from ..simulate.closed_loop import contact_blocks
+from .html import contact_label
 
 DOMAIN_COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"]
+CONTACT_COLORS = {"planar": "#8fb3d9", "line": "#c3d8ee", "point": "#e6eef8"}  # a sole, an edge, a point
 
 
 def png(fig: Figure, dpi: int = 90) -> bytes:
@@ -53,6 +55,36 @@ def _grid(n: int, cols: int = 3, width: float = 11.0, height: float = 3.0):
 
 def _color(k: int) -> str:
     return DOMAIN_COLORS[k % len(DOMAIN_COLORS)]
+
+
+def domain_spans(loop) -> list:
+    """[(start, end, Domain)] of one cycle of the optimised gait, in cycle order."""
+    spans, t = [], 0.0
+    for d in loop.domains:
+        spans.append((t, t + d.T, d))
+        t += d.T
+    return spans
+
+
+def foot_of(mb, link: str) -> str:
+    """The link of the body that `link` is fixed to (right_foot for a sole, toe or heel frame on it)."""
+    body = mb.links[link].joint if link in mb.links else None
+    return next((name for name, ln in mb.links.items() if ln.joint == body), link)
+
+
+def contact_rows(loop) -> list:
+    """[(foot, point, [(start, end, contact)])]: one row per contact point over one cycle of the optimised gait,
+    the rows of a foot together; a contact held through consecutive domains is one bar."""
+    rows = {}
+    for t0, t1, d in domain_spans(loop):
+        for c in d.dom.contacts:
+            bars = rows.setdefault((foot_of(loop.mb, c.point.link), c.point.name), [])
+            if bars and bars[-1][2].name == c.name and abs(bars[-1][1] - t0) < 1e-12:
+                bars[-1] = (bars[-1][0], t1, c)
+            else:
+                bars.append((t0, t1, c))
+    feet = list(dict.fromkeys(foot for foot, _ in rows))
+    return [(foot, point, bars) for (foot, point), bars in sorted(rows.items(), key=lambda r: feet.index(r[0][0]))]
 
 
 def portrait_joints(loop, limit: int = 6) -> list:
@@ -227,9 +259,8 @@ def gait_trajectories(a) -> Figure:
     mb = loop.mb
     coords = [i for i in range(mb.n) if i not in loop.free]
     fig, axes = _grid(len(coords), cols=3, height=2.3)
-    t_start = 0.0
-    starts = []
-    for k, d in enumerate(loop.domains):
+    spans = domain_spans(loop)
+    for k, (t_start, _, d) in enumerate(spans):
         qi, _ = loop.gait_trajectory(k)
         t_nodes = d.T * np.arange(d.dom.nodes) / d.dom.intervals
         tt = np.linspace(0, d.T, 200)
@@ -237,8 +268,8 @@ def gait_trajectories(a) -> Figure:
         for ax, j in zip(axes, coords):
             ax.plot(t_start + tt, qq[:, j], color=_color(k), lw=1.5)
             ax.plot(t_start + t_nodes, d.nodes_q[:, j], ".", color=_color(k), ms=3)
-        starts.append((t_start, d.dom.name))
-        t_start += d.T
+    starts = [(t0, d.dom.name) for t0, _, d in spans]
+    t_start = spans[-1][1]
     for ax, j in zip(axes, coords):
         if a.first.segments:
             ax.plot(_joined([s.t for s in a.first.segments]), _joined([s.q[:, j] for s in a.first.segments]),
@@ -252,6 +283,47 @@ def gait_trajectories(a) -> Figure:
         ax.grid(alpha=0.3)
     labels = ", ".join(f"{name} from {ts:.3f} s" for ts, name in starts)
     fig.suptitle(f"Optimised gait per domain ({labels}; switches dotted); simulated first step dashed")
+    return fig
+
+
+def contact_timeline(a) -> Figure:
+    """Which contacts are on the ground, and when, over one cycle of the optimised gait: a row per contact point,
+    grouped by foot, a bar per contact (name and type); domains shaded and named on top, the switches as vertical
+    lines (solid: an impact, dotted: none) with their times on the time axis."""
+    loop = a.loop
+    rows, spans = contact_rows(loop), domain_spans(loop)
+    labels = [foot if point == foot else f"{foot}: {point}" for foot, point, _ in rows]
+    height = 0.45 * len(rows) + 1.6
+    fig = Figure(figsize=(11, height))
+    fig.subplots_adjust(left=0.04 + 0.0065 * max(map(len, labels), default=0), right=0.97, bottom=0.5 / height,
+                        top=1.0 - 0.75 / height)
+    ax = fig.add_subplot(1, 1, 1)
+    ax.tick_params(labelsize=8)
+    top = ax.get_xaxis_transform()  # x in data, y in axes
+    for k, (t0, t1, d) in enumerate(spans):
+        ax.axvspan(t0, t1, color=_color(k), alpha=0.12, lw=0)
+        ax.text(0.5 * (t0 + t1), 1.01, d.dom.name, transform=top, ha="center", va="bottom", fontsize=8,
+                color=_color(k))
+        ax.axvline(t1, color="0.3", lw=1, ls="-" if loop.edges[k].edge.impact else ":")
+    for i, (foot, point, bars) in enumerate(rows):
+        y = len(rows) - 1 - i
+        for t0, t1, c in bars:
+            ax.barh(y, t1 - t0, left=t0, height=0.6, color=CONTACT_COLORS.get(c.type, "0.8"), edgecolor="0.2",
+                    lw=0.6)
+            ax.text(0.5 * (t0 + t1), y, contact_label(c), ha="center", va="center", fontsize=7, clip_on=True)
+        if i and rows[i - 1][0] != foot:
+            ax.axhline(y + 0.5, color="0.5", lw=0.8)
+    ax.set_yticks(range(len(rows) - 1, -1, -1), labels)
+    ax.set_ylim(-0.6, len(rows) - 0.4)
+    ticks = [0.0] + [t1 for _, t1, _ in spans]
+    ax.set_xticks(ticks, [f"{t:.3g}" for t in ticks])
+    ax.set_xlim(0.0, ticks[-1])
+    ax.set_xlabel("t (s) at the domain switches", fontsize=8)
+    stance = [f for f in dict.fromkeys(r[0] for r in rows)
+              if all(any(foot_of(loop.mb, c.point.link) == f for c in d.dom.contacts) for d in loop.domains)]
+    fig.suptitle(f"Contacts over one cycle of the optimised gait ({ticks[-1]:.3f} s), in the model's names"
+                 + (f"; on the ground all cycle (the stance leg): {', '.join(stance)}" if stance else ""),
+                 fontsize=10)
     return fig
 
 
@@ -290,6 +362,7 @@ def stability(a) -> Figure:
 
 
 ALL = {
+    "contact_timeline": contact_timeline,
     "phase_portraits": phase_portraits,
     "outputs": outputs,
     "torques": torques,
