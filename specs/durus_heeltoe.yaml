@@ -1,7 +1,56 @@
-# DURUS: 2-D heel-toe walking on a boom (paper Sec. V-C): toe strike -> toe lift -> heel lift -> heel strike ->
-# (toe strike, relabel) -> ...
+# DURUS: 2-D heel-toe walking on a boom (paper Sec. V-C), the full 3-D model held in the sagittal plane:
+#   toe_strike  (stance foot flat, swing toe on the ground)  -> the swing toe's normal force reaches 0 ->
+#   toe_lift    (stance foot flat)                           -> the stance heel's force reaches 0 (CoP at the toe) ->
+#   heel_lift   (stance foot on its toe line)                -> the swing heel strikes (plastic impact) ->
+#   heel_strike (stance toe and swing heel lines)            -> the swing toe strikes (plastic impact, relabel) ->
+#   toe_strike ...
+# Model: specs/robots/durus.urdf, 23 coordinates (see specs/durus_flat.yaml for the coordinates, the angle
+# conventions and the springs). The boom holds the torso point t_s (0.3 m above the waist joints) in y, roll
+# and yaw in every domain (`holonomic: boom`), and its inertia moves with t_s along x (`added_masses: boom`).
 #
-# HEADER: see the end of this comment block for the counts, written after the spec was checked.
+# Holonomic sets (n_v): exactly the paper's η_ts, η_tl, η_hl, η_hs: 6 + 5 + 3 = 14, 6 + 3 = 9, 5 + 3 = 8 and
+# 5 + 5 + 3 = 13. A `line` contact holds the toe or heel point and the foot's roll and yaw; the foot pitches
+# about the line.
+#
+# Outputs (eq. 16 with rank [B Jᵀ] at the nominal posture, n = 23, m = 15; `hybridc check` computes it):
+#   toe_strike: n_v = 14, rank 22 (both springs extend under a rising pelvis), n2 = 22 - 14 - 1 = 7: the
+#     paper's six of O_ts and the swing ankle pitch (nsap). The paper's O_ts leaves the swing ankle to the zero
+#     dynamics, but the ankle's motor drives the swing foot's pitch about its toe: without the output the
+#     domain would have a direction of motion that the actuators reach and no output fixes.
+#   toe_lift: n_v = 9, rank 21 (the swing spring is passive), n2 = 21 - 9 - 1 = 11: the paper's O_tl.
+#   heel_lift: n_v = 8, rank 20 (the swing spring; the stance foot pivots on its toe), n2 = 20 - 8 = 12: O_hl.
+#   heel_strike: n_v = 13, rank 21: the paper's O_hs has 8 position outputs and no velocity output, which
+#     leaves only the two passive modes of the springs (rank 21 < 23) to the zero dynamics: with the stance toe
+#     and the swing heel on the ground and every joint an output, the hip could move forward only as far as the
+#     springs deflect, and the phase variable with it. hybridc's heel_strike regulates the hip's velocity
+#     instead of the stance ankle pitch: n2 = 21 - 13 - 1 = 7, O_hs without sap, and y1.
+# The stance leg's roll and yaw outputs of the flat-footed gait (sar, str, shy) are left out as in the paper:
+# with the boom holding the torso's roll and yaw they are fixed by the holonomic constraints.
+#
+# Phase variable: the hip's forward position over the stance toe, linearised in the absolute pitch angles of
+# the stance foot (φ_f = BaseRotY + hip + knee + ankle pitch, which a flat foot holds at 0 and which grows as the
+# heel lifts), shank and thigh: δp_hip = La φ_f + Lc (φ_f - ankle) + Lt (BaseRotY + hip) with La = 0.2195 m (sole
+# to ankle), Lc = 0.34 m, Lt = 0.37 m. One τ runs over the whole step, so that the outputs that toe_strike,
+# toe_lift and heel_lift share follow one Bézier polynomial of order 5. After the heel's impact, heel_strike has
+# polynomials of its own (order 4, so eq. 39 does not tie its α to heel_lift's): its outputs start on the zero
+# dynamics whatever the impact does to their velocities, and a shared α would have to satisfy ẏ2 = 0 after the
+# impact as well. The velocity output y1 = d/dt δp_hip - v_d acts on toe_strike and toe_lift, as in the paper,
+# and on heel_strike (above).
+#
+# NLP size (`hybridc check specs/durus_heeltoe.yaml`): 10687 variables, 11415 constraints, 218790 Jacobian
+# non-zeros with one parameter block per domain (`domain_parameters: per_domain`, at the end); with the paper's
+# per-node copies (`--set domain_parameters=per_node`) 17377 variables and 18105 constraints; the paper reports
+# 21309 and 22721. The node counts are the paper's (10, 15, 20, 12 cardinal nodes: 110 nodes), so the
+# difference, 3932 variables and 4616 constraints (about 36 of each per node), is in what the paper copies at
+# every node, which it does not list: hybridc copies P = (T, α, v_d, θ±, d) of the domain's own outputs only, and
+# the holonomic constants η̄ and the impulses once per domain or edge.
+#
+# Gait: the paper's 0.36 m step at 0.35 m/s, imposed (`step_length`, `average_velocity`); Table I's torso and
+# impact-velocity bounds, the latter at both strikes (eq. 51): the swing heel at heel strike, the swing toe at
+# toe strike. The roll and yaw outputs' desired values are 0 through their α bounds (a planar gait).
+#
+# Assumptions (values not published): the boom's mass, 10 kg moving with t_s along x (a few metres of
+# aluminium tube and its carriage); the foot springs as in specs/durus_flat.yaml (50 kN/m, 400 N s/m).
 hybridc: 1
 name: durus_heeltoe
 
@@ -25,11 +74,11 @@ robot:
   added_masses:
     - {name: boom, point: boom, mass: 10.0, axes: [x]}   # slides along the gantry with the torso (assumed)
 
-# τ from the toe strike to the heel strike: the pelvis's forward position relative to the stance toe, which a
-# flat and a pivoting stance foot both hold in place
+# τ from the toe strike to the heel strike: the hip's forward position over the stance toe, linearised in the
+# absolute pitch angles of the stance foot (pivoting on its toe), shank and thigh (see the header)
 phase_variables:
   step:
-    linear: {pelvis.x: 1.0, right_toe.x: -1.0}
+    linear: {BaseRotY: 0.9295, RightHipPitch: 0.9295, RightKneePitch: 0.5595, RightAnklePitch: 0.2195}
     direction: increasing
 
 x-actuated: &actuated [WaistYaw, WaistRoll, WaistPitch,
@@ -42,7 +91,9 @@ x-stance-foot: &stance_foot
    torsional_friction: 0.1, zmp: {x: [-0.1, 0.2], y: [-0.2, 0.1]}}
 x-stance-toe: &stance_toe {name: stance_toe, point: right_toe, type: line, friction: 0.5, friction_model: cone}
 
-x-hip-velocity: &hip_velocity {name: hip_velocity, linear: {pelvis.x: 1.0, right_toe.x: -1.0}}
+x-hip-velocity: &hip_velocity   # y1 = d/dt δp_hip - v_d
+  {name: hip_velocity, linear: {BaseRotY: 0.9295, RightHipPitch: 0.9295, RightKneePitch: 0.5595,
+                                RightAnklePitch: 0.2195}}
 x-outputs:
   - &skp {name: stance_knee, linear: {RightKneePitch: 1.0}}
   - &stp {name: stance_torso_pitch, linear: {RightAnklePitch: -1.0, RightKneePitch: -1.0, RightHipPitch: -1.0}}
@@ -112,13 +163,12 @@ domains:
     unilateral:
       - {name: stance_heel_height, point: right_heel, axis: z}
       - {name: swing_toe_height, point: left_toe, axis: z}
-    phase_variable:   # a new τ and new polynomials after the heel's impact
-      linear: {pelvis.x: 1.0, right_toe.x: -1.0}
-      direction: increasing
+    phase_variable: step
     outputs:
       epsilon: 10.0
-      bezier_order: 4   # another order than heel_lift's: its α are its own (eq. 39 ties equal orders)
-      position: [*skp, *stp, *wr, *wp, *wy, *nskp, *sap, *nsap]
+      bezier_order: 4   # new polynomials after the heel's impact: eq. (39) ties α of equal orders only
+      velocity: *hip_velocity   # in place of the paper's stance ankle pitch (see the header)
+      position: [*skp, *stp, *wr, *wp, *wy, *nskp, *nsap]
 
 edges:
   - name: toe_lift_off

@@ -393,7 +393,7 @@ def continued_from(mech, dom) -> tuple:
         return set(), set(), set(), set()
     etas = {i for i, e in enumerate(dom.eta_names) if e in set(prev.eta_names) and _same_held(prev, dom, e)}
     outs = set()
-    if prev.phase_group == dom.phase_group:
+    if prev.phase_group == dom.phase_group and prev.bezier_order == dom.bezier_order:
         outs = {i for i, o in enumerate(dom.outputs) if o.name in {p.name for p in prev.outputs}}
     if not edge.identity:
         return etas, set(), outs, set()

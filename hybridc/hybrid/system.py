@@ -415,6 +415,13 @@ def _check_outputs(dom: DomainModel, d, mb: Multibody, spec) -> None:
     rank = forced_directions(mb, dom, spec)
     expected = rank - nv - n1
     got = len(dom.outputs)
+    if n1 == 0 and expected >= n - nv and got >= n - nv:
+        # the zero dynamics would be a point: y2 = 0 fixes q on the contact manifold, so τ(q) cannot advance
+        raise SpecError(d.outputs.loc, f"domain '{dom.name}' has no velocity output and its actuators drive all "
+                                       f"n - n_v = {n} - {nv} = {n - nv} admissible directions of motion, so "
+                                       f"{got} position outputs would leave nothing for the phase variable to "
+                                       "move along (the zero dynamics would be a point)",
+                        f"give it a velocity output and {n - nv - 1} position outputs (eqs. 16-17)")
     if got != expected:
         how = f"m = {m} actuators <= n - n_v = {n} - {nv}" if m <= n - nv else \
             f"m = {m} actuators > n - n_v = {n} - {nv}"

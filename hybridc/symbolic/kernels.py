@@ -403,7 +403,7 @@ def continued_from(system, dom) -> Continued:
     prev_eta = set(prev.eta_names)
     etas = {i for i, e in enumerate(dom.eta_names) if e in prev_eta and same_constraint(prev, dom, e)}
     outs = set()
-    if prev.phase_group == dom.phase_group:
+    if prev.phase_group == dom.phase_group and prev.bezier_order == dom.bezier_order:  # one polynomial (eq. 39)
         prev_outs = {o.name for o in prev.outputs}
         outs = {i for i, o in enumerate(dom.outputs) if o.name in prev_outs}
     if not edge.identity:

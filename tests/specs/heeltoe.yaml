@@ -1,24 +1,27 @@
-# A small four-domain heel-toe cycle (Sec. V-C in the sagittal plane), solved end to end in the tests:
-# tests/specs/robots/springfoot.urdf (planar, 11 coordinates). Right is the stance leg.
+# A small four-domain heel-toe cycle (Sec. V-C in the sagittal plane), solved end to end in the tests, on
+# tests/specs/robots/heeltoe_walker.urdf (planar, 9 coordinates, rigid feet). Right is the stance leg.
 #   toe_strike  (stance foot flat, swing toe on the ground)
-#   -> (the swing toe's normal force reaches 0)          toe_lift   (stance foot flat)
-#   -> (the stance heel's share of the sole's force 0)   heel_lift  (stance foot on its toe)
-#   -> (swing heel strikes: plastic impact)              heel_strike (stance toe, swing heel)
-#   -> (swing toe strikes: plastic impact, left <-> right) toe_strike
+#   -> the swing toe's normal force reaches 0 ->                           toe_lift (stance foot flat)
+#   -> the stance heel's force reaches 0, the CoP at the toe (edge guard) -> heel_lift (stance foot on its toe)
+#   -> the swing heel strikes: plastic impact ->                          heel_strike (stance toe, swing heel)
+#   -> the swing toe strikes: plastic impact, left <-> right ->           toe_strike
 #
-# Outputs (eq. 16 with rank [B Jᵀ], n = 11, m = 6):
-#   toe_strike: n_v = 3 + 2, and at the nominal posture (feet level, legs alike) raising the hip while both
-#     springs extend is passive: rank 10, n2 = 10 - 5 - 1 = 4.
-#   toe_lift: n_v = 3, the swing spring passive: rank 10, n2 = 10 - 3 - 1 = 6 - 1 = 5.
-#   heel_lift: n_v = 2, no velocity output: rank 10, n2 = 10 - 2 = 8 - ... = 5 (the foot pivots on its toe).
-#   heel_strike: n_v = 2 + 2: rank 9, n2 = 9 - 4 = 5.
-# Phase variable: the hip's forward position relative to the stance toe, hip.x - right_toe.x, exact for a flat
-# and for a pivoting stance foot (the toe is held in both), one τ over the whole step.
+# Outputs (eq. 16, n = 9, m = 6; in the plane a line contact holds its point's x and z):
+#   toe_strike: n_v = 3 + 2, n - n_v = 4 < m: n2 = 4 - 1 = 3 besides the velocity output.
+#   toe_lift: n_v = 3, n - n_v = 6 = m: n2 = 6 - 1 = 5.
+#   heel_lift: n_v = 2, n - n_v = 7 > m: n2 = m = 6; the foot's pivot on its toe is the zero dynamics.
+#   heel_strike: n_v = 2 + 2, n - n_v = 5 < m: without a velocity output eq. (16) would ask for 5 position
+#     outputs, and y2 = 0 would then fix the configuration: the zero dynamics a point, nothing for τ to move
+#     along (hybridc rejects it). With the hip's velocity output, n2 = 5 - 1 = 4.
+# Phase variable: the hip's forward position over the stance toe, linearised in the absolute pitch angles of the
+# stance foot (pivoting on its toe), shank and thigh, La φ_f + Lc (φ_f - ankle) + Lt (BaseRotY + hip) with
+# φ_f = BaseRotY + hip + knee + ankle, La = 0.1 m (sole to ankle), Lc = Lt = 0.35 m; one τ over the step.
+# heel_strike has Bézier polynomials of its own (order 3) after the heel's impact.
 hybridc: 1
 name: heeltoe
 
 robot:
-  urdf: robots/springfoot.urdf
+  urdf: robots/heeltoe_walker.urdf
   base: planar
   gravity: 9.81
   points:
@@ -29,20 +32,17 @@ robot:
     left_toe: {link: left_toe, offset: [0, 0, 0]}
     right_heel: {link: right_heel, offset: [0, 0, 0]}
     left_heel: {link: left_heel, offset: [0, 0, 0]}
-  springs:
-    - {joint: right_spring, stiffness: 20000.0, damping: 200.0, rest: 0.0}
-    - {joint: left_spring, stiffness: 20000.0, damping: 200.0, rest: 0.0}
 
 phase_variables:
   step:
-    linear: {hip.x: 1.0, right_toe.x: -1.0}
+    linear: {BaseRotY: 0.8, right_hip: 0.8, right_knee: 0.45, right_ankle: 0.1}
     direction: increasing
 
 x-actuated: &actuated [right_hip, right_knee, right_ankle, left_hip, left_knee, left_ankle]
 x-stance-foot: &stance_foot
   {name: stance_foot, point: right_foot, type: planar, friction: 0.6, zmp: {x: [-0.06, 0.12], y: [-0.05, 0.05]}}
 x-stance-toe: &stance_toe {name: stance_toe, point: right_toe, type: line, friction: 0.6}
-x-hip-velocity: &hip_velocity {name: hip_velocity, linear: {hip.x: 1.0, right_toe.x: -1.0}}
+x-hip-velocity: &hip_velocity {name: hip_velocity, linear: {BaseRotY: 0.8, right_hip: 0.8, right_knee: 0.45, right_ankle: 0.1}}
 x-outputs:
   - &stance_knee {name: stance_knee, linear: {right_knee: 1.0}}
   - &stance_torso {name: stance_torso_pitch, linear: {right_ankle: -1.0, right_knee: -1.0, right_hip: -1.0}}
@@ -66,7 +66,7 @@ domains:
       epsilon: 10.0
       bezier_order: 5
       velocity: *hip_velocity
-      position: [*stance_knee, *stance_torso, *swing_knee, *swing_ankle]
+      position: [*stance_knee, *stance_torso, *swing_knee]
   toe_lift:
     cardinal_nodes: 4
     actuated: *actuated
@@ -102,13 +102,12 @@ domains:
     unilateral:
       - {name: stance_heel_height, point: right_heel, axis: z}
       - {name: swing_toe_height, point: left_toe, axis: z}
-    phase_variable:   # a new phase and new polynomials after the heel's impact
-      linear: {hip.x: 1.0, right_toe.x: -1.0}
-      direction: increasing
+    phase_variable: step
     outputs:
       epsilon: 10.0
-      bezier_order: 3   # not the order of heel_lift: its α are not tied to heel_lift's (eq. 39)
-      position: [*stance_knee, *stance_torso, *swing_knee, *swing_ankle, *stance_ankle]
+      bezier_order: 3   # new polynomials after the heel's impact: eq. (39) ties α of equal orders only
+      velocity: *hip_velocity   # fully actuated: the hip's speed is what moves the phase (see the header)
+      position: [*stance_knee, *stance_torso, *swing_knee, *swing_ankle]
 
 edges:
   - name: toe_lift_off
@@ -133,8 +132,7 @@ edges:
     reset:
       impact: plastic
       relabel:
-        swap: [[left_hip, right_hip], [left_knee, right_knee], [left_ankle, right_ankle],
-               [left_spring, right_spring]]
+        swap: [[left_hip, right_hip], [left_knee, right_knee], [left_ankle, right_ankle]]
       free: [BasePosX]
 
 cost:

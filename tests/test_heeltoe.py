@@ -1,0 +1,163 @@
+"""DURUS heel-toe walking (specs/durus_heeltoe.yaml, Sec. V-C) with 3 cardinal nodes per domain, against
+pinocchio:
+
+* the holonomic sets of the four domains are η_ts, η_tl, η_hl, η_hs of the paper (14, 9, 8, 13 rows): the flat
+  foot, the toe and heel lines and the boom's hold of the torso point (p^y, φ^x, φ^z);
+* their Jacobians, as the compiled dynamics kernels apply them (the columns of Jᵀ λ and the rows J q̈ of the
+  holonomic acceleration), against pinocchio's frame Jacobians: linear rows for the held axes, and for the held
+  orientation components (R21, -R20, R10) the rows of d/dq R = [ω_k]× R with pinocchio's angular Jacobian;
+* the plastic impacts at heel strike and at toe strike (with the relabelling) against the KKT system of the
+  impact with pinocchio's mass matrix plus the boom's added mass;
+* the edge guard at heel lift: the stance heel's normal force (x_toe f_z + m_y)/(x_toe - x_heel).
+"""
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from test_added_mass import AddedOracle
+from test_model_vs_pinocchio import random_states, rel_err
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RTOL = 1e-10
+PAPER_ROWS = {"toe_strike": 14, "toe_lift": 9, "heel_lift": 8, "heel_strike": 13}
+
+
+@pytest.fixture(scope="module")
+def heeltoe(build_spec):
+    text = open(os.path.join(ROOT, "specs", "durus_heeltoe.yaml")).read()
+    text = text.replace("urdf: robots/durus.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'durus.urdf')}")
+    text, n = re.subn(r"cardinal_nodes: \d+", "cardinal_nodes: 3", text)
+    assert n == 4
+    return build_spec("durus_heeltoe", text)
+
+
+@pytest.fixture(scope="module")
+def kernels(heeltoe):
+    from hybridc.compiler.library import KernelLibrary
+    return KernelLibrary(heeltoe.library, heeltoe.kernel_info)
+
+
+@pytest.fixture(scope="module")
+def oracle(heeltoe):
+    return AddedOracle(heeltoe.system)
+
+
+@pytest.fixture(scope="module")
+def states(heeltoe):
+    return random_states(heeltoe.system.model, 30, 7)
+
+
+def oracle_jacobian(oracle, dom, q) -> np.ndarray:
+    """J_v(q) from pinocchio: per held frame its held position axes and orientation components, then the held
+    coordinates."""
+    rows = []
+    for c in dom.held_frames:
+        J = pin.computeFrameJacobian(oracle.model, oracle.data, oracle.pq(q), oracle.frames[c.point.name],
+                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        rows += [J[a] for a in c.axes]
+        if c.rotations:
+            R = oracle.data.oMf[oracle.frames[c.point.name]].rotation
+            dR = [pin.skew(J[3:, k]) @ R for k in range(J.shape[1])]
+            pick = {0: (2, 1, 1.0), 1: (2, 0, -1.0), 2: (1, 0, 1.0)}  # R21, -R20, R10
+            for r in c.rotations:
+                i, j, s = pick[r]
+                rows.append(np.array([s * d[i, j] for d in dR]))
+    n = len(q)
+    rows += [np.eye(n)[i] for _, i in dom.holonomic_coordinates]
+    return np.array(rows)
+
+
+def test_holonomic_sets_are_the_papers(heeltoe):
+    doms = {d.name: d for d in heeltoe.system.domains}
+    assert [d.name for d in heeltoe.system.domains] == list(PAPER_ROWS)
+    assert {name: d.n_eta for name, d in doms.items()} == PAPER_ROWS
+    assert doms["toe_strike"].eta_names == [
+        "stance_foot.x", "stance_foot.y", "stance_foot.z", "stance_foot.roll", "stance_foot.pitch", "stance_foot.yaw",
+        "swing_toe.x", "swing_toe.y", "swing_toe.z", "swing_toe.roll", "swing_toe.yaw", "boom.y", "boom.roll",
+        "boom.yaw"]
+    assert doms["heel_lift"].eta_names == ["stance_toe.x", "stance_toe.y", "stance_toe.z", "stance_toe.roll",
+                                           "stance_toe.yaw", "boom.y", "boom.roll", "boom.yaw"]
+    # the boom holds its point in every domain and has no admissibility rows of its own
+    for d in doms.values():
+        assert [h.name for h in d.holds] == ["boom"] and not any(c.name == "boom" for c in d.contacts)
+        assert not any(n.startswith("boom.") for n in heeltoe.kernel_info[f"admissibility_{d.name}"].output_names)
+
+
+def test_constraint_jacobians_against_pinocchio(heeltoe, kernels, oracle, states):
+    """dynamics_<d> rows 0..n-1 are D q̈ + H - Jᵀ λ - B u: at q̇ = q̈ = 0, u = 0 the difference between λ = 0 and
+    λ = e_k is column k of Jᵀ; rows n.. are J q̈ + J̇ q̇, J q̈ at q̇ = 0."""
+    n = heeltoe.system.model.n
+    worst = {}
+    for dom in heeltoe.system.domains:
+        name = f"dynamics_{dom.name}"
+        info = heeltoe.kernel_info[name]
+        errs = []
+        lam = info.block("lambda")
+        for q, _, ddq in states:
+            z = np.zeros(info.n_in)
+            z[info.block("q")] = q
+            base = kernels.eval(name, z)[:n]
+            J = np.empty((dom.n_eta, n))
+            for k in range(dom.n_eta):
+                zk = z.copy()
+                zk[lam.start + k] = 1.0
+                J[k] = base - kernels.eval(name, zk)[:n]
+            za = z.copy()
+            za[info.block("ddq")] = ddq
+            accel = kernels.eval(name, za)[n:n + dom.n_eta]
+            ref = oracle_jacobian(oracle, dom, q)
+            errs += [rel_err(J, ref), rel_err(accel, ref @ ddq)]
+        worst[dom.name] = max(errs)
+    print("\nheel-toe constraint Jacobians vs pinocchio:", {k: f"{v:.1e}" for k, v in worst.items()})
+    assert max(worst.values()) <= RTOL, worst
+
+
+@pytest.mark.parametrize("edge_name", ["heel_strike", "toe_strike"])
+def test_impacts_against_pinocchio(heeltoe, kernels, oracle, states, edge_name):
+    """reset_<edge> impact rows D(q+)(q̇+ - R q̇-) - J+ᵀ δF vanish at the KKT solution of the plastic impact with
+    pinocchio's mass matrix (and the boom's added mass) and the target's pinocchio Jacobian; a wrong impulse
+    does not."""
+    system = heeltoe.system
+    n = system.model.n
+    edge = next(e for e in system.edges if e.name == edge_name)
+    assert edge.impact
+    target = system.domains[edge.target]
+    info = heeltoe.kernel_info[f"reset_{edge_name}"]
+    rows = [i for i, nm in enumerate(info.output_names) if nm.startswith("impact[")]
+    assert len(rows) == n
+    R = edge.relabel
+    errs, wrong = [], []
+    for qm, dqm, _ in states:
+        qp = R @ qm
+        J = oracle_jacobian(oracle, target, qp)
+        D = oracle.mass(qp)
+        m = len(J)
+        sol = np.linalg.solve(np.block([[D, J.T], [J, np.zeros((m, m))]]), np.r_[D @ R @ dqm, np.zeros(m)])
+        dqp, impulse = sol[:n], -sol[n:]
+        out = kernels.eval(f"reset_{edge_name}", np.r_[qm, dqm, qp, dqp, impulse])
+        scale = max(1.0, np.max(np.abs(D @ (dqp - R @ dqm))))
+        errs.append(np.max(np.abs(out[rows])) / scale)
+        bad = kernels.eval(f"reset_{edge_name}", np.r_[qm, dqm, qp, dqp, 1.1 * impulse])
+        wrong.append(np.max(np.abs(bad[rows])) / scale)
+        assert np.max(np.abs(J @ dqp)) < 1e-9
+    print(f"\n{edge_name}: impact rows at the pinocchio KKT solution {max(errs):.1e}; with 1.1 δF {min(wrong):.1e}")
+    assert max(errs) <= 1e-9 and min(wrong) > 1e-4
+
+
+def test_heel_lift_guard_is_the_heels_force(heeltoe, kernels):
+    """terminal_toe_lift: f_heel = (x_t f_z + m_y) / (x_t - x_h) of the flat stance foot, x_h = -0.1, x_t = 0.2."""
+    system = heeltoe.system
+    dom = next(d for d in system.domains if d.name == "toe_lift")
+    info = heeltoe.kernel_info["terminal_toe_lift"]
+    row = info.output_names.index("guard[stance_foot.heel_force]")
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        z = rng.uniform(-1, 1, info.n_in)
+        lam = z[info.block("lambda")]
+        fz, my = lam[dom.eta_names.index("stance_foot.z")], lam[dom.eta_names.index("stance_foot.pitch")]
+        assert kernels.eval("terminal_toe_lift", z)[row] == pytest.approx((0.2 * fz + my) / 0.3, abs=1e-12)
