@@ -13,6 +13,8 @@ generated functions and the independent verification; then medians, and the gait
     python bench/durus.py --spec tests/specs/springfoot.yaml --seeds 1 2 3 4 5 6 7 8 9 10
 
 runs the same on another spec (here the small flat-footed test walker; report in bench/results/springfoot.json).
+For specs/durus_heeltoe.yaml and tests/specs/heeltoe.yaml the same, with the heel-toe gait of Sec. VI-C as the
+paper's figures.
 """
 from __future__ import annotations
 
@@ -32,6 +34,9 @@ SPEC = os.path.join(ROOT, "specs", "durus_flat.yaml")
 PAPER = {"step_length_m": 0.13, "step_width_m": 0.24, "period_s": 0.48, "desired_velocity_mps": 0.3,
          "mechanical_cot": 0.16}
 PAPER_TABLE_II = "random seed: 856-2811 iterations, 675-2027 s"
+# Sec. V-C / VI-C: 2-D heel-toe walking on the boom, 0.35 m/s with 0.36 m steps (no solve times published)
+PAPER_HEELTOE = {"step_length_m": 0.36, "speed_mps": 0.35}
+PAPERS = {"durus_flat": (PAPER, PAPER_TABLE_II), "durus_heeltoe": (PAPER_HEELTOE, "")}
 
 
 def seeded_spec(tmp: str, seed: int, max_iter: int | None, nodes=None, noise=None, source: str = SPEC,
@@ -87,7 +92,7 @@ def main() -> int:
     ap.add_argument("--out", default=None, help="the JSON report (default: bench/results/<spec name>.json)")
     args = ap.parse_args()
     source = os.path.abspath(args.spec)
-    paper = PAPER if source == SPEC else {}
+    paper, paper_times = PAPERS.get(os.path.splitext(os.path.basename(source))[0], ({}, ""))
     name = "durus" if source == SPEC else os.path.splitext(os.path.basename(source))[0]
     args.out = args.out or os.path.join(ROOT, "bench", "results", f"{name}.json")
 
@@ -136,9 +141,9 @@ def main() -> int:
         print(f"  medians over the converged seeds: {stats([r['iterations'] for r in ok])['median']} iterations, "
               f"solve {stats([r['solve_wall_time_s'] for r in ok])['median']:.1f} s, function share "
               f"{stats([r['function_share'] for r in ok])['median']:.2f}"
-              + (f"   (paper, Table II: {PAPER_TABLE_II})" if paper else ""))
+              + (f"   (paper, Table II: {paper_times})" if paper_times else ""))
         print(f"  {'gait':22} {'median':>8} {'min':>8} {'max':>8}" + (f" {'paper':>8}" if paper else ""))
-        for key in PAPER:
+        for key in paper or PAPER:
             st = stats([(r["gait"] or {}).get(key) for r in ok])
             if st:
                 print(f"  {key:22} {st['median']:>8.3f} {st['min']:>8.3f} {st['max']:>8.3f}"

@@ -95,6 +95,17 @@ def springfoot(build_spec):
 
 
 @pytest.fixture(scope="session")
+def durus_heeltoe(build_spec):
+    """specs/durus_heeltoe.yaml with 3 cardinal nodes per domain: the boom, line contacts, the edge guard and the
+    two impacts of Sec. V-C."""
+    text = open(os.path.join(ROOT, "specs", "durus_heeltoe.yaml")).read()
+    text = text.replace("urdf: robots/durus.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'durus.urdf')}")
+    text, n = re.subn(r"cardinal_nodes: \d+", "cardinal_nodes: 3", text)
+    assert n == 4
+    return build_spec("durus_heeltoe", text)
+
+
+@pytest.fixture(scope="session")
 def rabbit_per_domain(build_spec):
     """specs/rabbit.yaml with one parameter block per domain instead of tied copies at every node."""
     text = open(RABBIT).read()

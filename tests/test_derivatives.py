@@ -63,20 +63,22 @@ def fd_columns(fun, z, cols=None) -> np.ndarray:
     return np.array(out).T
 
 
-@pytest.fixture(scope="module", params=["rabbit", "durus"])
+@pytest.fixture(scope="module", params=["rabbit", "durus", "durus_heeltoe"])
 def system(request):
     """(compiled kernels, derived NLP kernels, derived model kernels) of RABBIT (plain expressions) or of the
-    DURUS test spec (on a tape; the kernels do not depend on the number of nodes)."""
+    DURUS test specs, flat-footed and heel-toe (on a tape; the kernels do not depend on the number of nodes)."""
     if request.param == "rabbit":
         rabbit = request.getfixturevalue("rabbit")
         return rabbit.kernels, rabbit.derived, rabbit.model
     from hybridc.compiler.library import KernelLibrary
     from hybridc.pipeline import Pipeline
 
-    durus = request.getfixturevalue("durus")
+    durus = request.getfixturevalue(request.param)
     _, derived, model, _ = Pipeline(durus.spec_path, quiet=True).problem()
     assert all(dk.kernel.tape is not None for name, dk in derived.items() if name.startswith("dynamics_"))
     assert "step_length_pelvis_x" in derived  # the fixture's step length: every constraint type is differentiated
+    if request.param == "durus_heeltoe":  # the boom's hold, line contacts and the edge guard are differentiated
+        assert {"terminal_toe_lift", "dynamics_heel_lift", "reset_heel_strike"} <= set(derived)
     return KernelLibrary(durus.library, durus.kernel_info), derived, model
 
 

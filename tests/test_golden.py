@@ -1,5 +1,6 @@
-"""Golden files: the generated C of every shipped spec, and of the test walker tests/specs/springfoot.yaml (every
-constraint family of flat-footed walking), is regenerated and compared byte for byte with generated/<name>/.
+"""Golden files: the generated C of every shipped spec, and of the test walkers tests/specs/springfoot.yaml (every
+constraint family of flat-footed walking) and tests/specs/heeltoe.yaml (the four-domain heel-toe cycle: line
+contacts, an edge guard, two impacts), is regenerated and compared byte for byte with generated/<name>/.
 After an intended change, rewrite them with `pytest tests/test_golden.py --update-golden`
 (or `hybridc generate specs/<name>.yaml`) and review the diff."""
 from __future__ import annotations
@@ -12,10 +13,11 @@ from hybridc.fileio import write_tree
 from hybridc.pipeline import Pipeline
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-# name -> spec: the shipped RABBIT and the test walker with every family of flat-footed walking
-SHIPPED = {"rabbit": "specs/rabbit.yaml", "springfoot": "tests/specs/springfoot.yaml"}
+# name -> spec: the shipped RABBIT and the test walkers of flat-footed and of heel-toe walking
+SHIPPED = {"rabbit": "specs/rabbit.yaml", "springfoot": "tests/specs/springfoot.yaml",
+           "heeltoe": "tests/specs/heeltoe.yaml"}
 # specs whose generated code is too large to keep (DURUS: ~10 MB of C): a SHA-256 per file is kept instead
-HASHED = ["durus_flat"]
+HASHED = ["durus_flat", "durus_heeltoe"]
 
 
 def _read_tree(path: str) -> dict:

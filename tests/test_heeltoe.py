@@ -13,7 +13,6 @@ pinocchio:
 from __future__ import annotations
 
 import os
-import re
 
 import numpy as np
 import pinocchio as pin
@@ -28,12 +27,8 @@ PAPER_ROWS = {"toe_strike": 14, "toe_lift": 9, "heel_lift": 8, "heel_strike": 13
 
 
 @pytest.fixture(scope="module")
-def heeltoe(build_spec):
-    text = open(os.path.join(ROOT, "specs", "durus_heeltoe.yaml")).read()
-    text = text.replace("urdf: robots/durus.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'durus.urdf')}")
-    text, n = re.subn(r"cardinal_nodes: \d+", "cardinal_nodes: 3", text)
-    assert n == 4
-    return build_spec("durus_heeltoe", text)
+def heeltoe(durus_heeltoe):
+    return durus_heeltoe
 
 
 @pytest.fixture(scope="module")

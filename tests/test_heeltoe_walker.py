@@ -77,11 +77,31 @@ def test_the_foot_rolls_from_heel_to_toe(walker):
     hl = doms["heel_lift"]
     assert height(_q(walker, hl, hl.intervals), "right_heel") > 1e-3
     q_hs = _q(walker, hl, hl.intervals)
-    assert abs(height(q_hs, "left_heel")) < 1e-8 and height(q_hs, "left_toe") > 1e-3
+    assert abs(height(q_hs, "left_heel")) < 1e-8 and height(q_hs, "left_toe") > 1e-3  # the guard: exact
     hs = doms["heel_strike"]
     q_ts = _q(walker, hs, hs.intervals)
-    assert abs(height(q_ts, "left_toe")) < 1e-8 and abs(height(q_ts, "left_heel")) < 1e-8
+    # the toe by the guard; the heel, held by its contact, within the collocation error of its η̈ = 0
+    assert abs(height(q_ts, "left_toe")) < 1e-8 and abs(height(q_ts, "left_heel")) < 1e-5
     assert height(q_ts, "right_heel") > 1e-3  # the trailing foot is still on its toe
     # the stance toe's normal force stays positive while the foot pivots on it
     k = hl.eta_names.index("stance_toe.z")
     assert min(_lam(walker, hl, i)[k] for i in range(hl.nodes)) > 0.0
+
+
+def test_closed_loop_walks_the_four_domains(walker):
+    """The controller of eq. (26) on the optimised outputs walks one step through both force guards and both
+    impacts, within the collocation error of the optimised one, and the Poincaré map of the cycle is stable."""
+    from hybridc.compiler.library import KernelLibrary
+    from hybridc.simulate.closed_loop import ClosedLoop
+    from hybridc.simulate.poincare import gait_stability
+
+    lib = KernelLibrary(walker.library, walker.kernel_info)
+    loop = ClosedLoop(walker.system, walker.problem, lib, walker.solution.x)
+    q, dq = loop.gait_start()
+    sim = loop.simulate(q, dq, 1)
+    assert sim.completed and sim.steps_completed == 1, sim.status
+    assert [s.name for s in sim.segments] == ["toe_strike", "toe_lift", "heel_lift", "heel_strike"]
+    err = loop.compare_first_step(sim)
+    assert err["max_q_error"] < 1e-2 and abs(err["period_error_s"]) < 1e-2, err
+    st = gait_stability(loop)
+    assert st.stable, st.eigenvalues

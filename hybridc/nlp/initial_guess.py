@@ -94,7 +94,7 @@ def nominal_guess(system, problem) -> np.ndarray:
             x[sl["dq"]] = delta / period + drift
             x[sl["lambda"]] = _normal_forces(dom, system.edge_from(dom.index), weight, i / N)
             x[sl["P"]] = params
-    _balance(system, problem, x)
+    _balance(system, problem, x, weight)
     for dom in system.domains:
         q0 = x[problem.node_slices[(dom.index, 0)]["q"]]
         x[problem.domain_slices[dom.index]["eta_bar"]] = holonomic_values(num, dom, q0)[0]
@@ -128,7 +128,7 @@ def _normal_forces(dom, edge, weight: float, s: float) -> np.ndarray:
     return lam
 
 
-def _balance(system, problem, x) -> None:
+def _balance(system, problem, x, weight: float) -> None:
     """Contact wrenches, torques and spring deflections that agree with the guess's motion: per node, a few
     rounds of: the least change of λ that balances the unactuated rows of D q̈ + H - Jᵀλ (not touching a
     contact that its force guard has ended), a Newton step on the spring rows for the deflections; then the
@@ -148,12 +148,35 @@ def _balance(system, problem, x) -> None:
                 _, J, _ = mech.holonomic(dom, q)
                 r = mech.inverse_dynamics(q, dq, ddq) - J.T @ lam
                 if passive and free.any():
-                    lam[free] += np.linalg.lstsq(J[:, passive][free].T, r[passive], rcond=None)[0]
+                    # truncated: a guess standing on a toe line with its weight off the line has no balance, and
+                    # the near-null directions would answer with kilonewton pairs of forces that cancel
+                    lam[free] += np.linalg.lstsq(J[:, passive][free].T, r[passive], rcond=1e-2)[0]
                 r = mech.inverse_dynamics(q, dq, ddq) - J.T @ lam
                 for j, k in springs.items():
                     q[j] -= r[j] / k
+            lam = _admissible_wrenches(dom, lam, weight)
             r = mech.inverse_dynamics(q, dq, ddq) - mech.holonomic(dom, q)[1].T @ lam
             x[sl["q"]], x[sl["lambda"]], x[sl["u"]] = q, lam, r[dom.actuated]
+
+
+def _admissible_wrenches(dom, lam, weight: float) -> np.ndarray:
+    """Contact forces moved into the friction cone where the balance left them outside: 0 <= f_z <= 3 m g,
+    tangential forces within μ f_z (moments are left as balanced). Balancing a guess that stands on a toe line
+    with its centre of mass off the line would otherwise ask for kilonewtons of friction, and IPOPT would start
+    far from any admissible point; the residual is left to the dynamics rows instead."""
+    lam = lam.copy()
+    for k, c in enumerate(dom.contacts):
+        b = dom.wrench_slice(k)
+        w = lam[b]
+        npos = len(c.axes)
+        fz = float(np.clip(w[c.normal], 0.0, 3.0 * weight))
+        w[c.normal] = fz
+        t = [j for j in range(npos) if j != c.normal]
+        norm = float(np.linalg.norm(w[t])) if t else 0.0
+        if norm > c.design_friction * fz:
+            w[t] *= c.design_friction * fz / norm
+        lam[b] = w
+    return lam
 
 
 def random_guess(system, problem, seed: int, noise: float = 1.0) -> np.ndarray:
