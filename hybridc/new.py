@@ -106,6 +106,12 @@ def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> s
     rel = "<=" if m <= n - n_v else ">"
     eq16 = f"m = {m} actuated joints {rel} n - n_v = {n} - {n_v}"
     eq16 += f" (the stance contact holds {n_v} coordinates)" if n_v else ""
+    # every admissible direction driven: position outputs alone would fix q, and a velocity output (eq. 17) moves
+    # the phase variable along the one direction they leave
+    velocity = m >= n - n_v
+    if velocity:
+        n_outputs -= 1
+        eq16 += ", less the velocity output"
     swaps, seen = [], set()
     for name in actuated:
         other = _mirror(name, actuated)
@@ -152,7 +158,8 @@ def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> s
         actuated=actuated, stance=stance, swing=swing if contact else None,
         contact_holds={"planar": "x and z", "floating": "x, y and z", "fixed": ""}[base],
         phase=phase, leg_angle=leg_angle is not None,
-        n_outputs=n_outputs, eq16=eq16, outputs=actuated[:n_outputs],
+        n_outputs=n_outputs, eq16=eq16, velocity=velocity,
+        outputs=[a for a in actuated if not (velocity and phase.startswith(f"{a}:"))][:n_outputs],
         guard_point=(swing or (points[0] if points else None) or {"name": hip_point})["name"],
         edge="foot_strike" if swing else "step", impact="plastic" if contact else "none",
         impact_comment="            # a plastic impact of the swing foot (eqs. 37-38)" if contact else "",

@@ -23,7 +23,7 @@ def fill_outputs(text: str) -> str:
 @pytest.mark.parametrize("urdf, base, outputs", [
     (os.path.join(ROBOTS, "rabbit.urdf"), "planar", 4),
     (STRIDER, "planar", 4),
-    (os.path.join(ROBOTS, "rabbit.urdf"), "fixed", 4),
+    (os.path.join(ROBOTS, "rabbit.urdf"), "fixed", 3),  # fully actuated: a velocity output, 3 position outputs
     (os.path.join(ROBOTS, "durus.urdf"), "floating", 17),
 ], ids=["rabbit-planar", "strider-planar", "rabbit-fixed", "durus-floating"])
 def test_the_starting_spec_checks_once_the_outputs_are_filled(tmp_path, capsys, urdf, base, outputs):

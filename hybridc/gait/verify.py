@@ -431,7 +431,7 @@ def force_guard(dom, edge, st: State) -> tuple:
 
 
 def edge_guard(dom, edge, st: State) -> tuple:
-    """Eqs. 34e-f (12, 46) on a sole resting on its edges: the normal force on the guard's edge is 0, the centre
+    """Eqs. 34e-f (12, 46): on a sole resting on its edges, the normal force on the guard's edge is 0, the centre
     of pressure on the opposite edge (its ZMP row over the sole's width)."""
     c = dom.contacts[edge.guard_contact]
     row, width = c.edge_force(edge.guard_edge)
