@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..hybrid.numeric import in_row_space
 from ..hybrid.system import posed_configuration
 from ..model.mechanics import (
     Holonomic, Kinematics, Mechanics, euler_zyx, holonomic_9_10, linear_motion, phase_variable, position_outputs_18,
@@ -345,8 +346,7 @@ def implied_outputs(mech, prev, dom, exclude=()) -> set:
         g = o.expr.coeffs.astype(float).copy()
         for point, axis, coeff in o.expr.points:
             g += coeff * kin.point_jacobian(point.link, point.offset)[axis]
-        coef, *_ = np.linalg.lstsq(J.T, g, rcond=None)
-        if np.linalg.norm(J.T @ coef - g) <= 1e-6 * max(np.linalg.norm(g), 1e-12):
+        if in_row_space(J, g)[0]:
             implied.add(i)
     return implied
 
@@ -371,12 +371,7 @@ def implied_constraints(mech, prev, dom, exclude=()) -> set:
         return set()
     kin = mech.kinematics(posed_configuration(mech.mb, mech.system.spec))
     J, G = holonomic_9_10(prev, kin).J, holonomic_9_10(dom, kin).J
-    out = set()
-    for i in range(dom.n_eta):
-        coef, *_ = np.linalg.lstsq(J.T, G[i], rcond=None)
-        if i not in exclude and np.linalg.norm(J.T @ coef - G[i]) <= 1e-6 * max(np.linalg.norm(G[i]), 1e-12):
-            out.add(i)
-    return out
+    return {i for i in range(dom.n_eta) if i not in exclude and in_row_space(J, G[i])[0]}
 
 
 def continued_from(mech, dom) -> tuple:

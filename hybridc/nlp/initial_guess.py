@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import SpecError
 from ..hybrid.numeric import holonomic_values, linear_gradient, linear_value
+from ..hybrid.system import SOLE_EDGE_ROWS
 from ..model.mechanics import Mechanics
 from ..model.numeric import PinocchioModel
 from ..spec.types import AverageVelocity, StepLength
@@ -118,10 +119,11 @@ def _normal_forces(dom, edge, weight: float, s: float) -> np.ndarray:
         lam[off + contact.normal] = share
         if edge.guard_edge is not None and k == edge.guard_contact:
             # an edge guard: the centre of pressure moves to the opposite edge, where the guard's force is 0
-            axis, rotation, sign = {"heel": ("x", 1, -1.0), "toe": ("x", 1, -1.0),
-                                    "left": ("y", 0, 1.0), "right": ("y", 0, 1.0)}[edge.guard_edge]
+            # (x_cop = -m_y / f_z, y_cop = m_x / f_z; the edge's ZMP row x+ or y+ vanishes at the upper bound)
+            row, axis = SOLE_EDGE_ROWS[edge.guard_edge]
+            rotation, sign = (1, -1.0) if axis == "x" else (0, 1.0)
             lo, hi = contact.zmp[axis]
-            target = hi if edge.guard_edge in ("heel", "right") else lo
+            target = hi if row.endswith("+") else lo
             if rotation in contact.rotations:
                 lam[off + len(contact.axes) + contact.rotations.index(rotation)] = sign * s * target * share
         off += contact.size
