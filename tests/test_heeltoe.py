@@ -156,3 +156,40 @@ def test_heel_lift_guard_is_the_heels_force(heeltoe, kernels):
         lam = z[info.block("lambda")]
         fz, my = lam[dom.eta_names.index("stance_foot.z")], lam[dom.eta_names.index("stance_foot.pitch")]
         assert kernels.eval("terminal_toe_lift", z)[row] == pytest.approx((0.2 * fz + my) / 0.3, abs=1e-12)
+
+
+def test_fixed_outputs_carry_through_the_resets(heeltoe):
+    """The waist's roll and yaw, fixed at 0 in every domain, end heel_lift and heel_strike at 0, and the
+    position reset (identity at the heel strike, the mirror at the toe strike) gives them 0 again: their position
+    rows at the start of heel_strike and toe_strike would repeat that (dependent rows). The velocities jump at
+    the impacts and stay imposed. The verifier, with its own Jacobians, leaves out the same rows."""
+    from hybridc.gait.verify import continued_from as verifier_continued
+    from hybridc.model.mechanics import Mechanics
+    from hybridc.symbolic.kernels import continued_from
+
+    system = heeltoe.system
+    mech = Mechanics(system)
+    for dom in system.domains:
+        c = continued_from(system, dom)
+        names = {dom.outputs[i].name for i in c.outputs}
+        if dom.name in ("toe_strike", "heel_strike"):
+            assert {"waist_roll", "waist_yaw"} <= names
+            assert not {dom.outputs[i].name for i in c.output_velocity} & {"waist_roll", "waist_yaw"}
+        assert tuple(map(set, verifier_continued(mech, dom))) == (set(c.eta), set(c.eta_velocity), set(c.outputs),
+                                                                 set(c.output_velocity))
+
+
+def test_no_tie_between_fixed_variables(heeltoe):
+    """A tie (eqs. 39-40, 44-45) between two variables that bounds fix is a row of zeros once IPOPT takes fixed
+    variables out; the layout leaves the receiving side unbounded instead, and the tie carries the value."""
+    prob = heeltoe.problem
+    fixed = prob.x_lb == prob.x_ub
+    ties = [use for use in prob.kernels if use.info.name.startswith("tie")]
+    assert ties
+    carried = 0
+    for use in ties:
+        for inst in use.instances:
+            a, b = np.split(np.asarray(inst.inputs), 2)
+            assert not (fixed[a] & fixed[b]).any(), inst.label
+            carried += int((fixed[a] & ~fixed[b] & np.isfinite(prob.x_lb[a])).sum())
+    assert carried > 0  # the fixed roll and yaw coefficients do reach the next domains through ties

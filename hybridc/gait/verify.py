@@ -329,26 +329,47 @@ def admissibility(mech, dom, st: State, label, interior: bool = True, leaving=No
     return [_between("admissibility", f"admissibility_{dom.name}", label, names, rows, lower, INF)]
 
 
-def implied_outputs(mech, prev, dom, exclude=()) -> set:
-    """Outputs of `dom` that the holonomic constraints of `prev` fix at the switch: the output's gradient lies
-    in the row space of J_prev (relative residual <= 1e-6 by least squares), both from pinocchio's Jacobians at
-    the nominal configuration (the middle of the coordinate bounds with the spec's posture)."""
-    if not prev.held_frames and not prev.holonomic_coordinates:
-        return set()
+def _gradient(kin, expr) -> np.ndarray:
+    g = expr.coeffs.astype(float).copy()
+    for point, axis, coeff in expr.points:
+        g += coeff * kin.point_jacobian(point.link, point.offset)[axis]
+    return g
+
+
+def implied_outputs(mech, prev, dom, edge, exclude=()) -> tuple:
+    """(positions, velocities): outputs of `dom` with fixed coefficients that `prev` fixes at the switch. The
+    output's gradient through the position reset R (through Δ R, Δ the plastic impact's projection, for the
+    velocity) lies in the row space of the gradients of prev's fixed outputs and of J_prev (for a position, J_prev
+    only across an identity edge); relative residual <= 1e-6 by least squares, from pinocchio's Jacobians at the
+    nominal configuration (the middle of the coordinate bounds with the spec's posture) and at R times it."""
     system, mb = mech.system, mech.mb
-    kin = mech.kinematics(posed_configuration(mb, system.spec))
-    J = holonomic_9_10(prev, kin).J
-    implied = set()
     fixed = {name for name, b in system.spec.bounds.alpha.items() if b.lower == b.upper}
-    for i, o in enumerate(dom.outputs):
-        if i in exclude or o.name not in fixed:  # with free coefficients y2(0) = 0 is no repetition
+    targets = [i for i, o in enumerate(dom.outputs) if i not in exclude and o.name in fixed]
+    sources = [o for o in prev.outputs if o.name in fixed]
+    constrained = bool(prev.held_frames or prev.holonomic_coordinates)
+    if not targets or not (sources or constrained):  # with free coefficients y2(0) = 0 is no repetition
+        return set(), set()
+    q0 = posed_configuration(mb, system.spec)
+    R = edge.relabel
+    kin, kin_plus = mech.kinematics(q0), mech.kinematics(R @ q0)
+    G = [_gradient(kin, o.expr) for o in sources]
+    J = list(holonomic_9_10(prev, kin).J) if constrained else []
+    velocity_map = R
+    if edge.impact and dom.n_eta:
+        D, Jt = mech.mass_matrix(R @ q0), holonomic_9_10(dom, kin_plus).J
+        DJt = np.linalg.solve(D, Jt.T)
+        velocity_map = (np.eye(len(q0)) - DJt @ np.linalg.pinv(Jt @ DJt) @ Jt) @ R
+    position_rows = G + (J if edge.identity else [])
+    positions, velocities = set(), set()
+    for i in targets:
+        g = _gradient(kin_plus, dom.outputs[i].expr)
+        if in_row_space(np.array(G + J), g @ velocity_map)[0]:
+            velocities.add(i)
+        if edge.free and np.abs(g[edge.free]).max() > 1e-9 * np.abs(g).max():
             continue
-        g = o.expr.coeffs.astype(float).copy()
-        for point, axis, coeff in o.expr.points:
-            g += coeff * kin.point_jacobian(point.link, point.offset)[axis]
-        if in_row_space(J, g)[0]:
-            implied.add(i)
-    return implied
+        if position_rows and in_row_space(np.array(position_rows), g @ R)[0]:
+            positions.add(i)
+    return positions, velocities
 
 
 def _same_held(a, b, eta_name: str) -> bool:
@@ -379,21 +400,24 @@ def continued_from(mech, dom) -> tuple:
     domain carries on from its predecessor and that are not imposed again, as they hold already up to
     collocation error. Across an identity edge: holonomic constraints of both domains, outputs of both under one
     phase variable, the velocity of new constraints that the predecessor's constraints imply, and outputs that
-    they fix. Across an impact that keeps the positions: the positions of the shared constraints and outputs."""
+    they fix. Across an impact that keeps the positions: the positions of the shared constraints and outputs.
+    Across any edge: the positions of fixed outputs that prev's fixed outputs give through the reset."""
     system = mech.system
     doms = system.domains
     prev = doms[(dom.index - 1) % len(doms)]
     edge = system.edge_from(prev.index)
-    if len(doms) == 1 or edge.target != dom.index or not edge.keeps_positions:
+    if edge.target != dom.index:
         return set(), set(), set(), set()
+    if len(doms) == 1 or not edge.keeps_positions:
+        return (set(), set(), *implied_outputs(mech, prev, dom, edge))
     etas = {i for i, e in enumerate(dom.eta_names) if e in set(prev.eta_names) and _same_held(prev, dom, e)}
     outs = set()
     if prev.phase_group == dom.phase_group and prev.bezier_order == dom.bezier_order:
         outs = {i for i, o in enumerate(dom.outputs) if o.name in {p.name for p in prev.outputs}}
+    positions, velocities = implied_outputs(mech, prev, dom, edge, exclude=outs)
     if not edge.identity:
-        return etas, set(), outs, set()
-    outs |= implied_outputs(mech, prev, dom, exclude=outs)
-    return etas, etas | implied_constraints(mech, prev, dom, exclude=etas), outs, outs
+        return etas, set(), outs | positions, velocities
+    return etas, etas | implied_constraints(mech, prev, dom, exclude=etas), outs | positions, outs | velocities
 
 
 def initial_conditions(mech, problem, x, dom, st: State, label) -> list:

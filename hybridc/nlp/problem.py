@@ -135,6 +135,20 @@ def _parameter_bounds(dom, spec) -> tuple:
     return lo, hi
 
 
+def _inherited_parameters(system) -> dict:
+    """domain index -> indices of P whose bounds fix them to the value that a cross-domain tie (eqs. 39-40)
+    already carries in from the previous domain. Those are left unbounded: a tie between two fixed variables is
+    a row of zeros once IPOPT takes fixed variables out, and a Jacobian without full row rank makes every
+    iteration regularise (the roll and yaw outputs that a planar gait pins to 0 in three domains)."""
+    out = {}
+    for dom, nxt, pairs, _ in cross_domain_ties(system):
+        (lo_a, hi_a), (lo_b, hi_b) = _parameter_bounds(dom, system.spec), _parameter_bounds(nxt, system.spec)
+        for i, j in pairs:
+            if lo_a[i] == hi_a[i] == lo_b[j] == hi_b[j]:
+                out.setdefault(nxt.index, set()).add(j)
+    return out
+
+
 def build_problem(system, kernels: dict) -> Problem:
     """`kernels` maps kernel name -> KernelInfo (or DerivedKernel) of the kernels symbolic.build made for
     `system`'s structure; the values come from `system`."""
@@ -150,10 +164,13 @@ def build_problem(system, kernels: dict) -> Problem:
     q_lo, q_hi = _bound_vector(coords, spec.bounds.coordinates,
                                default=[(j.lower, j.upper) for j in mb.joints])
     dq_lo, dq_hi = _bound_vector(coords, spec.bounds.velocities)
+    inherited = _inherited_parameters(system)
     for dom in system.domains:
         act = [coords[i] for i in dom.actuated]
         u_lo, u_hi = _bound_vector(act, spec.bounds.torque)
         p_lo, p_hi = _parameter_bounds(dom, spec)
+        for k in inherited.get(dom.index, ()):
+            p_lo[k], p_hi[k] = -INF, INF
         # a parameter fixed by its bounds is fixed at the first node only: the ties (eqs. 44-45) carry the
         # value to the other copies, and fixing those too would make every tie row redundant
         p_lo_rest = [lo if lo != hi else -INF for lo, hi in zip(p_lo, p_hi)]

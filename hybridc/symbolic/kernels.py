@@ -12,10 +12,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from math import comb
 
+import numpy as np
 import symengine as se
 
+from ..errors import SpecError
 from ..hybrid import numeric as hn
 from ..hybrid.system import posed_configuration
+from ..model.mechanics import Mechanics
 from ..model.numeric import PinocchioModel
 from . import mechanics as M
 from .families import FAMILIES
@@ -394,12 +397,17 @@ def continued_from(system, dom) -> Continued:
     constraints imply (a toe on a foot that was flat: its velocity, not its η̄, which is new), and outputs with
     fixed coefficients that they fix. Across an impact that leaves the positions alone (a heel strike): the
     positions of the shared constraints and outputs only; the velocities jump, and J q̇+ = 0, ẏ2+ = 0 are the
-    conditions of the impact (hybrid invariance). The shared values stay tied by eqs. (39)-(40)."""
+    conditions of the impact (hybrid invariance). Across any edge: the positions of outputs with fixed
+    coefficients that the predecessor's fixed outputs give through the position reset. The shared values stay
+    tied by eqs. (39)-(40)."""
     k = dom.index
     prev = system.domains[(k - 1) % len(system.domains)]
     edge = system.edge_from(prev.index)
-    if len(system.domains) == 1 or edge.target != k or not edge.keeps_positions:
+    if edge.target != k:
         return Continued()
+    if len(system.domains) == 1 or not edge.keeps_positions:
+        positions, velocities = implied_outputs(system, prev, dom, edge)
+        return Continued(outputs=frozenset(positions), output_velocity=frozenset(velocities))
     prev_eta = set(prev.eta_names)
     etas = {i for i, e in enumerate(dom.eta_names) if e in prev_eta and same_constraint(prev, dom, e)}
     outs = set()
@@ -407,10 +415,11 @@ def continued_from(system, dom) -> Continued:
         prev_outs = {o.name for o in prev.outputs}
         outs = {i for i, o in enumerate(dom.outputs) if o.name in prev_outs}
     if not edge.identity:
-        return Continued(frozenset(etas), frozenset(), frozenset(outs), frozenset())
-    velocities = etas | implied_constraints(system, prev, dom, exclude=etas)
-    outs |= implied_outputs(system, prev, dom, exclude=outs)
-    return Continued(frozenset(etas), frozenset(velocities), frozenset(outs), frozenset(outs))
+        positions, velocities = implied_outputs(system, prev, dom, edge, exclude=outs)
+        return Continued(frozenset(etas), frozenset(), frozenset(outs | positions), frozenset(velocities))
+    positions, velocities = implied_outputs(system, prev, dom, edge, exclude=outs)
+    return Continued(frozenset(etas), frozenset(etas | implied_constraints(system, prev, dom, exclude=etas)),
+                     frozenset(outs | positions), frozenset(outs | velocities))
 
 
 def implied_constraints(system, prev, dom, exclude=()) -> set:
@@ -425,28 +434,65 @@ def implied_constraints(system, prev, dom, exclude=()) -> set:
     return {i for i in range(dom.n_eta) if i not in exclude and hn.in_row_space(J, G[i])[0]}
 
 
-def implied_outputs(system, prev, dom, exclude=()) -> set:
-    """Outputs of `dom` with fixed Bézier coefficients that the holonomic constraints of `prev` fix at the
-    switch: their gradients lie in the span of prev's constraint gradients (e.g. a swing foot's orientation,
-    held flat by the contact that just ended). Their initial conditions (34j–k) hold already and would be
-    redundant rows. Decided numerically at the nominal configuration (central differences of pinocchio
-    kinematics; no solve-time numerics)."""
-    if not prev.held_frames and not prev.holonomic_coordinates:
-        return set()
-    mb = system.model
-    num = PinocchioModel(mb, system.gravity)
-    q0 = posed_configuration(mb, system.spec)
-    J = hn.holonomic_jacobian(num, prev, q0)
-    implied = set()
-    fixed = {name for name, b in system.spec.bounds.alpha.items() if b.lower == b.upper}
-    for i, o in enumerate(dom.outputs):
-        # y2(0) = 0 and its rate fix α_0 and α_1 unless the coefficients are fixed: only then are they redundant
-        if i in exclude or o.name not in fixed:
+def fixed_outputs(system) -> dict:
+    """Output name -> the constant desired value of an output whose Bézier coefficients `bounds.alpha` fixes
+    (lower = upper for all of them)."""
+    return {name: b.lower for name, b in system.spec.bounds.alpha.items() if b.lower == b.upper}
+
+
+def implied_outputs(system, prev, dom, edge, exclude=()) -> tuple:
+    """(positions, velocities): outputs of `dom` with fixed Bézier coefficients whose initial conditions (34j–k)
+    the predecessor fixes already at the switch. Imposed again they would be dependent rows, and without full row
+    rank of the constraint Jacobian every IPOPT iteration regularises. prev ends on the constants of its fixed
+    outputs (ẏ = 0) and on its holonomic constraints (J q̇ = 0); so, with q+ = R q- and q̇+ = Δ R q̇- (Δ the
+    plastic impact's projection onto the target's constraints, or I), an output's
+    - position is implied when ∂y/∂q R lies in the span of the gradients of prev's fixed outputs (the waist's
+      roll and yaw that a planar gait fixes at 0 in every domain, mirrored by the relabelling) and, across an
+      identity edge, of prev's holonomic constraints (a swing foot's orientation, held flat by the contact that
+      just ended). Through fixed outputs alone the constants must agree, else no gait satisfies both: an error;
+    - velocity is implied when ∂y/∂q Δ R lies in the span of both.
+    Decided numerically at the nominal configuration (pinocchio; no solve-time numerics)."""
+    fixed = fixed_outputs(system)
+    targets = [i for i, o in enumerate(dom.outputs) if i not in exclude and o.name in fixed]
+    sources = [o for o in prev.outputs if o.name in fixed]
+    constrained = bool(prev.held_frames or prev.holonomic_coordinates)
+    if not targets or not (sources or constrained):
+        return set(), set()
+    mech = Mechanics(system)
+    num = mech.pin
+    q0 = posed_configuration(system.model, system.spec)
+    G = [hn.linear_gradient(num, o.expr, q0) for o in sources]
+    J = list(hn.holonomic_jacobian(num, prev, q0)) if constrained else []
+    R = edge.relabel
+    q_plus = R @ q0
+    velocity_map = R
+    if edge.impact and dom.n_eta:
+        D, Jt = mech.mass_matrix(q_plus), hn.holonomic_jacobian(num, dom, q_plus)
+        DJt = np.linalg.solve(D, Jt.T)
+        velocity_map = (np.eye(len(q0)) - DJt @ np.linalg.pinv(Jt @ DJt) @ Jt) @ R
+    position_rows = G + (J if edge.identity else [])
+    positions, velocities = set(), set()
+    for i in targets:
+        o = dom.outputs[i]
+        g = hn.linear_gradient(num, o.expr, q_plus)
+        if hn.in_row_space(np.array(G + J), g @ velocity_map)[0]:
+            velocities.add(i)
+        if edge.free and np.abs(g[edge.free]).max() > 1e-9 * np.abs(g).max():
+            continue  # the reset leaves a coordinate of the output free
+        ok, a = hn.in_row_space(np.array(position_rows), g @ R) if position_rows else (False, None)
+        if not ok:
             continue
-        g = hn.central_jacobian(lambda q: hn.linear_value(num, o.expr, q), q0)[0]
-        if hn.in_row_space(J, g)[0]:
-            implied.add(i)
-    return implied
+        positions.add(i)
+        if np.abs(a[len(G):]).max(initial=0.0) <= 1e-9 and not o.expr.points and all(not s.expr.points for s in sources):
+            value = float(a[:len(G)] @ [fixed[s.name] for s in sources])
+            if abs(value - fixed[o.name]) > 1e-9 * max(1.0, abs(value)):
+                raise SpecError(system.spec.bounds.alpha[o.name].loc,
+                                f"fixes output '{o.name}' at {fixed[o.name]:g} in domain '{dom.name}', but the "
+                                f"fixed outputs of domain '{prev.name}' give it {value:g} after edge "
+                                f"'{edge.name}'; no gait satisfies both",
+                                hint="fix the coefficients of both domains' outputs consistently with the "
+                                     "relabelling (a negated coordinate flips the sign)")
+    return positions, velocities
 
 
 def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
@@ -461,8 +507,11 @@ def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
              + [f"output[{dom.outputs[i].name}]" for i in ko]
              + [f"output_velocity[{dom.outputs[i].name}]" for i in kw])
     detail = []
-    if cont.eta_velocity or cont.output_velocity:
+    entering = system.edge_from((dom.index - 1) % len(system.domains))
+    if (cont.eta_velocity or cont.output_velocity) and entering.identity:
         detail.append("not again for what continues across the identity edge into the domain")
+    elif cont.output_velocity:
+        detail.append("not again for outputs whose values the predecessor's fixed outputs give through the reset")
     elif cont.eta or cont.outputs:
         detail.append("positions not again for what continues across the impact into the domain")
     if dom.phase_starts:
