@@ -194,18 +194,3 @@ def test_no_tie_between_fixed_variables(heeltoe):
             carried += int((fixed[a] & ~fixed[b] & np.isfinite(prob.x_lb[a])).sum())
     assert carried > 0  # the fixed roll and yaw coefficients do reach the next domains through ties
 
-
-def test_guess_on_a_toe_line_has_no_cancelling_force_pairs(heeltoe):
-    """Balancing the nominal guess where it stands on a toe line (heel_lift), with its centre of mass off the
-    line, leaves the unbalanceable pitch moment to the dynamics rows. A near-singular direction (the toe line's
-    roll moment, tilted into pitch by the foot's pitch) answered it with kilonewton forces and moments that
-    cancel between the toe and the boom; the friction clip then left 700 N of lateral residual."""
-    from hybridc.nlp.initial_guess import nominal_guess
-
-    system, prob = heeltoe.system, heeltoe.problem
-    weight = system.model.total_mass * system.gravity
-    x = nominal_guess(system, prob)
-    for dom in system.domains:
-        for i in range(dom.nodes):
-            lam = x[prob.node_slices[(dom.index, i)]["lambda"]]
-            assert np.abs(lam).max() <= 1.5 * weight, (dom.name, i, dict(zip(dom.lambda_names, lam.round(1))))

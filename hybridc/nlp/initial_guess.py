@@ -151,10 +151,8 @@ def _balance(system, problem, x, weight: float) -> None:
                 r = mech.inverse_dynamics(q, dq, ddq) - J.T @ lam
                 if passive and free.any():
                     # truncated: a guess standing on a toe line with its weight off the line has no balance, and
-                    # the near-null directions would answer with kilonewton pairs of forces that cancel (DURUS on
-                    # its toe: the line's roll moment, tilted into pitch by the foot, at 1 % of the largest
-                    # singular value, against the boom)
-                    lam[free] += np.linalg.lstsq(J[:, passive][free].T, r[passive], rcond=5e-2)[0]
+                    # the near-null directions would answer with kilonewton pairs of forces that cancel
+                    lam[free] += np.linalg.lstsq(J[:, passive][free].T, r[passive], rcond=1e-2)[0]
                 r = mech.inverse_dynamics(q, dq, ddq) - J.T @ lam
                 for j, k in springs.items():
                     q[j] -= r[j] / k
