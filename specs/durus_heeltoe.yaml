@@ -37,11 +37,11 @@
 # impact as well. The velocity output y1 = d/dt δp_hip - v_d acts on toe_strike and toe_lift, as in the paper,
 # and on heel_strike (above).
 #
-# NLP size (`hybridc check specs/durus_heeltoe.yaml`): 10687 variables, 11415 constraints, 218790 Jacobian
+# NLP size (`hybridc check specs/durus_heeltoe.yaml`): 10683 variables, 11409 constraints, 218478 Jacobian
 # non-zeros with one parameter block per domain (`domain_parameters: per_domain`, at the end); with the paper's
-# per-node copies (`--set domain_parameters=per_node`) 17377 variables and 18105 constraints; the paper reports
+# per-node copies (`--set domain_parameters=per_node`) 17285 variables and 18011 constraints; the paper reports
 # 21309 and 22721. The node counts are the paper's (10, 15, 20, 12 cardinal nodes: 110 nodes), so the
-# difference, 3932 variables and 4616 constraints (about 36 of each per node), is in what the paper copies at
+# difference, 4024 variables and 4710 constraints (about 37 and 43 per node), is in what the paper copies at
 # every node, which it does not list: hybridc copies P = (T, α, v_d, θ±, d) of the domain's own outputs only, and
 # the holonomic constants η̄ and the impulses once per domain or edge.
 #
