@@ -5,8 +5,33 @@ from __future__ import annotations
 import os
 import re
 import shutil
+import stat
 import sys
 import tempfile
+
+
+_SPECIAL_FILES = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                  (stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISSOCK, "a socket"))
+
+
+def file_problem(path: str) -> str | None:
+    """Why `path` cannot be read as an input file, as the end of a sentence about it ('not found', 'is a
+    directory, not a file', ...), or None. Checked before opening: reading a device such as /dev/zero never
+    ends, and opening a FIFO waits for a writer."""
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return "not found"
+    except OSError as exc:
+        return f"cannot be read: {exc.strerror or exc}"
+    if stat.S_ISDIR(mode):
+        return "is a directory, not a file"
+    for test, kind in _SPECIAL_FILES:
+        if test(mode):
+            return f"is {kind}, not a regular file"
+    if not os.access(path, os.R_OK):
+        return "cannot be read: permission denied"
+    return None
 
 
 def temporary_prefix() -> str:

@@ -16,6 +16,7 @@ import numpy as np
 
 from .codegen.emit import TEMPLATES
 from .errors import SpecError
+from .fileio import file_problem
 from .model.multibody import load_multibody
 from .model.numeric import PinocchioModel
 from .model.urdf import parse_xml
@@ -82,8 +83,9 @@ def _leg_angle(up: dict, foot: str, coordinates) -> str | None:
 def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> str:
     """The text of a starting spec for the robot of `urdf` with `base`, to be written to `spec_file` (the URDF
     path in it is relative to that file's directory; to the working directory without one)."""
-    if not os.path.isfile(urdf):
-        raise SpecError(None, f"URDF file '{urdf}' not found")
+    problem = file_problem(urdf)
+    if problem is not None:
+        raise SpecError(None, f"URDF file '{urdf}' {problem}")
     mb = load_multibody(urdf, base)  # checks the URDF's structure first
     root, leaves, up = _tree(urdf)
     leaves = [name for name in leaves if name in mb.links]

@@ -5,6 +5,7 @@ tmp_path/spec.yaml and loaded from inside tmp_path, so that every message starts
 """
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -14,6 +15,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 from hybridc.errors import SpecError
+from hybridc.model.urdf import urdf_problem
 from hybridc.spec.checks import check_cycle, check_names
 from hybridc.spec.loader import load_spec
 from hybridc.spec.types import Loc
@@ -226,6 +228,36 @@ def test_missing_spec_file(workdir):
     with pytest.raises(SpecError) as info:
         load_spec("nope.yaml")
     assert str(info.value) == "spec file 'nope.yaml' not found"
+
+
+def _spec_file_error(path) -> str:
+    with pytest.raises(SpecError) as info:
+        load_spec(str(path))
+    return str(info.value)
+
+
+def test_spec_file_that_is_not_a_regular_file(workdir):
+    (workdir / "specs").mkdir()
+    assert _spec_file_error("specs") == "spec file 'specs' is a directory, not a file"
+    assert _spec_file_error("/dev/zero") == "spec file '/dev/zero' is a character device, not a regular file"
+    os.mkfifo(workdir / "pipe.yaml")  # opening it would wait for a writer
+    assert _spec_file_error("pipe.yaml") == "spec file 'pipe.yaml' is a FIFO (named pipe), not a regular file"
+
+
+def test_unreadable_spec_file(workdir, monkeypatch):
+    write(workdir, WALKER)
+    if os.geteuid() != 0:  # root reads a file of mode 000
+        (workdir / "spec.yaml").chmod(0)
+        assert _spec_file_error("spec.yaml") == "spec file 'spec.yaml' cannot be read: permission denied"
+        (workdir / "spec.yaml").chmod(0o644)
+    monkeypatch.setattr(os, "access", lambda path, mode: False)
+    assert _spec_file_error("spec.yaml") == "spec file 'spec.yaml' cannot be read: permission denied"
+
+
+def test_urdf_that_is_a_fifo(workdir):
+    os.mkfifo(workdir / "robots" / "pipe.urdf")
+    message = load_error(workdir, [("robots/rabbit.urdf", "robots/pipe.urdf")])
+    assert message == "spec.yaml:5: robot.urdf: URDF file 'robots/pipe.urdf' is a FIFO (named pipe), not a regular file"
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -460,3 +492,22 @@ def test_errors_have_no_traceback_for_odd_yaml(workdir):
             load_spec(write(workdir, text))
         assert str(info.value).startswith("spec.yaml:"), str(info.value)
         assert "\n" not in str(info.value)
+
+
+SHIPPED_URDFS = sorted(ROOT.glob("specs/robots/*.urdf")) + sorted(ROOT.glob("tests/specs/robots/*.urdf"))
+
+
+@pytest.mark.parametrize("urdf", SHIPPED_URDFS, ids=[p.name for p in SHIPPED_URDFS])
+@pytest.mark.parametrize("base", ["fixed", "planar", "floating"])
+def test_shipped_urdfs_are_physical(urdf, base):
+    """Their massless frame links hang on fixed joints, so they are part of a body with mass."""
+    assert urdf_problem(str(urdf), base) is None
+
+
+def test_a_body_held_to_the_world_needs_no_mass(tmp_path):
+    urdf = tmp_path / "held.urdf"
+    urdf.write_text((ROOT / "specs" / "robots" / "rabbit.urdf").read_text()
+                    .replace('<mass value="12.0"/>', '<mass value="0"/>'))
+    assert urdf_problem(str(urdf), "fixed") is None
+    assert urdf_problem(str(urdf), "planar") == \
+        "line 21: link 'torso': mass 0 kg; a moving link needs a mass > 0"

@@ -125,7 +125,7 @@ def _joint_axis(jm) -> tuple:
 def load_multibody(urdf_path: str, base: str, loc=None) -> Multibody:
     """Build the tree from a URDF. A URDF of the wrong structure (model/urdf.py) is the user's error at the Loc of
     `urdf_path`, named as the spec wrote it, when that is a `SpecPath`; one that pinocchio cannot read, at `loc`."""
-    problem = urdf_problem(urdf_path)
+    problem = urdf_problem(urdf_path, base)
     if problem is not None:
         written = getattr(urdf_path, "written", urdf_path)
         raise SpecError(loc_of(urdf_path, loc), f"cannot read URDF '{written}': {problem}")

@@ -2,7 +2,10 @@
 (`line N: ...`) rather than urdfdom's report of several lines on stderr."""
 from __future__ import annotations
 
+import math
 from xml.parsers import expat
+
+import numpy as np
 
 from ..errors import did_you_mean
 
@@ -36,10 +39,11 @@ def parse_xml(path: str) -> _Element:
     return root[0]
 
 
-def urdf_problem(path: str) -> str | None:
+def urdf_problem(path: str, base: str = "floating") -> str | None:
     """Why the URDF at `path` cannot be read, in one line (`line N: ...`), or None if it is a well-formed URDF
     tree: XML, a <robot> with named links and joints whose parent and child are links, limits on revolute and
-    prismatic joints, numeric attributes, and one root link that every link hangs from."""
+    prismatic joints, finite numeric attributes, one root link that every link hangs from, and a physical
+    inertia on every body that moves (`base` 'fixed' holds the root link to the world)."""
     try:
         robot = parse_xml(path)
     except expat.ExpatError as exc:
@@ -75,6 +79,9 @@ def urdf_problem(path: str) -> str | None:
                     if len(values) != (3 if key in ("xyz", "rpy") else 1):
                         return f"line {child.line}: <{child.tag} {key}=\"{text}\">: expected " + \
                                ("3 numbers" if key in ("xyz", "rpy") else "a number")
+                    if not all(math.isfinite(v) for v in values):
+                        return f"line {child.line}: <{child.tag} {key}=\"{text}\">: expected " + \
+                               ("3 finite numbers" if key in ("xyz", "rpy") else "a finite number")
             if child is not e:
                 found = bad_number(child)
                 if found:
@@ -145,4 +152,75 @@ def urdf_problem(path: str) -> str | None:
     lost = [name for name in links if name not in seen]
     if lost:
         return f"link '{lost[0]}' is not connected to the root link '{roots[0]}': the joints form a loop"
+    return _inertia_problem(links, joints, parent_of, held=base == "fixed")
+
+
+def _mass(link) -> tuple:
+    """(mass in kg, the element to point at) of a <link>: one without <inertial> has none."""
+    inertial = link.find("inertial")
+    mass = inertial.find("mass") if inertial is not None else None
+    if mass is None or "value" not in mass.attrib:
+        return 0.0, link
+    return float(mass.attrib["value"]), mass
+
+
+def _bodies(links, joints, parent_of) -> dict:
+    """{link: the link that heads its rigid body}: a fixed joint merges its child into the parent's body, as
+    pinocchio does, so a massless frame link on a fixed joint is part of the body that carries it."""
+    head = {}
+    for name in links:
+        top = name
+        while top in parent_of and joints[parent_of[top]].attrib["type"] == "fixed":
+            top = joints[parent_of[top]].find("parent").attrib["link"]
+        head[name] = top
+    return head
+
+
+def _inertia_problem(links, joints, parent_of, held: bool) -> str | None:
+    """A moving body needs a mass > 0, and each of its links with mass a positive definite inertia whose
+    principal moments satisfy the triangle inequality. A body held to the world (the root of a fixed base) is
+    left alone: its inertia never enters the dynamics."""
+    head = _bodies(links, joints, parent_of)
+    root = next(name for name in links if name not in parent_of)
+    moving = [name for name in links if not (held and head[name] == root)]
+    for name in moving:
+        mass, where = _mass(links[name])
+        if mass < 0:
+            return f"line {where.line}: link '{name}': mass {mass:g} kg; a moving link needs a mass > 0"
+    for name in moving:
+        if head[name] != name:
+            continue
+        fixed = [other for other in links if head[other] == name and other != name]
+        if _mass(links[name])[0] + sum(_mass(links[other])[0] for other in fixed) <= 0:
+            where = _mass(links[name])[1]
+            found = "mass 0 kg" if where.tag == "mass" else "no <inertial>, so mass 0 kg"
+            if fixed:
+                found += f", and the links fixed to it ({', '.join(fixed)}) have none either"
+            return f"line {where.line}: link '{name}': {found}; a moving link needs a mass > 0"
+    for name in moving:
+        if _mass(links[name])[0] > 0:
+            found = _tensor_problem(name, links[name].find("inertial"))
+            if found:
+                return found
+    return None
+
+
+def _tensor_problem(name: str, inertial) -> str | None:
+    """Why the <inertia> of a link with mass is not that of a rigid body, or None."""
+    e = inertial.find("inertia")
+    if e is None:
+        e = inertial  # no <inertia>: every moment is 0
+    get = lambda key: float(e.attrib.get(key, 0.0))
+    tensor = np.array([[get("ixx"), get("ixy"), get("ixz")],
+                       [get("ixy"), get("iyy"), get("iyz")],
+                       [get("ixz"), get("iyz"), get("izz")]])
+    moments = np.linalg.eigvalsh(tensor)
+    shown = ", ".join(f"{m:.6g}" for m in moments)
+    if moments[0] <= 0:
+        return f"line {e.line}: link '{name}': inertia with principal moments {shown} kg m^2; a link with mass " \
+               "needs a positive definite inertia (all principal moments > 0)"
+    slack = 1e-9 * moments.sum()  # a thin plate meets the inequality with equality, up to rounding
+    if moments[0] + moments[1] < moments[2] - slack:
+        return f"line {e.line}: link '{name}': inertia with principal moments {shown} kg m^2 breaks the triangle " \
+               "inequality; each principal moment must be at most the sum of the other two"
     return None

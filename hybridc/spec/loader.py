@@ -15,6 +15,7 @@ import yaml
 from yaml.nodes import MappingNode, ScalarNode, SequenceNode
 
 from hybridc.errors import SpecError, did_you_mean
+from hybridc.fileio import file_problem
 from hybridc.spec.checks import check_cycle
 from hybridc.spec.paths import key_parts
 from hybridc.spec.types import (
@@ -407,13 +408,21 @@ def _added_mass(n: _Node) -> AddedMass:
     return AddedMass(name=name, point=point, mass=mass, axes=axes, weight=weight, loc=n.loc)
 
 
+def _check_input_file(n: _Node, what: str, written: str, path: str) -> None:
+    """An error at `n` if the file it names cannot be read; a path not found shows where it was resolved to."""
+    problem = file_problem(path)
+    if problem == "not found":
+        raise n.error(f"{what} '{written}' not found (resolved to {path})")
+    if problem is not None:
+        raise n.error(f"{what} '{written}' {problem}")
+
+
 def _robot(n: _Node) -> Robot:
     f = _Fields(n, "urdf base", "gravity points springs added_masses")
     urdf_n = f["urdf"]
     urdf = get_str(urdf_n)
     resolved = n.ctx.resolve(urdf)
-    if not os.path.isfile(resolved):
-        raise urdf_n.error(f"URDF file '{urdf}' not found (resolved to {resolved})")
+    _check_input_file(urdf_n, "URDF file", urdf, resolved)
     base = get_enum(f["base"], BASES)
     gravity = f.get("gravity", get_float, 9.81, minimum=0)
     points = {}
@@ -720,8 +729,7 @@ def _initial_guess(n: _Node) -> InitialGuess:
         path = n.ctx.resolve(relative)
         if os.path.isdir(path):  # a result directory of an earlier build
             path = os.path.join(path, "solution.npz")
-        if not os.path.isfile(path):
-            raise f.entries["path"].error(f"initial guess file '{relative}' not found (resolved to {path})")
+        _check_input_file(f.entries["path"], "initial guess file", relative, path)
     elif "path" in f:
         raise f.entries["path"].error(f"'path' is only used with initial_guess type 'file', not '{kind}'")
     if "noise" in f and kind != "random":
@@ -742,8 +750,7 @@ def _included(root: _Node, chain: tuple) -> dict:
         relative = get_str(item)
         path = item.ctx.resolve(relative)
         shown = os.path.normpath(os.path.join(os.path.dirname(item.ctx.file), os.path.expanduser(relative)))
-        if not os.path.isfile(path):
-            raise item.error(f"included file '{relative}' not found (resolved to {path})")
+        _check_input_file(item, "included file", relative, path)
         real = os.path.realpath(path)
         reals = [r for r, _ in chain]
         if real in reals:
@@ -844,6 +851,9 @@ def _read_document(file: str, include=None, path: str | None = None) -> tuple:
     def fail(message):
         return include.error(message) if include is not None else SpecError(None, message)
 
+    problem = file_problem(path or file)
+    if problem is not None:
+        raise fail(f"{what} '{file}' {problem}")
     try:
         with open(path or file, encoding="utf-8") as stream:
             text = stream.read()
