@@ -24,7 +24,7 @@ from .symbolic.build import build_kernels, derive_kernels
 from .symbolic.kernels import continued_from
 from .symbolic.info import KernelInfo
 from .symbolic.model_kernels import model_kernels
-from .nlp.problem import build_problem
+from .nlp.problem import build_problem, check_size
 from .codegen.emit import generate
 from .compiler.build import build_library
 from .errors import BuildError
@@ -157,6 +157,7 @@ class Pipeline:
     def system(spec, mb):
         """The hybrid system, with the checks that need the model (eq. 16, output rank, phase variable) and the
         solver options."""
+        check_size(spec, mb.n)  # before anything is allocated per node
         system = build_hybrid_system(spec, mb)
         check_system(system)
         check_solver_options(spec.solver)

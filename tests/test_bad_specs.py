@@ -11,6 +11,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
+from hybridc.nlp.problem import max_variables
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CORPUS = os.path.realpath(os.path.join(ROOT, "tests", "bad_specs"))
 CASES = sorted(os.path.basename(p) for p in glob.glob(os.path.join(CORPUS, "*.yaml")))
@@ -26,7 +28,7 @@ def expected(case: str) -> str:
     with open(os.path.join(CORPUS, case), "rb") as fh:
         first = fh.readline().decode("utf-8").rstrip("\n")
     assert first.startswith("# expect: "), f"{case}: the first line must be '# expect: <message>'"
-    return first[len("# expect: "):].replace("{dir}", CORPUS)
+    return first[len("# expect: "):].replace("{dir}", CORPUS).replace("{max_variables}", f"{max_variables():,}")
 
 
 def _run(args, cwd):

@@ -14,10 +14,12 @@ problem is solved with other runtime values without generating or compiling anyt
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import SpecError
 from ..spec.types import AverageVelocity, StepLength
 from ..symbolic.build import cross_domain_ties
 from ..symbolic.info import KernelInfo
@@ -147,6 +149,34 @@ def _inherited_parameters(system) -> dict:
             if lo_a[i] == hi_a[i] == lo_b[j] == hi_b[j]:
                 out.setdefault(nxt.index, set()).add(j)
     return out
+
+
+# Peak memory of `hybridc check` per NLP variable (with its constraints, Jacobian and names), measured on RABBIT:
+# 134 MB at 274 variables, 356 MB at 216,058 (2,001 cardinal nodes)
+BYTES_PER_VARIABLE = 1100
+MEMORY_FRACTION = 0.5
+
+
+def max_variables() -> int:
+    """The largest NLP laid out before refusing: a fraction of the machine's memory at the measured cost."""
+    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    return int(MEMORY_FRACTION * memory / BYTES_PER_VARIABLE)
+
+
+def check_size(spec, n: int, limit: int | None = None) -> None:
+    """Refuse, before anything is allocated per node, a spec whose NLP would not fit in memory: its node
+    variables (q, dq, ddq and the torques of each node, a lower bound of the layout's) are counted from the
+    domains' node counts, so `cardinal_nodes: 2000000` fails at once instead of exhausting the machine."""
+    limit = max_variables() if limit is None else limit
+    sizes = sorted(((2 * d.cardinal_nodes - 1, 3 * n + len(d.actuated), name, d)
+                    for name, d in spec.domains.items()), key=lambda s: -s[0] * s[1])
+    total = sum(nodes * per_node for nodes, per_node, _, _ in sizes)
+    if total <= limit:
+        return
+    parts = ", ".join(f"'{name}': {nodes:,} nodes of {per_node} variables" for nodes, per_node, name, _ in sizes)
+    raise SpecError(sizes[0][3].loc, f"the NLP would have at least {total:,} variables ({parts}), more than the "
+                                     f"{limit:,} that fit in {MEMORY_FRACTION:.0%} of this machine's memory",
+                    "use fewer cardinal_nodes")
 
 
 def build_problem(system, kernels: dict) -> Problem:
