@@ -31,10 +31,12 @@ from .spec.loader import load_spec, normalise_overrides
 
 
 def compile(spec: str, overrides=None, *, build_dir: str = ".hybridc-build", quiet: bool = True,
-            out=None) -> "CompiledProblem":
+            out=None, max_memory: int | None = None) -> "CompiledProblem":
     """A spec taken to a compiled NLP. `overrides`: 'KEY=VALUE' strings or a {key: value} mapping applied to the
-    spec first. `quiet=False` prints a line per stage (to `out`, default stdout)."""
-    p = Pipeline(os.fspath(spec), build_root=build_dir, quiet=quiet, overrides=normalise_overrides(overrides))
+    spec first. `quiet=False` prints a line per stage (to `out`, default stdout). `max_memory`: bytes the NLP's
+    layout may take (default half the machine's memory); a larger NLP is refused before it is laid out."""
+    p = Pipeline(os.fspath(spec), build_root=build_dir, quiet=quiet, overrides=normalise_overrides(overrides),
+                 max_memory=max_memory)
     p.out = out
     system, problem, library = p.build()
     return CompiledProblem(p, system, problem, library)
@@ -98,7 +100,7 @@ class CompiledProblem:
             return self.system, self.problem
         spec = load_spec(self.pipeline.spec_path, self.pipeline.overrides + extra)
         Pipeline.check_names(spec, self.system.model)
-        system = Pipeline.system(spec, self.system.model)
+        system = Pipeline.system(spec, self.system.model, self.pipeline.max_memory)
         if generation_key(system, self.hessian) != self.pipeline.key:
             keys = ", ".join(k for k, _ in extra)
             raise SpecError(None, f"{keys}: changes the generated code, not only its runtime values; compile with "

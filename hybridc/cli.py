@@ -18,6 +18,19 @@ from .errors import BuildError, HybridcError
 # 0.68 s with the pipeline loaded first).
 
 
+def _memory_size(text: str) -> int:
+    """'8G', '500M', '64k' or a number of bytes."""
+    units = {"k": 1e3, "m": 1e6, "g": 1e9, "t": 1e12}
+    t = text.strip().lower().removesuffix("b")
+    try:
+        value = float(t[:-1]) * units[t[-1]] if t and t[-1] in units else float(t)
+    except ValueError:
+        value = -1.0
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a memory size; write e.g. 8G, 500M or a number of bytes")
+    return int(value)
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="hybridc", description="HZD gait optimisation compiler (Hereid et al. 2018).")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -38,6 +51,9 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("spec")
     g.add_argument("--out", help="directory to write (default: generated/<name>, the golden copy)")
     for p in (b, c, g):
+        p.add_argument("--max-memory", type=_memory_size, metavar="SIZE",
+                       help="memory the NLP's layout may take, e.g. 8G or 500M (default: half the machine's); a "
+                            "larger NLP is refused before it is laid out")
         p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                        help="replace a spec entry, e.g. bounds.desired_velocity=[0.3,0.3] or constraints[0].value=0.8 "
                             "(dotted keys, [i] for list entries, the value in YAML; repeatable)")
@@ -88,12 +104,15 @@ def cmd_check(args) -> int:
     from .nlp.initial_guess import initial_guess
     from .pipeline import Pipeline
 
-    p = Pipeline(args.spec, overrides=args.set)
+    from .nlp.problem import layout_memory
+
+    p = Pipeline(args.spec, overrides=args.set, max_memory=args.max_memory)
     system, _, _, problem = p.problem(hessian=False)
     initial_guess(system, problem)  # a 'file' guess must match the problem
     print(f"{system.name}: spec OK; NLP {problem.n_x} variables, {problem.n_g} constraints, "
           f"{problem.jacobian_nnz} Jacobian non-zeros "
-          f"(density {100.0 * problem.jacobian_nnz / max(problem.n_x * problem.n_g, 1):.3f} %)")
+          f"(density {100.0 * problem.jacobian_nnz / max(problem.n_x * problem.n_g, 1):.3f} %); "
+          f"about {layout_memory(problem.n_x) / 1e6:.0f} MB to lay out")
     return 0
 
 
@@ -118,7 +137,7 @@ def cmd_generate(args) -> int:
     from .fileio import write_tree
     from .pipeline import Pipeline
 
-    p = Pipeline(args.spec, overrides=args.set)
+    p = Pipeline(args.spec, overrides=args.set, max_memory=args.max_memory)
     system, derived, model, problem = p.problem()
     files = p.generate(system, derived, model, problem)
     out = args.out or os.path.join("generated", system.name)
@@ -140,7 +159,8 @@ def cmd_build(args) -> int:
     from .pipeline import finish
 
     t0 = time.perf_counter()
-    compiled = api.compile(args.spec, args.set, build_dir=args.build_dir, quiet=args.quiet)
+    compiled = api.compile(args.spec, args.set, build_dir=args.build_dir, quiet=args.quiet,
+                           max_memory=args.max_memory)
     p = compiled.pipeline
 
     def progress(iteration, objective, violation, seconds):  # a long solve (DURUS: minutes) shows it moves

@@ -115,6 +115,7 @@ class Pipeline:
     build_root: str = ".hybridc-build"
     quiet: bool = False
     overrides: list = field(default_factory=list)  # 'KEY=VALUE' entries applied to the spec (`--set`)
+    max_memory: int | None = None  # bytes an NLP's layout may take (`--max-memory`); default: half the machine's
     stage_times: dict = field(default_factory=dict)
     out = None
     kernel_info = None  # name -> KernelInfo of every compiled kernel, set by build()
@@ -154,10 +155,10 @@ class Pipeline:
         check_names(spec, mb.coordinates, mb.actuable, list(mb.links))
 
     @staticmethod
-    def system(spec, mb):
+    def system(spec, mb, max_memory: int | None = None):
         """The hybrid system, with the checks that need the model (eq. 16, output rank, phase variable) and the
         solver options."""
-        check_size(spec, mb.n)  # before anything is allocated per node
+        check_size(spec, mb.n, max_memory)  # before anything is allocated per node
         system = build_hybrid_system(spec, mb)
         check_system(system)
         check_solver_options(spec.solver)
@@ -166,7 +167,7 @@ class Pipeline:
     def problem(self, hessian: bool | None = None):
         """Up to the NLP layout; Hessians are derived when the spec's solver uses them (or `hessian` says)."""
         spec, mb = self.front()
-        system = self.system(spec, mb)
+        system = self.system(spec, mb, self.max_memory)
         if hessian is None:
             hessian = spec.solver.hessian == "exact"
         return self._symbolic(system, hessian)
@@ -193,7 +194,7 @@ class Pipeline:
         values included) skips the symbolic, generate and compile stages; its layout is made anew from the
         cached interfaces and the spec's values."""
         spec, mb = self.front()
-        system = self.system(spec, mb)
+        system = self.system(spec, mb, self.max_memory)
         if hessian is None:
             hessian = spec.solver.hessian == "exact"
         self.key = key = generation_key(system, hessian)

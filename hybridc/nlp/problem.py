@@ -157,26 +157,40 @@ BYTES_PER_VARIABLE = 1100
 MEMORY_FRACTION = 0.5
 
 
-def max_variables() -> int:
-    """The largest NLP laid out before refusing: a fraction of the machine's memory at the measured cost."""
-    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    return int(MEMORY_FRACTION * memory / BYTES_PER_VARIABLE)
+def max_variables(max_memory: int | None = None) -> int:
+    """The largest NLP laid out before refusing: `max_memory` bytes (`--max-memory`), else a fraction of the
+    machine's memory, at the measured cost per variable."""
+    if max_memory is None:
+        max_memory = MEMORY_FRACTION * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    return int(max_memory / BYTES_PER_VARIABLE)
 
 
-def check_size(spec, n: int, limit: int | None = None) -> None:
+def layout_memory(n_x: int) -> float:
+    """The estimated peak memory in bytes of laying out an NLP of n_x variables."""
+    return float(n_x * BYTES_PER_VARIABLE)
+
+
+def _bytes(n: float) -> str:
+    unit, scale = next((u, f) for u, f in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3), ("B", 1.0)) if n >= f or f == 1.0)
+    return f"{n / scale:.3g} {unit}"
+
+
+def check_size(spec, n: int, max_memory: int | None = None) -> None:
     """Refuse, before anything is allocated per node, a spec whose NLP would not fit in memory: its node
     variables (q, dq, ddq and the torques of each node, a lower bound of the layout's) are counted from the
     domains' node counts, so `cardinal_nodes: 2000000` fails at once instead of exhausting the machine."""
-    limit = max_variables() if limit is None else limit
+    limit = max_variables(max_memory)
     sizes = sorted(((2 * d.cardinal_nodes - 1, 3 * n + len(d.actuated), name, d)
                     for name, d in spec.domains.items()), key=lambda s: -s[0] * s[1])
     total = sum(nodes * per_node for nodes, per_node, _, _ in sizes)
     if total <= limit:
         return
     parts = ", ".join(f"'{name}': {nodes:,} nodes of {per_node} variables" for nodes, per_node, name, _ in sizes)
+    budget = (f"{MEMORY_FRACTION:.0%} of this machine's memory" if max_memory is None
+              else f"--max-memory {_bytes(max_memory)}")
     raise SpecError(sizes[0][3].loc, f"the NLP would have at least {total:,} variables ({parts}), more than the "
-                                     f"{limit:,} that fit in {MEMORY_FRACTION:.0%} of this machine's memory",
-                    "use fewer cardinal_nodes")
+                                     f"{limit:,} that fit in {budget}",
+                    "use fewer cardinal_nodes" + (", or a larger --max-memory" if max_memory is not None else ""))
 
 
 def build_problem(system, kernels: dict) -> Problem:
