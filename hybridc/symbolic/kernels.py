@@ -414,10 +414,9 @@ def continued_from(system, dom) -> Continued:
     if prev.phase_group == dom.phase_group and prev.bezier_order == dom.bezier_order:  # one polynomial (eq. 39)
         prev_outs = {o.name for o in prev.outputs}
         outs = {i for i, o in enumerate(dom.outputs) if o.name in prev_outs}
-    if not edge.identity:
-        positions, velocities = implied_outputs(system, prev, dom, edge, exclude=outs)
-        return Continued(frozenset(etas), frozenset(), frozenset(outs | positions), frozenset(velocities))
     positions, velocities = implied_outputs(system, prev, dom, edge, exclude=outs)
+    if not edge.identity:
+        return Continued(frozenset(etas), frozenset(), frozenset(outs | positions), frozenset(velocities))
     return Continued(frozenset(etas), frozenset(etas | implied_constraints(system, prev, dom, exclude=etas)),
                      frozenset(outs | positions), frozenset(outs | velocities))
 
