@@ -15,7 +15,7 @@ import time
 from dataclasses import dataclass, field
 
 from .spec.loader import load_spec
-from .spec.checks import check_names
+from .spec.checks import check_contact_links, check_names
 from .hybrid.checks import check_system
 from .solve.options import check_solver_options
 from .model.multibody import load_multibody
@@ -151,8 +151,10 @@ class Pipeline:
 
     @staticmethod
     def check_names(spec, mb) -> None:
-        """Every joint, coordinate and link the spec names exists in the model (did-you-mean where not)."""
+        """Every joint, coordinate and link the spec names exists in the model (did-you-mean where not), and no
+        contact is on a link that does not move."""
         check_names(spec, mb.coordinates, mb.actuable, list(mb.links))
+        check_contact_links(spec, mb.held)
 
     @staticmethod
     def system(spec, mb, max_memory: int | None = None):

@@ -87,6 +87,12 @@ class Multibody:
     def total_mass(self) -> float:
         return float(sum(j.mass for j in self.joints))
 
+    @property
+    def held(self) -> dict:
+        """{link: mass of the body they make} of the links held to the world (a fixed base's root body)."""
+        mass = float(self.pin_model.inertias[0].mass)  # pinocchio merges them into the universe's inertia
+        return {name: mass for name, link in self.links.items() if link.joint == -1}
+
     def index(self, name: str) -> int:
         return self.coordinates.index(name)
 

@@ -3,6 +3,7 @@
 `check_cycle(spec)`: the edges form one directed cycle over all domains (Def. 1 of Hereid et al. 2018).
 `check_names(spec, coordinates, joints, links)`: every name the spec uses refers to something that exists in the
 robot model (generalized coordinates, actuable joints, links) or in the spec itself (points, domains).
+`check_contact_links(spec, held)`: no contact is on a link that the base holds to the world.
 
 The checks that need the model's kinematics are in hybridc/hybrid/checks.py, those of the URDF file in
 hybridc/model/urdf.py and those of the IPOPT options in hybridc/solve/options.py.
@@ -261,3 +262,20 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
         coordinate.check(name, spec.initial_guess.loc)
     for name, bound in bounds.alpha.items():
         _Names("output", output_names).check(name, bound.loc)
+
+
+def check_contact_links(spec: Spec, held: dict) -> None:
+    """`held`: {link: mass in kg of the body it belongs to} of the links a fixed base holds to the world, the
+    only links whose body may have no mass (model/urdf.py rejects a moving one). A contact on such a link holds
+    a point that cannot move: its rows are zero, and without this check the domain is rejected for an output
+    count of eq. (16) that names neither the contact nor the link."""
+    for d in spec.domains.values():
+        for c in d.contacts:
+            link = spec.robot.points[c.point].link
+            if link not in held:
+                continue
+            what = "has no mass and does not move" if held[link] <= 0 else "does not move"
+            raise SpecError(loc_of(c.point, c.loc), f"contact '{c.name}' is on link '{link}' (point "
+                                                    f"'{c.point}'), which {what}: the fixed base holds it to the "
+                                                    "world, so the contact would hold nothing",
+                            "put contacts on points of links that move, such as the feet")
