@@ -1,8 +1,8 @@
 """`hybridc` command line: build (the whole pipeline), check (spec and NLP size only), new (a starting spec
 from a URDF), generate (C only), simulate and report (of a solved gait).
 
-Exit codes: 0 success, 1 a failure that is not the user's typo (solver, compiler, verification), 2 a mistake
-in the spec, 130 interrupted.
+Exit codes: 0 success, 1 a failure that is not the user's typo (solver, compiler, verification, a full disk), 2 a
+mistake in the spec or in an argument (a result directory that cannot be written), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -91,12 +91,16 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("hybridc: interrupted; earlier results are untouched", file=sys.stderr)
         return 130
+    except OSError as exc:  # a file that no check foresaw: still one line
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"hybridc: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
 
 
-def _parse_first(path: str, overrides=()) -> None:
+def _parse_first(path: str, overrides=()):
     """Report a mistake in the spec's text before the numerical libraries load (they take a quarter second)."""
     from .spec.loader import load_spec
-    load_spec(path, overrides)
+    return load_spec(path, overrides)
 
 
 def cmd_check(args) -> int:
@@ -154,10 +158,12 @@ def cmd_generate(args) -> int:
 
 
 def cmd_build(args) -> int:
-    _parse_first(args.spec, args.set)
+    out = args.out or os.path.join("results", _parse_first(args.spec, args.set).name)
     from . import api
+    from .gait.directory import check_writable
     from .pipeline import finish
 
+    check_writable(out)  # before the compile and the solve, which a read-only --out would waste
     t0 = time.perf_counter()
     compiled = api.compile(args.spec, args.set, build_dir=args.build_dir, quiet=args.quiet,
                            max_memory=args.max_memory)
@@ -168,7 +174,7 @@ def cmd_build(args) -> int:
                                 f"largest constraint violation {violation:.1e}", decimals=0)
 
     result = compiled.solve(progress=None if args.quiet else progress)
-    finish(p, result, args.out or os.path.join("results", compiled.name), t0, report=not args.no_report)
+    finish(p, result, out, t0, report=not args.no_report)
     gait = result.gait
     width = f", width {gait['step_width_m']:.3f} m" if gait["step_width_m"] is not None else ""
     cot = f", mechanical CoT {gait['mechanical_cot']:.3f}" if gait["mechanical_cot"] is not None else ""

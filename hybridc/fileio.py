@@ -34,6 +34,28 @@ def file_problem(path: str) -> str | None:
     return None
 
 
+def replace_problem(target: str) -> str | None:
+    """Why the directory `target` cannot be replaced by a new one (`new_directory_beside`, `swap_into_place`),
+    or None: a new directory is made beside it and the old one's files are removed, so both `target` and the
+    directory that holds it must be writable (checked with access(2): as root, permissions do not stop it)."""
+    if os.path.lexists(target):
+        if os.path.islink(target):
+            return f"'{target}' is a symbolic link, which the new directory would replace; give the directory it " \
+                   "points to"
+        if not os.path.isdir(target):
+            return f"'{target}' is not a directory"
+        if not os.access(target, os.W_OK | os.X_OK):
+            return f"'{target}' is read-only"
+    parent = os.path.dirname(os.path.abspath(target))
+    while not os.path.exists(parent):  # made by `new_directory_beside`
+        parent = os.path.dirname(parent)
+    if not os.path.isdir(parent):
+        return f"'{parent}' is not a directory"
+    if not os.access(parent, os.W_OK | os.X_OK):
+        return f"the directory that holds it, '{parent}', is read-only"
+    return None
+
+
 def temporary_prefix() -> str:
     """Temporary names carry the writer's pid, so that leftovers of a killed process can be told apart from the
     files a running build is writing (see `sweep_stale`)."""
@@ -123,7 +145,12 @@ def swap_into_place(tmp: str, target: str) -> None:
                                dir=os.path.dirname(target))
         os.rmdir(old)
         os.rename(target, old)
-    os.rename(tmp, target)
+    try:
+        os.rename(tmp, target)
+    except BaseException:
+        if old:
+            os.rename(old, target)  # the previous content under its own name again, not hidden until the next write
+        raise
     if old:
         shutil.rmtree(old, ignore_errors=True)
 

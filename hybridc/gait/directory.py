@@ -13,6 +13,7 @@ gait: it goes to `<out>.failed/` instead. The analysis files are written one by 
 """
 from __future__ import annotations
 
+import io
 import json
 import os
 import shutil
@@ -21,8 +22,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
-from ..errors import BuildError
-from ..fileio import atomic_write, new_directory_beside, swap_into_place
+from ..errors import BuildError, SpecError
+from ..fileio import atomic_write, new_directory_beside, replace_problem, swap_into_place
 from .results import plain, trajectories
 
 # 1: the summary below. A reader accepts a summary without the key (written before it was recorded) as 1.
@@ -61,12 +62,24 @@ def summary(system, problem, solution, report, gait: dict, failure: dict | None 
     return out
 
 
+def check_writable(out_dir: str) -> None:
+    """A result directory that cannot be replaced is the user's to fix (exit 2), found before anything is
+    solved or written."""
+    problem = replace_problem(out_dir)
+    if problem is not None:
+        raise SpecError(None, f"cannot write the result to '{out_dir}': {problem}; earlier results are untouched",
+                        "make it writable or choose another --out")
+
+
 def write(out_dir: str, system, problem, solution, summary_: dict, gait: dict, failed: bool) -> str:
     """Write gait.yaml, trajectories.npz, solution.npz and summary.json as one directory; returns its path
-    (`<out_dir>.failed` for a failed solve)."""
-    target = os.path.abspath(out_dir.rstrip("/") + (".failed" if failed else ""))
-    tmp = new_directory_beside(target)
+    (`<out_dir>.failed` for a failed solve). A write that fails (a full disk) leaves no partial directory."""
+    shown = out_dir.rstrip("/") + (".failed" if failed else "")
+    check_writable(shown)
+    target = os.path.abspath(shown)
+    tmp = None
     try:
+        tmp = new_directory_beside(target)
         gait = dict(gait)
         gait["converged"] = not failed
         gait["cost"] = float(solution.objective)
@@ -79,8 +92,12 @@ def write(out_dir: str, system, problem, solution, summary_: dict, gait: dict, f
         with open(os.path.join(tmp, "summary.json"), "w") as fh:
             fh.write(_json(summary_))
         swap_into_place(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+    except BaseException as exc:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        if isinstance(exc, OSError):
+            raise BuildError(f"cannot write the result to '{shown}': {exc.strerror or exc}; earlier results are "
+                             "untouched") from None
         raise
     return target
 
@@ -159,9 +176,9 @@ def write_arrays(directory: str, name: str, arrays: dict) -> str:
     """An .npz analysis file (simulation.npz) written atomically; returns its path."""
     assert name in ANALYSIS_FILES, name
     path = os.path.join(directory, name)
-    tmp = path + ".tmp.npz"
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
+    data = io.BytesIO()
+    np.savez(data, **arrays)
+    atomic_write(path, data.getvalue(), mode="wb")
     return path
 
 
