@@ -52,17 +52,24 @@ def _contents(directory) -> dict:
     return out
 
 
+def _good_build(root, name: str, hessian: str = "exact", run=None):
+    """The specs' URDF into `root`, the spec `name`, and its gait built into `root/good` with the build directory
+    `root/build`, by `run(*args)` (default: the command line); returns (the spec's path, the finished build)."""
+    os.makedirs(root / "robots")
+    shutil.copy(os.path.join(ROOT, "specs", "robots", "rabbit.urdf"), root / "robots" / "rabbit.urdf")
+    spec = _spec(str(root), name, hessian=hessian)
+    proc = (run or _hybridc)("build", spec, "--out", str(root / "good"), "--build-dir", str(root / "build"),
+                             "--no-report")
+    assert proc.returncode == 0, proc.stderr
+    return spec, proc
+
+
 @pytest.fixture(scope="module")
 def work(tmp_path_factory):
     """A directory with the specs' URDF, a build directory shared by every test here, and a good RABBIT gait in
     `good/`."""
     root = tmp_path_factory.mktemp("failures")
-    os.makedirs(root / "robots")
-    shutil.copy(os.path.join(ROOT, "specs", "robots", "rabbit.urdf"), root / "robots" / "rabbit.urdf")
-    build = root / "build"
-    spec = _spec(str(root), "rabbit_small")
-    proc = _hybridc("build", spec, "--out", str(root / "good"), "--build-dir", str(build), "--no-report")
-    assert proc.returncode == 0, proc.stderr
+    _good_build(root, "rabbit_small")
     return root
 
 
