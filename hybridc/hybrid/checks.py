@@ -1,8 +1,9 @@
 """Checks of a resolved hybrid system that need the model's kinematics, after `build_hybrid_system` (which checks
 eq. (16), Def. 3 and the phase groups itself).
 
-`check_system(system)`: angle bounds that look like degrees, and a phase variable that its domain's contacts
-and holonomic constraints hold constant. Both raise a one-line `SpecError` at the Loc of the offending entry.
+`check_system(system)`: angle bounds that look like degrees, a relabelling that is not a mirror symmetry of the
+robot, and a phase variable that its domain's contacts and holonomic constraints hold constant. Each raises a
+one-line `SpecError` at the Loc of the offending entry.
 """
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import math
 import numpy as np
 
 from ..errors import SpecError
+from ..model.mirror import mirror_problem
 from ..model.numeric import PinocchioModel
 from .numeric import central_jacobian, holonomic_values, in_row_space, linear_value
 from .system import nominal_configuration
@@ -18,7 +20,20 @@ from .system import nominal_configuration
 
 def check_system(system) -> None:
     _check_angle_bounds(system.spec, system.model)
+    _check_relabel_mirrors(system.spec, system.model)
     _check_phase_moves(system)
+
+
+def _check_relabel_mirrors(spec, mb) -> None:
+    """A relabelling that swaps or negates coordinates claims that the robot is its own mirror image (eq. 15 maps
+    the post-impact state into the same domain): the model must agree, or the gait it finds is not one of the
+    robot's."""
+    for e in spec.edges:
+        r = e.reset.relabel
+        if r.swap or r.negate:
+            problem = mirror_problem(mb, r.swap, r.negate)
+            if problem is not None:
+                raise SpecError(r.loc, f"the relabelling is not a mirror symmetry of the robot: {problem}")
 
 
 def _check_angle_bounds(spec, mb) -> None:

@@ -18,7 +18,7 @@ import pinocchio as pin
 from ..errors import SpecError
 from ..fileio import captured_output
 from ..spec.types import loc_of
-from .urdf import urdf_problem
+from .urdf import root_joint, urdf_problem, without_root_joint_xml
 
 BASE_COORDINATES = {
     "fixed": [],
@@ -101,6 +101,23 @@ class Multibody:
         return out
 
 
+# pinocchio's names of the URDF joint types that hybridc's base replaces
+_URDF_TYPES = {"JointModelFreeFlyer": "floating", "JointModelPlanar": "planar"}
+
+
+def root_joint_mismatch(found, urdf: str, base: str) -> tuple:
+    """(message, hint) for a URDF whose root joint `found` says another base than the spec's `base`."""
+    where = f"the URDF's root joint '{found.joint}' (line {found.line} of '{urdf}')"
+    if found.base is None:
+        normal = ", ".join(f"{v:g}" for v in found.axis)
+        return (f"{where} is planar with normal ({normal}); hybridc's planar base moves in the x-z plane (normal "
+                "0 1 0)", "turn the robot so that it walks along x with z up, or use base: floating")
+    return (f"expected base: {found.base}, got '{base}': {where} is {found.type}"
+            + (" in the x-z plane" if found.type == "planar" else ""),
+            f"base: {found.base} is the way (hybridc's own base then replaces the joint and the link "
+            f"'{found.link}')")
+
+
 def _base_joint(base: str):
     if base == "fixed":
         return None
@@ -125,14 +142,22 @@ def _joint_axis(jm) -> tuple:
 def load_multibody(urdf_path: str, base: str, loc=None) -> Multibody:
     """Build the tree from a URDF. A URDF of the wrong structure (model/urdf.py) is the user's error at the Loc of
     `urdf_path`, named as the spec wrote it, when that is a `SpecPath`; one that pinocchio cannot read, at `loc`."""
+    written = getattr(urdf_path, "written", urdf_path)
+    found = root_joint(urdf_path)
+    if found is not None and found.base != base:
+        raise SpecError(loc_of(base, loc), *root_joint_mismatch(found, written, base))
     problem = urdf_problem(urdf_path, base)
     if problem is not None:
-        written = getattr(urdf_path, "written", urdf_path)
         raise SpecError(loc_of(urdf_path, loc), f"cannot read URDF '{written}': {problem}")
     root = _base_joint(base)
     try:
         with captured_output(2) as console:  # urdfdom reports its parse errors on stderr, several lines each
-            model = pin.buildModelFromUrdf(urdf_path, root) if root is not None else pin.buildModelFromUrdf(urdf_path)
+            if found is not None:  # the URDF's own root joint is what `base` says: hybridc's base replaces it
+                model = pin.buildModelFromXML(without_root_joint_xml(urdf_path, found), root)
+            elif root is not None:
+                model = pin.buildModelFromUrdf(urdf_path, root)
+            else:
+                model = pin.buildModelFromUrdf(urdf_path)
     except (RuntimeError, ValueError) as exc:
         lines = [ln.strip() for ln in console.text.splitlines() if ln.strip().startswith("Error:")]
         first = lines[0][len("Error:"):].strip() if lines else \
@@ -163,8 +188,10 @@ def load_multibody(urdf_path: str, base: str, loc=None) -> Multibody:
             continue
         kind, axis = _joint_axis(jm)
         if kind is None or jm.nv != 1:
-            raise SpecError(loc, f"joint '{model.names[jid]}' of '{urdf_path}' has type {jm.shortname()}, "
-                                 "which hybridc does not support", "use revolute, continuous or prismatic joints")
+            urdf_type = _URDF_TYPES.get(jm.shortname(), jm.shortname())
+            raise SpecError(loc, f"joint '{model.names[jid]}' of '{urdf_path}' is {urdf_type}, which hybridc "
+                                 "supports only as the joint from a massless root link (the world) to the robot, "
+                                 "where `base` stands for it", "use revolute, continuous or prismatic joints")
         joints.append(Joint(
             name=model.names[jid], kind=kind, axis=axis, parent=parent, rotation=placement.rotation.copy(),
             translation=placement.translation.copy(), mass=mass, com=com, inertia=icom, pin_joint=jid,

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from xml.etree import ElementTree
 from xml.parsers import expat
 
 import numpy as np
@@ -39,6 +41,84 @@ def parse_xml(path: str) -> _Element:
     return root[0]
 
 
+@dataclass
+class RootJoint:
+    """A massless root link (the `world` of a URDF as published) with one joint, floating or planar, to the
+    robot: the URDF's way of saying what hybridc's `base` says."""
+
+    link: str
+    joint: str
+    type: str  # 'floating' | 'planar'
+    child: str
+    line: int  # of the <joint>
+    axis: tuple  # a planar joint's normal
+
+    @property
+    def base(self) -> str | None:
+        """The hybridc base this joint stands for, or None (a planar joint whose plane is not x-z)."""
+        if self.type == "floating":
+            return "floating"
+        return "planar" if np.allclose(np.abs(self.axis) / np.linalg.norm(self.axis), (0, 1, 0)) else None
+
+
+def root_joint(path: str) -> RootJoint | None:
+    """The floating or planar joint from a massless root link, or None (also for a file that is not a URDF:
+    `urdf_problem` says why)."""
+    try:
+        robot = parse_xml(path)
+    except (expat.ExpatError, OSError):
+        return None
+    return _root_joint(robot)
+
+
+def _root_joint(robot: _Element) -> RootJoint | None:
+    if robot.tag != "robot":
+        return None
+    links = [e for e in robot.children if e.tag == "link" and e.attrib.get("name")]
+    joints = [e for e in robot.children if e.tag == "joint"]
+    end = lambda e, role: (e.find(role).attrib.get("link") if e.find(role) is not None else None)
+    children = {end(e, "child") for e in joints}
+    roots = [e for e in links if e.attrib["name"] not in children]
+    if len(roots) != 1:
+        return None
+    name = roots[0].attrib["name"]
+    below = [e for e in joints if end(e, "parent") == name]
+    if len(below) != 1 or below[0].attrib.get("type") not in ("floating", "planar") or not end(below[0], "child"):
+        return None
+    try:
+        if _mass(roots[0])[0] != 0:  # a root with mass is a body of the robot, not the world
+            return None
+        axis = tuple(float(v) for v in below[0].find("axis").attrib.get("xyz", "1 0 0").split()) \
+            if below[0].find("axis") is not None else (1.0, 0.0, 0.0)
+    except ValueError:
+        return None  # urdf_problem reports the number
+    if len(axis) != 3 or not np.all(np.isfinite(axis)) or not np.any(axis):
+        return None
+    j = below[0]
+    return RootJoint(name, j.attrib.get("name", ""), j.attrib["type"], end(j, "child"), j.line, axis)
+
+
+def _without_root_joint(robot: _Element, base: str) -> _Element:
+    """`robot` without the root link and joint that `base` stands for: hybridc's own base replaces them."""
+    found = _root_joint(robot)
+    if found is None or found.base != base:
+        return robot
+    out = _Element(robot.tag, robot.attrib, robot.line)
+    out.children = [e for e in robot.children if not (e.tag == "link" and e.attrib.get("name") == found.link)
+                    and not (e.tag == "joint" and e.attrib.get("name") == found.joint)]
+    return out
+
+
+def without_root_joint_xml(path: str, found: RootJoint) -> str:
+    """The URDF text of `path` without the root link and joint `found`, for pinocchio to read."""
+    tree = ElementTree.parse(path)
+    robot = tree.getroot()
+    for e in list(robot):
+        if (e.tag == "link" and e.get("name") == found.link) or (e.tag == "joint" and e.get("name") == found.joint):
+            robot.remove(e)
+    return ElementTree.tostring(robot, encoding="unicode")
+
+
 def urdf_problem(path: str, base: str = "floating") -> str | None:
     """Why the URDF at `path` cannot be read, in one line (`line N: ...`), or None if it is a well-formed URDF
     tree: XML, a <robot> with named links and joints whose parent and child are links, limits on revolute and
@@ -54,6 +134,7 @@ def urdf_problem(path: str, base: str = "floating") -> str | None:
         return f"line {robot.line}: the root element is <{robot.tag}>, expected <robot>"
     if not robot.attrib.get("name"):
         return f"line {robot.line}: <robot> has no name attribute"
+    robot = _without_root_joint(robot, base)
     links = {}
     for e in robot.children:
         if e.tag == "link":
