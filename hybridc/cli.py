@@ -44,8 +44,9 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("spec")
     n = sub.add_parser("new", help="write a commented starting spec for a robot from its URDF")
     n.add_argument("--urdf", required=True, help="the robot's URDF")
-    n.add_argument("--base", choices=("planar", "floating", "fixed"), default="planar",
-                   help="the base coordinates (default planar: x, z and pitch in the sagittal plane)")
+    n.add_argument("--base", choices=("planar", "floating", "fixed"),
+                   help="the base coordinates (default: what the URDF's root joint from a world link says, else "
+                        "planar: x, z and pitch in the sagittal plane)")
     n.add_argument("--out", help="the spec file to write (default: print the spec)")
     g = sub.add_parser("generate", help="write the generated C of a spec")
     g.add_argument("spec")
@@ -119,7 +120,7 @@ def cmd_check(args) -> int:
 def cmd_new(args) -> int:
     from .errors import SpecError
     from .fileio import atomic_write
-    from .new import new_spec
+    from .new import choose_base, new_spec
 
     if args.out and os.path.exists(args.out):
         raise SpecError(None, f"'{args.out}' exists; hybridc new does not overwrite a spec, choose another --out")
@@ -128,8 +129,9 @@ def cmd_new(args) -> int:
         sys.stdout.write(text)
         return 0
     atomic_write(args.out, text)
-    print(f"wrote {args.out}: a starting spec for {args.urdf} with a {args.base} base; fill in its TODOs, then "
-          f"run hybridc check {args.out}")
+    base, why = choose_base(args.urdf, args.base)
+    print(f"wrote {args.out}: a starting spec for {args.urdf} with a {base} base{f' ({why})' if why else ''}; fill "
+          f"in its TODOs, then run hybridc check {args.out}")
     return 0
 
 

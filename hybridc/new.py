@@ -13,56 +13,160 @@ import re
 
 import jinja2
 import numpy as np
+import pinocchio as pin
 
 from .codegen.emit import TEMPLATES
 from .errors import SpecError
 from .fileio import file_problem
-from .model.multibody import load_multibody
+from .model.mirror import is_right as _is_right, mirror_name as _mirror, propose_relabel
+from .model.multibody import load_multibody, root_joint_mismatch
 from .model.numeric import PinocchioModel
-from .model.urdf import parse_xml
+from .model.urdf import parse_xml, root_joint
 
 BASES = ("planar", "floating", "fixed")
 _IDENTIFIER = re.compile(r"[^A-Za-z0-9_]+")
-
-# left <-> right in the common spellings of joint names
-_MIRRORS = [(re.compile(p), r) for p, r in (
-    (r"right", "left"), (r"left", "right"), (r"Right", "Left"), (r"Left", "Right"), (r"RIGHT", "LEFT"),
-    (r"LEFT", "RIGHT"), (r"^r_", "l_"), (r"^l_", "r_"), (r"_r$", "_l"), (r"_l$", "_r"), (r"^R(?=[A-Z])", "L"),
-    (r"^L(?=[A-Z])", "R"))]
-
-
-def _mirror(name: str, names) -> str | None:
-    """The name of the other side's joint or link, if there is one."""
-    for pattern, repl in _MIRRORS:
-        if pattern.search(name):
-            other = pattern.sub(repl, name, count=1)
-            if other != name and other in names:
-                return other
-    return None
-
-
-def _is_right(name: str) -> bool:
-    return bool(re.search(r"right|Right|RIGHT|^r_|_r$|^R(?=[A-Z])", name))
-
 
 def _identifier(text: str) -> str:
     out = _IDENTIFIER.sub("_", text).strip("_") or "robot"
     return f"robot_{out}" if out[0].isdigit() else out
 
 
-def _tree(urdf: str) -> tuple:
-    """(root link, leaf links in file order, {child link: (joint name, type, axis, parent link)}) of the URDF."""
+def _tree(urdf: str, world=None) -> tuple:
+    """(root link, leaf links in file order, {child link: (joint name, type, axis, parent link)}) of the URDF,
+    without the root link and joint `world` (a `RootJoint`) that the base replaces."""
     robot = parse_xml(urdf)
-    links = [e.attrib["name"] for e in robot.children if e.tag == "link"]
+    links = [e.attrib["name"] for e in robot.children if e.tag == "link"
+             and not (world and e.attrib["name"] == world.link)]
     parents, up = set(), {}
     for e in robot.children:
-        if e.tag == "joint":
+        if e.tag == "joint" and not (world and e.attrib["name"] == world.joint):
             parent, child = e.find("parent").attrib["link"], e.find("child").attrib["link"]
             axis = e.find("axis").attrib.get("xyz", "1 0 0") if e.find("axis") is not None else "1 0 0"
             parents.add(parent)
             up[child] = (e.attrib["name"], e.attrib["type"], tuple(float(v) for v in axis.split()), parent)
     root = next(name for name in links if name not in up)
     return root, [name for name in links if name not in parents and name != root], up
+
+
+def _origin(e) -> tuple:
+    """(rotation, translation) of an element's <origin> (identity without one)."""
+    o = e.find("origin") if e is not None else None
+    xyz = [float(v) for v in o.attrib.get("xyz", "0 0 0").split()] if o is not None else [0.0] * 3
+    rpy = [float(v) for v in o.attrib.get("rpy", "0 0 0").split()] if o is not None else [0.0] * 3
+    return pin.rpy.rpyToMatrix(*rpy), np.array(xyz)
+
+
+def _lowest_geometry(urdf: str, num, link: str):
+    """The lowest point, at q = 0, of the link's collision (else visual) boxes, cylinders and spheres, in the
+    world frame: below the centre of the lowest shape. None if the link has no such shape (meshes are not
+    read)."""
+    element = next((e for e in parse_xml(urdf).children if e.tag == "link" and e.attrib.get("name") == link), None)
+    if element is None:
+        return None
+    shapes = [e for e in element.children if e.tag == "collision"] or \
+        [e for e in element.children if e.tag == "visual"]
+    rot_l = num.link_rotation(np.zeros(num.mb.n), link)
+    pos_l = num.point(np.zeros(num.mb.n), link, (0, 0, 0))
+    best = None
+    for shape in shapes:
+        geometry = shape.find("geometry")
+        kinds = {c.tag: c for c in geometry.children} if geometry is not None else {}
+        rot, pos = _origin(shape)
+        rot, centre = rot_l @ rot, pos_l + rot_l @ pos
+        try:
+            if "box" in kinds:
+                half = 0.5 * np.abs(np.array([float(v) for v in kinds["box"].attrib["size"].split()]))
+                depth = float(np.abs(rot[2]) @ half)
+            elif "cylinder" in kinds:
+                r, length = float(kinds["cylinder"].attrib["radius"]), float(kinds["cylinder"].attrib["length"])
+                a = abs(float(rot[2, 2]))
+                depth = 0.5 * length * a + r * math.sqrt(max(0.0, 1.0 - a * a))
+            elif "sphere" in kinds:
+                depth = float(kinds["sphere"].attrib["radius"])
+            else:
+                continue
+        except (KeyError, ValueError):
+            continue
+        low = centre - np.array([0.0, 0.0, depth])
+        if best is None or low[2] < best[2]:
+            best = low
+    return best
+
+
+def _feet(urdf: str, mb, num, leaves: list) -> list:
+    """[(link, offset, sole height)] of the feet: one per rigid body that a chain ends in, at the lowest point of
+    its collision or visual shapes if it has any, else at the lowest of its chain ends (the one nearest below
+    the body's origin among equals); the feet are the bodies whose sole is within 2 cm of the lowest."""
+    q0 = np.zeros(mb.n)
+    bodies = {}
+    for leaf in leaves:
+        bodies.setdefault(mb.links[leaf].joint, []).append(leaf)
+    found = []
+    for body, ends in bodies.items():
+        links = [name for name, link in mb.links.items() if link.joint == body]
+        soles = [(link, low) for link in links for low in [_lowest_geometry(urdf, num, link)] if low is not None]
+        if soles:
+            link, low = min(soles, key=lambda s: s[1][2])
+            offset = num.link_rotation(q0, link).T @ (low - num.point(q0, link, (0, 0, 0)))
+            found.append((link, offset, float(low[2])))
+            continue
+        origin = num.point(q0, _body_head(mb, body), (0, 0, 0))
+        at = {leaf: num.point(q0, leaf, (0, 0, 0)) for leaf in ends}
+        lowest = min(p[2] for p in at.values())
+        leaf = min((leaf for leaf in ends if at[leaf][2] <= lowest + 1e-9),
+                   key=lambda leaf: float(np.linalg.norm((at[leaf] - origin)[:2])))
+        found.append((leaf, np.zeros(3), float(at[leaf][2])))
+    if not found:
+        return []
+    ground = min(f[2] for f in found)
+    return [f for f in found if f[2] <= ground + 0.02]
+
+
+def _body_head(mb, body: int) -> str:
+    return next(name for name, link in mb.links.items() if link.joint == body)
+
+
+def _torque_bounds(mb, actuated) -> tuple:
+    """(the `all` effort, {joint: effort} where it differs, joints without an effort) from the URDF's limits."""
+    efforts = {}
+    for j in mb.joints:
+        if j.name in actuated:
+            e = float(mb.pin_model.effortLimit[mb.pin_model.joints[j.pin_joint].idx_v])
+            efforts[j.name] = e if math.isfinite(e) and e > 0 else None
+    known = [e for e in efforts.values() if e is not None]
+    if not known:
+        return 100.0, {}, [name for name in efforts]
+    common = max(sorted(set(known)), key=known.count)  # the most common effort; the smallest among equals
+    return common, {name: e for name, e in efforts.items() if e is not None and e != common}, \
+        [name for name, e in efforts.items() if e is None]
+
+
+def _flow(items: list, indent: int, width: int = 114) -> str:
+    """A YAML flow list, wrapped to `width` with its continuation lines at `indent` + 1."""
+    lines, line = [], "["
+    for k, item in enumerate(items):
+        text = item + (", " if k < len(items) - 1 else "")
+        if len(line) > 1 and indent + len(line) + len(text.rstrip()) > width:
+            lines.append(line.rstrip())
+            line = " "
+        line += text
+    lines.append(line + "]")
+    return ("\n" + " " * indent).join(lines)
+
+
+def choose_base(urdf: str, base: str | None) -> tuple:
+    """(base, why): the base asked for, else the one the URDF's root joint stands for, else planar. A base that
+    the root joint contradicts is the user's error."""
+    found = root_joint(urdf) if file_problem(urdf) is None else None
+    if found is not None and base is not None and found.base != base:
+        message, hint = root_joint_mismatch(found, urdf, base)
+        raise SpecError(None, message.replace("expected base:", "expected --base"),
+                        hint.replace("base: ", "--base ", 1))
+    if base is not None:
+        return base, ""
+    if found is not None and found.base is not None:
+        return found.base, f"the URDF's root joint '{found.joint}' is {found.type}"
+    return "planar", ""
 
 
 def _leg_angle(up: dict, foot: str, coordinates) -> str | None:
@@ -80,26 +184,33 @@ def _leg_angle(up: dict, foot: str, coordinates) -> str | None:
     return f"BaseRotY: 1.0, {chain[0][0]}: 1.0, {chain[1][0]}: 0.5"
 
 
-def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> str:
-    """The text of a starting spec for the robot of `urdf` with `base`, to be written to `spec_file` (the URDF
-    path in it is relative to that file's directory; to the working directory without one)."""
+def new_spec(urdf: str, base: str | None = None, spec_file: str | None = None) -> str:
+    """The text of a starting spec for the robot of `urdf` with `base` (None: the base that the URDF's root joint
+    stands for, else planar; `choose_base`), to be written to `spec_file` (the URDF path in it is relative to
+    that file's directory; to the working directory without one)."""
     problem = file_problem(urdf)
     if problem is not None:
         raise SpecError(None, f"URDF file '{urdf}' {problem}")
+    base, _ = choose_base(urdf, base)
     mb = load_multibody(urdf, base)  # checks the URDF's structure first
-    root, leaves, up = _tree(urdf)
+    root, leaves, up = _tree(urdf, root_joint(urdf) if base != "fixed" else None)
     leaves = [name for name in leaves if name in mb.links]
-    # the right side first: it is the stance leg, as in specs/rabbit.yaml
-    leaves.sort(key=lambda name: (0 if _is_right(name) else 1))
-    point_names = {link: _identifier(link) for link in leaves}  # a point is named after its link
-    points = [{"name": point_names[link], "link": link} for link in leaves]
-    hip_point = "hip" if "hip" not in point_names.values() else "base_origin"
+    num = PinocchioModel(mb)
+    # the feet only: the points that the contacts and the guard use. The right side first: it is the stance
+    # leg, as in specs/rabbit.yaml
+    feet = _feet(urdf, mb, num, leaves)
+    feet.sort(key=lambda f: (0 if _is_right(f[0]) else 1))
+    points = [{"name": _identifier(link), "link": link,
+               "offset": ", ".join(f"{0.0 if abs(v) < 5e-7 else v:.6g}" for v in offset)}
+              for link, offset, _ in feet]
+    hip_point = "hip" if "hip" not in [p["name"] for p in points] else "base_origin"
     contact = base != "fixed" and points
     stance = points[0] if contact else None
     swing = None
-    if len(points) > 1:  # the other side's foot, or else the next chain end
-        other = _mirror(points[0]["link"], leaves) or points[1]["link"]
+    if len(points) > 1:  # the other side's foot, or else the next one
+        other = _mirror(points[0]["link"], [p["link"] for p in points]) or points[1]["link"]
         swing = next(p for p in points if p["link"] == other)
+        points = [points[0], swing]
 
     actuated = list(mb.actuable)
     n, m = mb.n, len(actuated)
@@ -114,18 +225,10 @@ def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> s
     if velocity:
         n_outputs -= 1
         eq16 += ", less the velocity output"
-    swaps, seen = [], set()
-    for name in actuated:
-        other = _mirror(name, actuated)
-        if other and name not in seen and other not in seen:
-            pair = (name, other) if _is_right(name) else (other, name)
-            swaps.append(pair)
-            seen.update(pair)
+    swaps, negate = propose_relabel(mb)
 
-    # the hip height: the base link's origin above the lowest chain end, with the joints at 0
-    num = PinocchioModel(mb)
-    heights = [-float(num.point(np.zeros(n), link, (0, 0, 0))[2]) for link in leaves]
-    leg = max(heights) if heights and max(heights) > 0 else 1.0
+    # the hip height: the base link's origin above the lowest sole, with the joints at 0
+    leg = -min(f[2] for f in feet) if feet and min(f[2] for f in feet) < 0 else 1.0
     coordinate_bounds = []
     if base != "fixed":
         coordinate_bounds.append(("BasePosZ", f"{0.5 * leg:.2f}", f"{1.05 * leg:.2f}",
@@ -133,10 +236,7 @@ def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> s
         coordinate_bounds.append(("BaseRotY", "-0.6", "0.6", "the base link's pitch"))
     if base == "floating":
         coordinate_bounds.append(("BaseRotX", "-0.3", "0.3", "the base link's roll"))
-    efforts = [float(mb.pin_model.effortLimit[mb.pin_model.joints[j.pin_joint].idx_v]) for j in mb.joints
-               if j.name in actuated]
-    efforts = [e for e in efforts if math.isfinite(e) and e > 0]
-    torque = f"{max(efforts):g}" if efforts else "100"
+    common, torques, no_effort = _torque_bounds(mb, actuated)
 
     leg_angle = _leg_angle(up, stance["link"], mb.coordinates) if stance else None
     if leg_angle is not None:
@@ -165,5 +265,6 @@ def new_spec(urdf: str, base: str = "planar", spec_file: str | None = None) -> s
         guard_point=(swing or (points[0] if points else None) or {"name": hip_point})["name"],
         edge="foot_strike" if swing else "step", impact="plastic" if contact else "none",
         impact_comment="            # a plastic impact of the swing foot (eqs. 37-38)" if contact else "",
-        swaps=swaps, free=["BasePosX"] if base != "fixed" else [],
-        torque=torque, coordinate_bounds=coordinate_bounds)
+        swap=_flow([f"[{a}, {b}]" for a, b in swaps], 14), negate=_flow(negate, 16), free=["BasePosX"] if base != "fixed" else [],
+        torque=f"{common:g}", torques=[(name, f"{e:g}") for name, e in torques.items()], no_effort=no_effort,
+        coordinate_bounds=coordinate_bounds)
