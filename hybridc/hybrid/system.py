@@ -15,7 +15,7 @@ from ..errors import SpecError
 from ..model.multibody import Multibody
 from ..model.numeric import PinocchioModel
 from ..spec.types import PathConstraint
-from .numeric import holonomic_jacobian, linear_gradient
+from .numeric import holonomic_jacobian, holonomic_values, linear_gradient
 
 AXES = {"x": 0, "y": 1, "z": 2}
 ROTATION_NAMES = ("roll", "pitch", "yaw")
@@ -396,13 +396,106 @@ def forced_directions(mb: Multibody, dom: DomainModel, spec) -> int:
     motion the actuators and the contact wrenches reach. It is min(n, m + n_v) unless some admissible motion v
     (J_v v = 0) moves no actuated coordinate (B_vᵀ v = 0): with both feet flat, the pelvis rising while both foot
     springs extend. Such a passive mode is left to the zero dynamics, and no output may claim it."""
+    return mb.n - passive_modes(mb, dom, spec).shape[1]
+
+
+def passive_modes(mb: Multibody, dom: DomainModel, spec) -> np.ndarray:
+    """The passive modes of `forced_directions`, as the columns of an orthonormal n x (n - rank) matrix: the
+    motions v with B_vᵀ v = 0 and J_v v = 0 at the nominal configuration with the posture."""
     B = np.zeros((mb.n, len(dom.actuated)))
     B[dom.actuated, np.arange(len(dom.actuated))] = 1.0
     if dom.n_eta == 0:
-        return np.linalg.matrix_rank(B)
-    J = holonomic_jacobian(PinocchioModel(mb), dom, posed_configuration(mb, spec))
-    s = np.linalg.svd(np.hstack([B, J.T]), compute_uv=False)
-    return int(np.sum(s > 1e-6 * s[0]))
+        u, s, _ = np.linalg.svd(B)
+        rank = np.linalg.matrix_rank(B)
+    else:
+        J = holonomic_jacobian(PinocchioModel(mb), dom, posed_configuration(mb, spec))
+        u, s, _ = np.linalg.svd(np.hstack([B, J.T]))
+        rank = int(np.sum(s > 1e-6 * s[0]))
+    return u[:, rank:]
+
+
+def _quoted(names: list) -> str:
+    """'a', 'b' and 'c'."""
+    quoted = [f"'{n}'" for n in names]
+    return quoted[0] if len(quoted) == 1 else f"{', '.join(quoted[:-1])} and {quoted[-1]}"
+
+
+def dependent_rows(rows: np.ndarray, given: np.ndarray | None = None, tol: float = 1e-9) -> list | None:
+    """The smallest set of `rows` (indices) found that is linearly dependent once the rows `given` are included
+    (a circuit: no proper subset of it is), or None if they are independent. Each order of removal gives a
+    circuit; the smallest over the k rotations of the order is kept, the one with the earliest rows among
+    equals."""
+    a = np.asarray(rows, dtype=float)
+    if given is not None and len(given):
+        a = a - (a @ np.linalg.pinv(given)) @ given  # what the given rows do not already span
+    k = len(a)
+    scale = max(1.0, float(np.abs(np.asarray(rows)).max())) if k else 1.0
+
+    def dependent(idx) -> bool:
+        return np.linalg.matrix_rank(a[idx], tol=tol * scale) < len(idx)
+
+    if k == 0 or not dependent(list(range(k))):
+        return None
+    best = None
+    for start in range(k):
+        kept = list(range(k))
+        for i in list(range(start, k)) + list(range(start)):
+            trial = [j for j in kept if j != i]
+            if trial and dependent(trial):
+                kept = trial
+        if best is None or (len(kept), kept) < (len(best), best):
+            best = kept
+    return best
+
+
+def _passive_culprits(dom: DomainModel, d, mb: Multibody, spec) -> str:
+    """'; ... the outputs that move the passive modes', to say which output to drop when eq. (16)'s count is
+    less than the outputs because a passive mode is left to the zero dynamics."""
+    modes = passive_modes(mb, dom, spec)
+    outs = ([dom.velocity_output] if dom.velocity_output else []) + dom.outputs
+    spec_outs = ([d.outputs.velocity] if d.outputs.velocity else []) + d.outputs.position
+    moved = np.abs(output_jacobian(mb, outs, posed_configuration(mb, spec)) @ modes).max(axis=1)
+    names = [o.name for o, m in zip(spec_outs, moved) if m > 1e-6 * max(1.0, moved.max())]
+    if not names:
+        return ""
+    return f"; {_quoted(names)} {'moves' if len(names) == 1 else 'move'} the passive direction, so " + \
+        ("it is the output to drop" if len(names) == 1 else "one of them is the output to drop")
+
+
+def _check_independent(dom: DomainModel, d, mb: Multibody, spec, outs: list) -> None:
+    """Def. 3: the outputs are independent functions of q, and stay so on the contact manifold (with the rows
+    of J_η). A dependent set is named, the smallest found, at its last output. Dependence through the
+    contacts is checked at the nominal configuration and at a perturbed one (a coincidence of one
+    configuration is not an error)."""
+    spec_outs = ([d.outputs.velocity] if d.outputs.velocity else []) + d.outputs.position
+    q = nominal_configuration(mb, spec)
+    jac = output_jacobian(mb, outs, q)
+    found, given = dependent_rows(jac), ""
+    if found is None and dom.n_eta:
+        num = PinocchioModel(mb)
+        found = dependent_rows(jac, holonomic_jacobian(num, dom, q))
+        q2 = q + 0.05 * np.sin(1.0 + np.arange(mb.n))
+        if found is not None and dependent_rows(output_jacobian(mb, outs, q2), holonomic_jacobian(num, dom, q2)):
+            owners = sorted(set(holonomic_values(num, dom, q)[1]))
+            given = f" by the {' and the '.join(owners)}" if len(found) == 1 else \
+                f" given the {' and the '.join(owners)}"
+        else:
+            found = None
+    if found is None:
+        return
+    names = [spec_outs[k].name for k in found]
+    o = spec_outs[found[-1]]
+    rank = np.linalg.matrix_rank(jac, tol=1e-9)
+    if given:
+        why = f"(Def. 3: the outputs of domain '{dom.name}' must stay independent on the contact manifold)"
+        what = f"output '{o.name}' is held constant{given} {why}" if len(found) == 1 else \
+            f"outputs {_quoted(names)} are dependent{given} {why}, and no smaller set of them is"
+    else:
+        why = f"the output Jacobian of domain '{dom.name}' has rank {rank} < {len(outs)} (Def. 3)"
+        what = f"output '{o.name}' does not change with q: {why}" if len(found) == 1 else \
+            f"outputs {_quoted(names)} are dependent: {why}, and no smaller set of its outputs is"
+    raise SpecError(o.loc, what, "drop one of them or choose independent outputs" if len(found) > 1 else
+                    "drop it or choose another output")
 
 
 def _check_outputs(dom: DomainModel, d, mb: Multibody, spec) -> None:
@@ -430,21 +523,13 @@ def _check_outputs(dom: DomainModel, d, mb: Multibody, spec) -> None:
             how = (f"of the n - n_v = {n} - {nv} admissible directions of motion {passive} "
                    f"{'is' if passive == 1 else 'are'} driven by no actuator (rank [B Jᵀ] = {rank}: a passive "
                    f"coordinate such as a spring, left to the zero dynamics), so {rank - nv} outputs in all")
+        culprits = ""
+        if got > expected and expected != classic:
+            culprits = _passive_culprits(dom, d, mb, spec)
         raise SpecError(d.outputs.loc, f"domain '{dom.name}' has {got} position outputs but eq. (16) requires "
-                                       f"{expected} ({how}, {n1} velocity outputs)")
+                                       f"{expected} ({how}, {n1} velocity outputs){culprits}")
     outs = ([dom.velocity_output] if dom.velocity_output else []) + dom.outputs
     if outs:
-        q = nominal_configuration(mb, spec)
-        jac = output_jacobian(mb, outs, q)
-        rank = np.linalg.matrix_rank(jac, tol=1e-9)
-        if rank < len(outs):
-            for k in range(1, len(outs) + 1):  # the first output that depends on the ones before it
-                if np.linalg.matrix_rank(jac[:k], tol=1e-9) < k:
-                    break
-            spec_outs = ([d.outputs.velocity] if d.outputs.velocity else []) + d.outputs.position
-            o = spec_outs[k - 1]
-            raise SpecError(o.loc, f"output '{o.name}' depends on the outputs before it: the output Jacobian of "
-                                   f"domain '{dom.name}' has rank {rank} < {len(outs)} (Def. 3)",
-                            "choose independent outputs")
+        _check_independent(dom, d, mb, spec, outs)
     if not np.any(dom.phase.coeffs) and not dom.phase.points:
         raise SpecError(d.phase_variable.loc, "phase variable is identically zero")

@@ -1,4 +1,4 @@
-# expect: dependent_outputs.yaml:32: domains.right_stance.outputs.position[3]: output 'swing_knee' depends on the outputs before it: the output Jacobian of domain 'right_stance' has rank 3 < 4 (Def. 3); choose independent outputs
+# expect: dependent_outputs.yaml:32: domains.right_stance.outputs.position[3]: outputs 'stance_hip' and 'swing_knee' are dependent: the output Jacobian of domain 'right_stance' has rank 3 < 4 (Def. 3), and no smaller set of its outputs is; drop one of them or choose independent outputs
 # an output that is a multiple of another (rank-deficient Jacobian)
 hybridc: 1
 name: bad_rabbit

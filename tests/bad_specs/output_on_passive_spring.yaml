@@ -1,4 +1,4 @@
-# expect: output_on_passive_spring.yaml:51: domains.double_support.outputs: domain 'double_support' has 10 position outputs but eq. (16) requires 9 (of the n - n_v = 23 - 12 admissible directions of motion 1 is driven by no actuator (rank [B Jᵀ] = 22: a passive coordinate such as a spring, left to the zero dynamics), so 10 outputs in all, 1 velocity outputs)
+# expect: output_on_passive_spring.yaml:51: domains.double_support.outputs: domain 'double_support' has 10 position outputs but eq. (16) requires 9 (of the n - n_v = 23 - 12 admissible directions of motion 1 is driven by no actuator (rank [B Jᵀ] = 22: a passive coordinate such as a spring, left to the zero dynamics), so 10 outputs in all, 1 velocity outputs); 'swing_spring' moves the passive direction, so it is the output to drop
 # an output on the rear foot's spring in double support, where the spring mode is passive (eq. 16 counts 10)
 hybridc: 1
 name: durus_flat
