@@ -161,8 +161,9 @@ def test_max_memory_refuses_a_larger_nlp_in_one_line(capsys):
 def test_output_checks(tmp_path, capsys, edit, message):
     if edit.startswith("- {name: swing_knee"):  # a dependent output: swing_knee = 2 * ... of stance_hip
         edit = ("- {name: swing_knee, linear: {left_knee: 1.0}}", "- {name: swing_knee, linear: {right_hip: 2.0}}")
-        message = ("output 'swing_knee' depends on the outputs before it: the output Jacobian of domain "
-                   "'right_stance' has rank 3 < 4 (Def. 3); choose independent outputs")
+        message = ("outputs 'stance_hip' and 'swing_knee' are dependent: the output Jacobian of domain "
+                   "'right_stance' has rank 3 < 4 (Def. 3), and no smaller set of its outputs is; drop one of them "
+                   "or choose independent outputs")
     else:
         edit = (edit, "")
     spec = _spec_copy(tmp_path, edit)
