@@ -82,3 +82,58 @@ def test_a_broken_urdf_is_one_line(tmp_path, capsys):
     assert not (tmp_path / "walk.yaml").exists()
     assert main(["new", "--urdf", str(tmp_path / "none.urdf")]) == 2
     assert capsys.readouterr().err == f"hybridc: error: URDF file '{tmp_path / 'none.urdf'}' not found\n"
+
+
+def _with_world(tmp_path, urdf: str, root: str) -> str:
+    """`urdf` as URDFs are published: a massless `world` link with a floating joint to the robot's root."""
+    text = open(urdf).read()
+    head = re.search(r"<robot name=\"[^\"]*\">", text)
+    world = (f'\n  <link name="world"/>\n  <joint name="floating_base_joint" type="floating">\n'
+             f'    <parent link="world"/>\n    <child link="{root}"/>\n  </joint>')
+    path = tmp_path / os.path.basename(urdf)
+    path.write_text(text[:head.end()] + world + text[head.end():])
+    return str(path)
+
+
+def test_a_humanoid_as_published(tmp_path, capsys):
+    """DURUS with a world link: a floating base, the feet as the only points, the mirror's relabelling, a
+    torque bound per joint from the efforts, and with the outputs filled in, a spec that checks."""
+    urdf = _with_world(tmp_path, os.path.join(ROBOTS, "durus.urdf"), "BaseRotZLink")
+    spec = tmp_path / "walk.yaml"
+    assert main(["new", "--urdf", urdf, "--out", str(spec)]) == 0
+    assert capsys.readouterr().out.startswith(f"wrote {spec}: a starting spec for {urdf} with a floating base "
+                                              "(the URDF's root joint 'floating_base_joint' is floating); ")
+    text = spec.read_text()
+    points = re.findall(r"^    (\w+): \{link: (\w+), offset: \[([^]]*)\]\}", text, flags=re.M)
+    assert points == [("RightFootContact", "RightFootContact", "0, 0, 0"),
+                      ("LeftFootContact", "LeftFootContact", "0, 0, 0"), ("hip", "BaseRotZLink", "0, 0, 0")]
+    assert "negate: [BasePosY, BaseRotZ, BaseRotX, LeftHipYaw, LeftHipRoll, LeftAnkleRoll, RightHipYaw" in text
+    bounds = text[text.index("  torque:"):text.index("  duration:")]
+    assert re.findall(r"^    (\w+): \[(-?\d+), (\d+)\]", bounds, flags=re.M) == [
+        ("all", "-400", "400")] + [(f"{side}{joint}", "-450", "450") for side in ("Left", "Right")
+                                   for joint in ("HipRoll", "HipPitch", "KneePitch")]
+    assert "also LeftFootSpring, RightFootSpring: effort 0 or none in the URDF" in bounds
+    spec.write_text(fill_outputs(text))
+    assert main(["check", str(spec)]) == 0, capsys.readouterr().err
+
+    assert main(["new", "--urdf", urdf, "--base", "planar"]) == 2
+    assert capsys.readouterr().err == (
+        f"hybridc: error: expected --base floating, got 'planar': the URDF's root joint 'floating_base_joint' (line "
+        f"112 of '{urdf}') is floating; --base floating is the way (hybridc's own base then replaces the joint and "
+        "the link 'world')\n")
+
+
+def test_the_feet_sit_on_their_soles(tmp_path, capsys):
+    """A foot with a collision box: the point at the bottom of the box, the leg length to there."""
+    text = open(STRIDER).read()
+    for side in ("right", "left"):
+        text = text.replace(f'<link name="{side}_foot"/>', f'<link name="{side}_foot">\n    <collision>\n'
+                            '      <origin xyz="0.03 0 -0.02" rpy="0 0 0"/>\n'
+                            '      <geometry><box size="0.12 0.06 0.04"/></geometry>\n    </collision>\n'
+                            '    <visual><geometry><sphere radius="0.5"/></geometry></visual>\n  </link>')
+    urdf = tmp_path / "soles.urdf"
+    urdf.write_text(text)
+    assert main(["new", "--urdf", str(urdf)]) == 0
+    out = capsys.readouterr().out
+    assert "right_foot: {link: right_foot, offset: [0.03, 0, -0.04]}" in out  # the collision shape, not the visual
+    assert "BasePosZ: [0.47, 0.99]" in out and "the legs are 0.94 m long when straight" in out
