@@ -1,9 +1,11 @@
 """`hybridc new`: a commented starting spec for a robot, from its URDF.
 
-The spec has the robot's joints, the chosen base, named points at the ends of the URDF's chains (the feet of a
-legged robot), one domain with the first foot in contact and an impact edge back to the same domain with the
-left and right joints swapped, a cost, bounds, and EMPTY outputs with the count that eq. (16) asks for and a
-suggestion to uncomment. Once the outputs are filled in it passes `hybridc check`.
+The spec has the robot's joints, the chosen base (by default the one that the URDF's root joint from a world
+link stands for), named points at the feet (the lowest chain ends, on their soles), one domain with the first
+foot in contact and an impact edge back to the same domain with the model's mirror as relabelling (left and
+right swapped, rolls and yaws negated), a cost, bounds (a torque bound per joint from the URDF's efforts), and
+EMPTY outputs with the count that eq. (16) asks for and a suggestion to uncomment. Once the outputs are filled
+in it passes `hybridc check`.
 """
 from __future__ import annotations
 

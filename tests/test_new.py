@@ -8,6 +8,7 @@ import re
 import pytest
 
 from hybridc.cli import main
+from test_mirror import with_world
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROBOTS = os.path.join(ROOT, "specs", "robots")
@@ -84,25 +85,14 @@ def test_a_broken_urdf_is_one_line(tmp_path, capsys):
     assert capsys.readouterr().err == f"hybridc: error: URDF file '{tmp_path / 'none.urdf'}' not found\n"
 
 
-def _with_world(tmp_path, urdf: str, root: str) -> str:
-    """`urdf` as URDFs are published: a massless `world` link with a floating joint to the robot's root."""
-    text = open(urdf).read()
-    head = re.search(r"<robot name=\"[^\"]*\">", text)
-    world = (f'\n  <link name="world"/>\n  <joint name="floating_base_joint" type="floating">\n'
-             f'    <parent link="world"/>\n    <child link="{root}"/>\n  </joint>')
-    path = tmp_path / os.path.basename(urdf)
-    path.write_text(text[:head.end()] + world + text[head.end():])
-    return str(path)
-
-
 def test_a_humanoid_as_published(tmp_path, capsys):
     """DURUS with a world link: a floating base, the feet as the only points, the mirror's relabelling, a
     torque bound per joint from the efforts, and with the outputs filled in, a spec that checks."""
-    urdf = _with_world(tmp_path, os.path.join(ROBOTS, "durus.urdf"), "BaseRotZLink")
+    urdf = with_world(tmp_path, os.path.join(ROBOTS, "durus.urdf"), "BaseRotZLink", "floating")
     spec = tmp_path / "walk.yaml"
     assert main(["new", "--urdf", urdf, "--out", str(spec)]) == 0
     assert capsys.readouterr().out.startswith(f"wrote {spec}: a starting spec for {urdf} with a floating base "
-                                              "(the URDF's root joint 'floating_base_joint' is floating); ")
+                                              "(the URDF's root joint 'world_joint' is floating); ")
     text = spec.read_text()
     points = re.findall(r"^    (\w+): \{link: (\w+), offset: \[([^]]*)\]\}", text, flags=re.M)
     assert points == [("RightFootContact", "RightFootContact", "0, 0, 0"),
@@ -118,7 +108,7 @@ def test_a_humanoid_as_published(tmp_path, capsys):
 
     assert main(["new", "--urdf", urdf, "--base", "planar"]) == 2
     assert capsys.readouterr().err == (
-        f"hybridc: error: expected --base floating, got 'planar': the URDF's root joint 'floating_base_joint' (line "
+        f"hybridc: error: expected --base floating, got 'planar': the URDF's root joint 'world_joint' (line "
         f"112 of '{urdf}') is floating; --base floating is the way (hybridc's own base then replaces the joint and "
         "the link 'world')\n")
 

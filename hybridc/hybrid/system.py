@@ -473,9 +473,11 @@ def _check_independent(dom: DomainModel, d, mb: Multibody, spec, outs: list) -> 
     found, given = dependent_rows(jac), ""
     if found is None and dom.n_eta:
         num = PinocchioModel(mb)
-        found = dependent_rows(jac, holonomic_jacobian(num, dom, q))
+        # J_η is by central differences (errors ~1e-10): a looser tolerance than for the outputs alone
+        found = dependent_rows(jac, holonomic_jacobian(num, dom, q), tol=1e-6)
         q2 = q + 0.05 * np.sin(1.0 + np.arange(mb.n))
-        if found is not None and dependent_rows(output_jacobian(mb, outs, q2), holonomic_jacobian(num, dom, q2)):
+        if found is not None and dependent_rows(output_jacobian(mb, outs, q2), holonomic_jacobian(num, dom, q2),
+                                                tol=1e-6):
             owners = sorted(set(holonomic_values(num, dom, q)[1]))
             given = f" by the {' and the '.join(owners)}" if len(found) == 1 else \
                 f" given the {' and the '.join(owners)}"
