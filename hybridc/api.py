@@ -61,7 +61,7 @@ def load(directory: str, *, build_dir: str = ".hybridc-build") -> "Result":
                         "Solved_To_Acceptable_Level"), iterations=int(s.get("iterations", 0)),
                         objective=float(s.get("objective", np.nan)),
                         wall_time_s=float(solve_times.get("wall_time_s") or 0.0),
-                        function_time_s=float(solve_times.get("function_time_s") or 0.0))
+                        function_time_s=float(solve_times.get("function_time_s") or 0.0), lam_x=stored.lam_x)
     return Result(compiled, compiled.system, problem, solution, directory=stored.directory, summary=s)
 
 
@@ -107,11 +107,14 @@ class CompiledProblem:
                                   "it instead (hybridc.compile(spec, overrides=...) or hybridc build --set)")
         return system, self.pipeline.layout(system)
 
-    def solve(self, overrides=None, guess=None, *, progress=None) -> "Result":
+    def solve(self, overrides=None, guess=None, *, progress=None, duals=None) -> "Result":
         """Solve with IPOPT. `guess`: None (the spec's initial guess), a Result or a result directory (matched by
-        variable name, resampled if its node counts differ), or an array of x.
+        variable name, resampled if its node counts differ), or an array of x. `duals`: True (the multipliers of
+        the `guess` Result or directory) or a pair (lam_x, lam_g) of a neighbouring solution of this layout: a
+        primal-dual warm start, IPOPT's warm_start_init_point from a small barrier.
         `progress(iteration, objective, violation, seconds)` is called every 10 s of a long solve."""
         system, problem = self.variant(overrides)
+        duals = self._duals(problem, guess, duals)
         # a small initial barrier only for the spec's own `file` guess (a restart); a neighbouring gait of other
         # runtime values starts from IPOPT's default barrier: on RABBIT 0.6 -> 0.7 m/s that took 11 iterations
         # (27 from the nominal guess), where a barrier of 1e-5 stalled for 1000
@@ -119,11 +122,36 @@ class CompiledProblem:
         x0 = self._start(system, problem, guess)
         spec_solver = system.spec.solver
         sol = self.pipeline.stage(
-            "solve", solve, problem, self.library, spec_solver, x0, warm, progress,
+            "solve", solve, problem, self.library, spec_solver, x0, warm and duals is None, progress, None, duals,
             note=lambda s: f"{s.status} after {s.iterations} iterations, objective {s.objective:.6g} "
                            f"(IPOPT + {spec_solver.linear_solver.upper()}, "
                            f"{'exact Hessian' if spec_solver.hessian == 'exact' else 'L-BFGS'})")
         return Result(self, system, problem, sol)
+
+    @staticmethod
+    def _duals(problem, guess, duals):
+        """(lam_x, lam_g) for a primal-dual warm start, or None. Multipliers are kept only from a solution of this
+        very layout: there is no resampling them onto other nodes."""
+        if duals is None or duals is False:
+            return None
+        if duals is True:
+            if isinstance(guess, Result):
+                names, sol = guess.problem.x_names, guess.solution
+                lam_x, lam_g = sol.lam_x, sol.lam_g
+            elif isinstance(guess, (str, os.PathLike)):
+                stored = result_directory.read(os.fspath(guess))
+                names, lam_x, lam_g = stored.x_names, stored.lam_x, stored.lam_g
+            else:
+                raise BuildError("duals=True takes the multipliers of the guess: give a Result or a result "
+                                 "directory as the guess, or the pair (lam_x, lam_g)")
+            if list(names) != list(problem.x_names) or lam_x is None or lam_g is None:
+                return None  # another layout, or written without bound multipliers: a primal warm start
+            duals = (lam_x, lam_g)
+        lam_x, lam_g = (np.asarray(v, dtype=float) for v in duals)
+        if lam_x.shape != (problem.n_x,) or lam_g.shape != (problem.n_g,):
+            raise BuildError(f"duals have {lam_x.size} and {lam_g.size} values, the NLP has {problem.n_x} "
+                             f"variables and {problem.n_g} constraints")
+        return lam_x, lam_g
 
     @staticmethod
     def _start(system, problem, guess) -> np.ndarray:

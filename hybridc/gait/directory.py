@@ -2,7 +2,8 @@
 
     gait.yaml          the gait for a controller: α, T, η̄ per domain, outputs, guards, resets
     trajectories.npz   t, q, dq, ddq, u, λ at every node, per domain
-    solution.npz       the NLP's x (with its variable names) and multipliers: a warm start, a `file` guess
+    solution.npz       the NLP's x (with its variable names) and multipliers (lam_g, lam_x): a warm start,
+                       a `file` guess
     summary.json       what was solved and how (schema below, `schema_version`)
     simulation.npz     the closed-loop simulation (after `simulate`)
     report.html        the report, and animation.gif (after `report`)
@@ -74,8 +75,9 @@ def write(out_dir: str, system, problem, solution, summary_: dict, gait: dict, f
         with open(os.path.join(tmp, "gait.yaml"), "w") as fh:
             yaml.safe_dump(plain(gait), fh, sort_keys=False, default_flow_style=None, width=110)
         np.savez(os.path.join(tmp, "trajectories.npz"), **trajectories(system, problem, solution.x))
-        np.savez(os.path.join(tmp, "solution.npz"), x=solution.x, x_names=np.array(problem.x_names),
-                 lam_g=solution.lam_g)
+        duals = {"lam_g": solution.lam_g} if solution.lam_x is None else {"lam_g": solution.lam_g,
+                                                                           "lam_x": solution.lam_x}
+        np.savez(os.path.join(tmp, "solution.npz"), x=solution.x, x_names=np.array(problem.x_names), **duals)
         with open(os.path.join(tmp, "summary.json"), "w") as fh:
             fh.write(_json(summary_))
         swap_into_place(tmp, target)
@@ -95,6 +97,7 @@ class Stored:
     x_names: list
     lam_g: np.ndarray | None = None
     gait: dict = field(default_factory=dict)
+    lam_x: np.ndarray | None = None  # the bound multipliers, where they were written
 
     @property
     def spec(self) -> str | None:
@@ -114,6 +117,7 @@ def read(directory: str) -> Stored:
         sol = np.load(os.path.join(directory, "solution.npz"))
         x, names = np.asarray(sol["x"], dtype=float), [str(v) for v in sol["x_names"]]
         lam_g = np.asarray(sol["lam_g"], dtype=float) if "lam_g" in sol.files else None
+        lam_x = np.asarray(sol["lam_x"], dtype=float) if "lam_x" in sol.files else None
     except FileNotFoundError as exc:
         raise BuildError(f"{directory} is not a result directory of `hybridc build` ({exc.filename} is missing)")
     except (ValueError, KeyError, OSError) as exc:
@@ -127,7 +131,7 @@ def read(directory: str) -> Stored:
     if os.path.exists(path):
         with open(path) as fh:
             gait = yaml.safe_load(fh) or {}
-    return Stored(directory, data, x, names, lam_g, gait)
+    return Stored(directory, data, x, names, lam_g, gait, lam_x)
 
 
 def update_summary(directory: str, blocks: dict, stage_times: dict | None = None) -> dict:

@@ -28,6 +28,7 @@ class Solution:
     wall_time_s: float
     function_time_s: float  # wall time inside the generated functions, as CasADi measured it
     stats: dict = field(default_factory=dict)
+    lam_x: np.ndarray | None = None  # the bound multipliers (z_U - z_L): with lam_g, a primal-dual warm start
 
 
 class _Iterations(ca.Callback):
@@ -99,14 +100,17 @@ def _stop_on_interrupt(callback: _Iterations):
 
 
 PROGRESS_INTERVAL_S = 10.0  # seconds between progress reports of a solve
+DUAL_MU_INIT = 1e-4  # initial barrier of a primal-dual warm start (bench/sweep.py)
 
 
 def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = False, progress=None,
-          progress_interval: float | None = None) -> Solution:
+          progress_interval: float | None = None, duals: tuple | None = None,
+          dual_mu_init: float = DUAL_MU_INIT) -> Solution:
     """Solve from x0; `warm_start` (x0 is an earlier solution) starts the barrier parameter small, so that
-    IPOPT does not first push the point back into the interior. `progress(iteration, objective, violation,
-    seconds)`, when given, is called every `progress_interval` seconds of the solve (default
-    PROGRESS_INTERVAL_S; see `_Iterations`)."""
+    IPOPT does not first push the point back into the interior. `duals` = (lam_x, lam_g) of a neighbouring
+    solution: a primal-dual warm start (IPOPT's warm_start_init_point) from the barrier `dual_mu_init`.
+    `progress(iteration, objective, violation, seconds)`, when given, is called every `progress_interval`
+    seconds of the solve (default PROGRESS_INTERVAL_S; see `_Iterations`)."""
     f = ca.external("nlp_f", library)
     g = ca.external("nlp_g", library)
     grad_f = ca.external("nlp_grad_f", library)
@@ -116,6 +120,13 @@ def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = Fals
         opts.setdefault("ipopt.mu_init", 1e-5)
         opts.setdefault("ipopt.bound_push", 1e-6)
         opts.setdefault("ipopt.bound_frac", 1e-6)
+    if duals is not None:
+        # the spec's own solver.options win, as for every default here
+        for key, value in (("warm_start_init_point", "yes"), ("mu_init", dual_mu_init),
+                           ("warm_start_bound_push", 1e-9), ("warm_start_bound_frac", 1e-9),
+                           ("warm_start_slack_bound_push", 1e-9), ("warm_start_slack_bound_frac", 1e-9),
+                           ("warm_start_mult_bound_push", 1e-9)):
+            opts.setdefault(f"ipopt.{key}", value)
     opts["grad_f"] = grad_f
     opts["jac_g"] = jac_g
     if solver.hessian == "exact":
@@ -132,7 +143,8 @@ def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = Fals
     x0 = np.clip(x0, lbx, ubx)
     t0 = callback.t0 = time.perf_counter()
     with _stop_on_interrupt(callback):
-        res = s(x0=x0, p=problem.params, lbx=lbx, ubx=ubx, lbg=problem.g_lb, ubg=problem.g_ub)
+        start = {} if duals is None else {"lam_x0": duals[0], "lam_g0": duals[1]}
+        res = s(x0=x0, p=problem.params, lbx=lbx, ubx=ubx, lbg=problem.g_lb, ubg=problem.g_ub, **start)
     wall = time.perf_counter() - t0
     if callback.interrupted:
         raise KeyboardInterrupt
@@ -142,4 +154,5 @@ def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = Fals
         x=np.array(res["x"]).ravel(), lam_g=np.array(res["lam_g"]).ravel(), status=st["return_status"],
         success=bool(st["success"]), iterations=int(st["iter_count"]), objective=float(res["f"]),
         wall_time_s=wall, function_time_s=ftime,
-        stats={k: v for k, v in st.items() if isinstance(v, (int, float, str, bool))})
+        stats={k: v for k, v in st.items() if isinstance(v, (int, float, str, bool))},
+        lam_x=np.array(res["lam_x"]).ravel())
