@@ -30,6 +30,10 @@ from .solve.ipopt import Solution, solve
 from .spec.loader import load_spec, normalise_overrides
 
 
+class CodeChange(SpecError):
+    """An override given to a compiled problem that would change its generated code."""
+
+
 def compile(spec: str, overrides=None, *, build_dir: str = ".hybridc-build", quiet: bool = True,
             out=None, max_memory: int | None = None) -> "CompiledProblem":
     """A spec taken to a compiled NLP. `overrides`: 'KEY=VALUE' strings or a {key: value} mapping applied to the
@@ -103,8 +107,8 @@ class CompiledProblem:
         system = Pipeline.system(spec, self.system.model, self.pipeline.max_memory)
         if generation_key(system, self.hessian) != self.pipeline.key:
             keys = ", ".join(k for k, _ in extra)
-            raise SpecError(None, f"{keys}: changes the generated code, not only its runtime values; compile with "
-                                  "it instead (hybridc.compile(spec, overrides=...) or hybridc build --set)")
+            raise CodeChange(None, f"{keys}: changes the generated code, not only its runtime values; compile with "
+                                   "it instead (hybridc.compile(spec, overrides=...) or hybridc build --set)")
         return system, self.pipeline.layout(system)
 
     def solve(self, overrides=None, guess=None, *, progress=None, duals=None) -> "Result":

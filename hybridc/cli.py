@@ -1,5 +1,5 @@
 """`hybridc` command line: build (the whole pipeline), check (spec and NLP size only), new (a starting spec
-from a URDF), generate (C only), simulate and report (of a solved gait).
+from a URDF), generate (C only), simulate and report (of a solved gait), sweep (a library of gaits).
 
 Exit codes: 0 success, 1 a failure that is not the user's typo (solver, compiler, verification), 2 a mistake
 in the spec, 130 interrupted.
@@ -50,7 +50,20 @@ def _parser() -> argparse.ArgumentParser:
     g = sub.add_parser("generate", help="write the generated C of a spec")
     g.add_argument("spec")
     g.add_argument("--out", help="directory to write (default: generated/<name>, the golden copy)")
-    for p in (b, c, g):
+    w = sub.add_parser("sweep", help="a library of gaits: compile once, solve at every value of one or two keys, "
+                                     "warm-started from solved neighbours, on Dask workers (docs/sweep.md)")
+    w.add_argument("spec")
+    w.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:COUNT",
+                   help="a runtime key and its values, e.g. constraints[0].value=0.5:1.0:21 (twice for a grid)")
+    w.add_argument("--out", help="library directory (default: results/<name>-sweep)")
+    w.add_argument("--build-dir", default=".hybridc-build", help="where objects and libraries are cached")
+    w.add_argument("--quiet", action="store_true", help="no progress bar or lines")
+    w.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://10.0.0.1:8786 "
+                                                          "(default: a LocalCluster of one worker per core)")
+    w.add_argument("--workers", type=int, metavar="N", help="workers of the LocalCluster (default: one per core)")
+    w.add_argument("--no-stability", action="store_true", help="skip each gait's closed-loop analysis (no max "
+                                                              "|eigenvalue| in the library)")
+    for p in (b, c, g, w):
         p.add_argument("--max-memory", type=_memory_size, metavar="SIZE",
                        help="memory the NLP's layout may take, e.g. 8G or 500M (default: half the machine's); a "
                             "larger NLP is refused before it is laid out")
@@ -84,7 +97,7 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"build": cmd_build, "check": cmd_check, "new": cmd_new, "generate": cmd_generate,
-                "simulate": cmd_simulate, "report": cmd_report}[args.command](args)
+                "simulate": cmd_simulate, "report": cmd_report, "sweep": cmd_sweep}[args.command](args)
     except HybridcError as exc:
         print(f"hybridc: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -176,6 +189,11 @@ def cmd_build(args) -> int:
           f"speed {gait['speed_mps']:.3f} m/s{cot}, cost {result.solution.objective:.4g}; "
           f"total {time.perf_counter() - t0:.2f} s")
     return 0
+
+
+def cmd_sweep(args) -> int:
+    from .sweep.run import cmd_sweep as sweep
+    return sweep(args)
 
 
 def cmd_simulate(args) -> int:

@@ -89,10 +89,12 @@ def _call(point):
 def _map(fun, points) -> list:
     """[fun(p) for p in points], spread over the processors this process may use (forked workers inherit
     fun and everything it refers to, compiled kernels included). Each return-map evaluation simulates a whole
-    step, so the fork costs little; one processor, or no fork on this platform, evaluates them in turn."""
+    step, so the fork costs little; one processor, no fork on this platform, or a daemon process (a Dask worker
+    of a sweep, which is itself one of a processor's worth of workers) evaluates them in turn."""
     global _MAPPED
     workers = min(len(points), len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1)
-    if workers < 2 or "fork" not in multiprocessing.get_all_start_methods():
+    if workers < 2 or "fork" not in multiprocessing.get_all_start_methods() or \
+            multiprocessing.current_process().daemon:
         return [fun(p) for p in points]
     _MAPPED = fun
     try:
