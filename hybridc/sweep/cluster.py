@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
+import threading
 
 from ..errors import BuildError
 
@@ -30,8 +32,16 @@ class DaskRunner:
                 raise BuildError(f"--scheduler {scheduler}: no Dask scheduler answers there "
                                  f"({type(exc).__name__}: {exc})") from None
         else:
-            self.cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=logging.ERROR)
+            # the workers ignore Ctrl-C, which a terminal sends to them too: the sweep stops them itself, and
+            # they would print a traceback each (they inherit the disposition while they are spawned)
+            main = threading.current_thread() is threading.main_thread()
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+            try:
+                self.cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1, processes=True,
+                                            dashboard_address=None, silence_logs=logging.ERROR)
+            finally:
+                if main:
+                    signal.signal(signal.SIGINT, previous)
             self.client = Client(self.cluster)
         self.completed = as_completed()
 

@@ -56,8 +56,10 @@ def solve_point(job: dict, name: str, overrides: list, start: dict | None) -> di
     result.verify()
     target = os.path.join(job["out"], "points", name)
     written = result.write(target, {"solve": result.solution.wall_time_s}, time.perf_counter() - t0)
+    # what an earlier run left at this point is not a result of these values (a kept point is not solved
+    # again): the solved or failed one goes
+    shutil.rmtree(target if not result.success else target + ".failed", ignore_errors=True)
     if result.success:
-        shutil.rmtree(target + ".failed", ignore_errors=True)  # an earlier run's failure at this point
         if job["stability"]:
             _analyse(result)
     return {"row": read_row(written), "start": start_of(result.solution) if result.success else None,

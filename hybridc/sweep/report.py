@@ -52,6 +52,8 @@ def _plot(ax, library, value_of, title: str, lines=None, color=None, label=None,
     if failed and mark_failed:  # on the axis: a failed point has no value to plot
         ax.plot(failed, [0.04] * len(failed), "x", color="#d62728", ms=8, mew=2, label="failed",
                 transform=ax.get_xaxis_transform(), clip_on=False)
+    pad = 0.04 * (x_of.max() - x_of.min() or 1.0)
+    ax.set_xlim(x_of.min() - pad, x_of.max() + pad)  # the whole range, whatever a panel has values for
     ax.set_title(title, fontsize=10)
     ax.set_xlabel(grid.varies[0].key, fontsize=8)
 
