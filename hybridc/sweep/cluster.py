@@ -37,8 +37,9 @@ class DaskRunner:
             main = threading.current_thread() is threading.main_thread()
             previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
             try:
+                # the scheduler's HTTP server runs whatever the address: on a free port, not on a busy 8787
                 self.cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1, processes=True,
-                                            dashboard_address=None, silence_logs=logging.ERROR)
+                                            dashboard_address=":0", silence_logs=logging.ERROR)
             finally:
                 if main:
                     signal.signal(signal.SIGINT, previous)
