@@ -125,7 +125,7 @@ def test_a_line_of_gaits_on_a_two_worker_cluster(work, scheduler, capsys):
     # the spec's own 0.75 m/s is in the range: it is the seed, from the spec's initial guess, then both ways
     assert "point 001 (constraints[0].value=0.75): solved" in points[0] and "the spec's initial guess" in points[0]
     assert sorted(ln.split("from ")[-1] for ln in points[1:]) == ["point 001", "point 001"]
-    assert "3 of 3 gaits" in lines[-1] and "2 Dask workers on the cluster at" in lines[-1]
+    assert "3 of 3 gaits" in lines[-1] and "on 2 Dask workers of the cluster at" in lines[-1]
 
     library = yaml.safe_load((out / "library.yaml").read_text())
     assert library["seed"] == "001" and library["warm_start"] == "primal-dual" and library["failed"] == 0
@@ -212,7 +212,7 @@ def test_a_grid_fills_from_solved_neighbours(work):
 
     library = sweep(work.spec, ["constraints[0].value=0.7:0.8:2", "domains.right_stance.unilateral[0].min=0:0.02:2"],
                     out=str(work.root / "grid"), build_dir=work.build, workers=0, stability=False)
-    assert library.grid.seed == (0, 0) and library.where == "this process"
+    assert library.grid.seed == (0, 0) and library.where == "in this process"
     starts = {p: r["start"] for p, r in library.rows.items()}
     assert starts[(0, 0)] == "the spec's initial guess"
     assert starts[(0, 1)] == starts[(1, 0)] == "point 000"

@@ -53,7 +53,7 @@ class DaskRunner:
     def where(self) -> str:
         n = len(self.client.nthreads())
         kind = "a LocalCluster" if self.cluster is not None else f"the cluster at {self.client.scheduler.address}"
-        return f"{n} Dask worker{'s' if n != 1 else ''} on {kind}"
+        return f"on {n} Dask worker{'s' if n != 1 else ''} of {kind}"
 
     def run_everywhere(self, fn, *args) -> None:
         self.client.run(fn, *args)  # a worker's exception is raised here, as it was raised there
@@ -85,7 +85,7 @@ class SerialRunner:
         self.queue = []
 
     def where(self) -> str:
-        return "this process"
+        return "in this process"
 
     def run_everywhere(self, fn, *args) -> None:
         fn(*args)

@@ -81,7 +81,7 @@ def write_library(library, compiled, job: dict) -> None:
         "warm_start": "primal-dual" if job["duals"] else "primal",
         "solved": sum(1 for r in library.rows.values() if r["status"] == "solved"),
         "failed": len(library.failed),
-        "ran_on": library.where,
+        "ran": library.where,
         "times_s": library.times,
         "points": entries(library),
     }

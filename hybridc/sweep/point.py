@@ -22,10 +22,19 @@ from ..errors import BuildError
 _COMPILED = {}  # per process: (spec, overrides, build dir) -> CompiledProblem
 
 
+def _key(job: dict) -> tuple:
+    return job["spec"], tuple(job["overrides"]), job["build_dir"]
+
+
+def remember(job: dict, problem) -> None:
+    """The sweep's own compiled problem, for the points it solves in its own process."""
+    _COMPILED[_key(job)] = problem
+
+
 def compiled(job: dict):
     """The sweep's compiled problem in this process (compiled once, through the build cache)."""
     from .. import api
-    key = (job["spec"], tuple(job["overrides"]), job["build_dir"])
+    key = _key(job)
     if key not in _COMPILED:
         problem = api.compile(job["spec"], job["overrides"], build_dir=job["build_dir"],
                               max_memory=job.get("max_memory"))

@@ -7,10 +7,9 @@ import time
 
 import numpy as np
 from matplotlib import colormaps
-from matplotlib.figure import Figure
 
 from ..report.html import _ENV, _figure, _num
-from ..report.plots import _layout, _ticks, png
+from ..report.plots import _grid, png
 
 PANELS = (("cost_of_transport", "mechanical cost of transport"), ("peak_torque_Nm", "peak |torque| (N m)"),
           ("period_s", "period (s)"), ("step_length_m", "step length (m)"),
@@ -24,16 +23,6 @@ def _lines(grid):
     second = grid.varies[1]
     return [(f"{second.key} = {v:.4g}", [(i, j) for i in range(grid.shape[0])])
             for j, v in enumerate(second.values)]
-
-
-def _axes(n: int, cols: int = 3):
-    rows = (n + cols - 1) // cols
-    fig = Figure(figsize=(11.0, 3.0 * rows))
-    _layout(fig, rows, 3.0)
-    axes = [fig.add_subplot(rows, cols, k + 1) for k in range(n)]
-    for ax in axes:
-        _ticks(ax)
-    return fig, axes
 
 
 def _plot(ax, library, value_of, title: str, lines=None, color=None, label=None, mark_failed=True) -> None:
@@ -62,7 +51,7 @@ def figures(library) -> dict:
     """{name: PNG}: the gait's figures, and per domain the Bézier coefficients of each output (on a grid, at
     the seed's value of the second key)."""
     grid = library.grid
-    fig, axes = _axes(len(PANELS))
+    fig, axes = _grid(len(PANELS))
     for ax, (key, title) in zip(axes, PANELS):
         _plot(ax, library, lambda r, k=key: r.get(k), title)
     if any(axes[0].get_legend_handles_labels()[1]):
@@ -74,7 +63,7 @@ def figures(library) -> dict:
     seed_line = _lines(grid)[0 if len(grid.varies) == 1 else grid.seed[1]]
     for dom, d in solved[0]["domains"].items():
         names = list(d["alpha"])
-        fig, axes = _axes(len(names), cols=min(3, len(names)))
+        fig, axes = _grid(len(names))
         for ax, name in zip(axes, names):
             for j in range(len(d["alpha"][name])):
                 _plot(ax, library, lambda r, o=name, k=j: r["domains"][dom]["alpha"][o][k], f"{dom}: α of {name}",
@@ -109,7 +98,7 @@ def report_html(library, doc: dict) -> str:
         title=f"{doc['name']}: a library of {len(grid)} gaits", spec=doc["spec"],
         generated=time.strftime("%Y-%m-%d %H:%M"), solved=doc["solved"], failed=doc["failed"], total=len(grid),
         varies=[f"{v.key} from {v.start:g} to {v.stop:g} in {v.count} points" for v in grid.varies],
-        seed=doc["seed"], warm=doc["warm_start"], where=doc["ran_on"],
+        seed=doc["seed"], warm=doc["warm_start"], where=doc["ran"],
         times=f"compile {t['compile_s']:.1f} s, workers {t.get('start_workers_s', 0):.1f} s, points "
               f"{t.get('points_s', 0):.1f} s", plots=plots, header=header, table=table,
         failures=[(e["index"], e.get("failure") or "") for e in doc["points"] if e["status"] == "failed"])

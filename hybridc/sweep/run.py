@@ -57,6 +57,7 @@ class Library:
     out: str
     times: dict
     where: str
+    tasks: list = None  # (seconds inside the task, seconds from submit to its result) per attempt
 
     @property
     def failed(self) -> list:
@@ -77,7 +78,7 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
     spec = os.path.abspath(os.fspath(spec))
     from .. import api
     from .library import write_library
-    from .point import prepare, read_row, read_start, solve_point
+    from .point import prepare, read_row, read_start, remember, solve_point
 
     t0 = time.perf_counter()
     compiled = api.compile(spec, sets, build_dir=build_dir, max_memory=max_memory)
@@ -86,11 +87,12 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
     out = os.path.abspath(out or os.path.join("results", f"{compiled.name}-sweep"))
     job = {"spec": spec, "overrides": sets, "build_dir": os.path.abspath(build_dir), "key": compiled.pipeline.key,
            "max_memory": max_memory, "out": out, "duals": duals, "stability": stability}
+    remember(job, compiled)
 
     rows = {p: _resumed(read_row(d)) for p, d in _kept(compiled, grid, sets, out).items()}
     plan = Plan(grid, solved=rows)
     progress = Progress(len(grid), len(rows), quiet, progress_out)
-    starts, running = {}, {}
+    starts, running, submitted, tasks = {}, {}, {}, []
     t1 = time.perf_counter()
     runner = _runner(scheduler, workers) if not plan.finished else None  # all kept: no cluster to start
     try:
@@ -108,7 +110,7 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
                 start = starts[source]
             plan.start(point, source)
             handle = runner.submit(solve_point, job, grid.name(point), grid.overrides(point), start)
-            running[handle] = point
+            running[handle], submitted[handle] = point, time.perf_counter()
 
         while not plan.finished:
             for point in plan.ready()[:runner.slots - len(running)]:
@@ -120,6 +122,7 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
             point = running.pop(handle)
             if isinstance(value, BaseException):
                 raise value
+            tasks.append((value["worker_time_s"], time.perf_counter() - submitted.pop(handle)))
             row, source = value["row"], plan.tried[point][-1]
             retry = plan.finish(point, row["status"] == "solved")
             if row["status"] == "solved":
@@ -133,13 +136,14 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
             progress.line(text)
             for p in [p for p in starts if not plan.needed(p)]:
                 del starts[p]  # read again from its directory should a point past a failed one need it
+        progress.state(plan.count("solved"), plan.count("failed"), 0)
     finally:
         progress.close()
-        where = runner.where() if runner is not None else "no worker (every point was kept)"
+        where = runner.where() if runner is not None else "without workers (every point was kept)"
         if runner is not None:
             runner.close()
     times["points_s"] = time.perf_counter() - t2
-    library = Library(grid, rows, out, times, where)
+    library = Library(grid, rows, out, times, where, tasks)
     write_library(library, compiled, job)
     return library
 
@@ -212,7 +216,7 @@ def cmd_sweep(args) -> int:
         return 130
     n, failed = len(library.grid), library.failed
     t = library.times
-    print(f"{n - len(failed)} of {n} gaits in {t['points_s']:.1f} s on {library.where} (compile "
+    print(f"{n - len(failed)} of {n} gaits in {t['points_s']:.1f} s {library.where} (compile "
           f"{t['compile_s']:.1f} s, workers {t['start_workers_s']:.1f} s; total {time.perf_counter() - t0:.1f} s); "
           f"wrote {os.path.relpath(os.path.join(library.out, 'library.yaml'))}, library.npz and report.html")
     if failed:
