@@ -1,5 +1,6 @@
 """`hybridc` command line: build (the whole pipeline), check (spec and NLP size only), new (a starting spec
-from a URDF), generate (C only), simulate and report (of a solved gait), sweep (a library of gaits).
+from a URDF), generate (C only), simulate and report (of a solved gait), sweep (a library of gaits) and export
+(a library as C for a controller).
 
 Exit codes: 0 success, 1 a failure that is not the user's typo (solver, compiler, verification), 2 a mistake
 in the spec, 130 interrupted.
@@ -63,6 +64,9 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--workers", type=int, metavar="N", help="workers of the LocalCluster (default: one per core)")
     w.add_argument("--no-stability", action="store_true", help="skip each gait's closed-loop analysis (no max "
                                                               "|eigenvalue| in the library)")
+    x = sub.add_parser("export", help="a line of gaits from `hybridc sweep` as dependency-free C99 for a controller")
+    x.add_argument("library", metavar="LIBRARY", help="a directory written by `hybridc sweep`")
+    x.add_argument("--c", required=True, metavar="DIR", help="where to write the header and source")
     for p in (b, c, g, w):
         p.add_argument("--max-memory", type=_memory_size, metavar="SIZE",
                        help="memory the NLP's layout may take, e.g. 8G or 500M (default: half the machine's); a "
@@ -97,7 +101,8 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"build": cmd_build, "check": cmd_check, "new": cmd_new, "generate": cmd_generate,
-                "simulate": cmd_simulate, "report": cmd_report, "sweep": cmd_sweep}[args.command](args)
+                "simulate": cmd_simulate, "report": cmd_report, "sweep": cmd_sweep,
+                "export": cmd_export}[args.command](args)
     except HybridcError as exc:
         print(f"hybridc: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -194,6 +199,11 @@ def cmd_build(args) -> int:
 def cmd_sweep(args) -> int:
     from .sweep.run import cmd_sweep as sweep
     return sweep(args)
+
+
+def cmd_export(args) -> int:
+    from .sweep.export import cmd_export as export
+    return export(args)
 
 
 def cmd_simulate(args) -> int:

@@ -6,6 +6,8 @@ RABBIT with five cardinal nodes, compiled once for the module; the sweeps on a c
 (`--scheduler`), except the one that starts its own, as the command does by default."""
 from __future__ import annotations
 
+import io
+import math
 import os
 import shutil
 import signal
@@ -114,21 +116,27 @@ def test_the_plan_runs_chains_outward_and_retries_once():
     assert plan.finish((0, 0), False) is False and plan.state[(0, 0)] == "failed"
 
 
-def test_a_line_of_gaits_on_a_two_worker_cluster(work, scheduler, capsys):
-    out = work.root / "line"
-    code, lines, err = _sweep(capsys, work.spec, "--vary", "constraints[0].value=0.7:0.8:3", "--out", str(out),
-                              "--build-dir", work.build, "--scheduler", scheduler)
-    assert code == 0, err
-    assert "Traceback" not in err
-    points = [ln for ln in lines if ln.startswith("[    sweep]")]
-    assert len(points) == 3, lines  # a pipe gets one line per point
+@pytest.fixture(scope="module")
+def line(work, scheduler):
+    """RABBIT at 0.7, 0.75 and 0.8 m/s on the two workers, with each gait's closed-loop analysis: (directory,
+    the progress lines)."""
+    from hybridc.sweep.run import sweep
+    out, lines = work.root / "line", io.StringIO()
+    sweep(work.spec, "constraints[0].value=0.7:0.8:3", out=str(out), build_dir=work.build, scheduler=scheduler,
+          quiet=False, progress_out=lines)
+    return out, lines.getvalue().splitlines()
+
+
+def test_a_line_of_gaits_on_a_two_worker_cluster(work, scheduler, line, capsys):
+    out, points = line
+    assert len(points) == 3, points  # a pipe gets one line per point
     # the spec's own 0.75 m/s is in the range: it is the seed, from the spec's initial guess, then both ways
     assert "point 001 (constraints[0].value=0.75): solved" in points[0] and "the spec's initial guess" in points[0]
     assert sorted(ln.split("from ")[-1] for ln in points[1:]) == ["point 001", "point 001"]
-    assert "3 of 3 gaits" in lines[-1] and "on 2 Dask workers of the cluster at" in lines[-1]
 
     library = yaml.safe_load((out / "library.yaml").read_text())
     assert library["seed"] == "001" and library["warm_start"] == "primal-dual" and library["failed"] == 0
+    assert library["ran"].startswith("on 2 Dask workers of the cluster at")
     entries = library["points"]
     assert [e["index"] for e in entries] == ["000", "001", "002"]
     for e, v in zip(entries, (0.7, 0.75, 0.8)):
@@ -148,9 +156,60 @@ def test_a_line_of_gaits_on_a_two_worker_cluster(work, scheduler, capsys):
     # the same command again keeps every verified point and starts no worker
     code, lines, err = _sweep(capsys, work.spec, "--vary", "constraints[0].value=0.7:0.8:3", "--out", str(out),
                               "--build-dir", work.build, "--scheduler", scheduler)
-    assert code == 0 and "every point was kept" in lines[-1], lines
+    assert code == 0 and lines == [ln for ln in lines if not ln.startswith("[")], lines
+    assert lines[-1].startswith("3 of 3 gaits") and "without workers (every point was kept)" in lines[-1]
     assert all(e["start"] == "kept from an earlier run"
                for e in yaml.safe_load((out / "library.yaml").read_text())["points"])
+
+
+def test_the_c_export_matches_python(work, line, tmp_path):
+    """The export of the line, compiled with -Wall -Wextra -Werror, against the Python evaluation at random
+    parameters, joint positions and phases."""
+    from hybridc.cli import main
+    from hybridc.sweep.export import evaluate, read_library
+
+    out, _ = line
+    assert main(["export", str(out), "--c", str(tmp_path)]) == 0
+    data = read_library(str(out))
+    rng = np.random.default_rng(3)
+    cases = [(rng.uniform(0.7, 0.8), rng.uniform(-1, 1, len(data["coordinates"])), rng.uniform(0, 1))
+             for _ in range(50)] + [(0.7, np.zeros(7), 0.0), (0.8, np.ones(7), 1.0)]
+    (tmp_path / "main.c").write_text(r"""#include <stdio.h>
+#include "small_gaits.h"
+int main(void) {
+    double p, q[SMALL_GAITS_N_Q], tau, theta, t, y[4], dy[4], ddy[4], ya[4];
+    int i;
+    while (scanf("%lf", &p) == 1) {
+        for (i = 0; i < SMALL_GAITS_N_Q; ++i) if (scanf("%lf", &q[i]) != 1) return 1;
+        if (scanf("%lf", &tau) != 1) return 1;
+        if (small_gaits_phase(SMALL_GAITS_DOMAIN_RIGHT_STANCE, p, q, &theta, &t) != 0) return 2;
+        if (small_gaits_desired(SMALL_GAITS_DOMAIN_RIGHT_STANCE, p, tau, y, dy, ddy) != 0) return 2;
+        if (small_gaits_actual(SMALL_GAITS_DOMAIN_RIGHT_STANCE, q, ya) != 0) return 2;
+        printf("%.17g %.17g", theta, t);
+        for (i = 0; i < small_gaits_outputs(0); ++i) printf(" %.17g %.17g %.17g %.17g", y[i], dy[i], ddy[i], ya[i]);
+        printf("\n");
+    }
+    return small_gaits_phase(0, 0.9, q, &theta, &t) == -1 && small_gaits_outputs(1) == -1 ? 0 : 3;
+}
+""")
+    exe = tmp_path / "check"
+    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-o", str(exe),
+                    str(tmp_path / "main.c"), str(tmp_path / "small_gaits.c"), "-lm"], check=True)
+    stdin = "\n".join(" ".join(repr(float(v)) for v in (p, *q, tau)) for p, q, tau in cases)
+    proc = subprocess.run([str(exe)], input=stdin, capture_output=True, text=True, check=True)
+    for (p, q, tau), row in zip(cases, proc.stdout.splitlines(), strict=True):
+        ref = evaluate(data, 0, p, q, tau)
+        expected = [ref["theta"], ref["tau"]] + [v for k in range(4) for v in
+                                                 (ref["y"][k], ref["dy"][k], ref["ddy"][k], ref["ya"][k])]
+        got = np.array(row.split(), dtype=float)
+        assert np.allclose(got, expected, rtol=1e-12, atol=1e-12), (p, tau, got - expected)
+    # at a library point the desired outputs are that gait's own Bézier polynomials
+    gait = yaml.safe_load((out / "points" / "002" / "gait.yaml").read_text())
+    own = [sum(o["alpha"][j] * math.comb(5, j) * 0.3 ** j * 0.7 ** (5 - j) for j in range(6))
+           for o in gait["domains"]["right_stance"]["outputs"]["position"]]
+    assert np.allclose(evaluate(data, 0, 0.8, np.zeros(7), 0.3)["y"], own, rtol=0, atol=1e-14)
+    with pytest.raises(ValueError, match="outside the library"):
+        evaluate(data, 0, 0.9, np.zeros(7))
 
 
 def test_a_key_that_changes_the_code_is_refused(work, capsys):
