@@ -4,7 +4,7 @@ its own ("lower floors never import upper ones, not even inside a function"); an
 floor, rests on nothing but hybridc.errors and hybridc.fileio.
 
 A package is a directory under hybridc/ (spec, model, hybrid, symbolic, nlp, codegen, compile, solve, gait,
-simulate, report) or a top-level module (errors, fileio, pipeline, cli, new ...); `hybridc` is the package's
+simulate, report, sweep) or a top-level module (errors, fileio, pipeline, cli, new ...); `hybridc` is the package's
 own __init__.
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ PENDING = set()
 # (its __init__) is the face of the API on top.
 FLOORS = [{"errors", "fileio", "templates", "version"}, {"spec"}, {"model"}, {"hybrid"}, {"symbolic"}, {"nlp"},
           {"codegen"}, {"provenance"}, {"compiler"}, {"solve"}, {"gait"}, {"simulate"}, {"report"},
-          {"pipeline", "new"}, {"api"}, {"cli", "hybridc"}]
+          {"pipeline", "new"}, {"api"}, {"sweep"}, {"cli", "hybridc"}]
 GROUND = {"spec", "errors", "fileio"}
 
 
