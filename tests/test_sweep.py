@@ -80,6 +80,19 @@ def test_vary_mistakes_are_one_line(capsys):
     assert code == 2 and "--vary constraints[0].value: given twice" in err
 
 
+def test_the_seed_is_the_specs_own_value_else_the_middle():
+    from hybridc.spec.loader import load_spec
+    from hybridc.sweep.grid import parse_vary, with_spec_values
+
+    rabbit, durus = load_spec(RABBIT), load_spec(os.path.join(ROOT, "specs", "durus_flat.yaml"))
+    assert with_spec_values(parse_vary("constraints[0].value=0.5:1.0:21"), rabbit).seed() == 10  # 0.75
+    assert with_spec_values(parse_vary("constraints[0].value=0.8:1.0:3"), rabbit).seed() == 1  # the middle
+    v = with_spec_values(parse_vary("bounds.desired_velocity=0.1:0.4:7"), durus)  # [0.1, 0.6]: its lower end
+    assert v.bound and v.seed() == 0 and v.override(0.25) == "bounds.desired_velocity=[0.25, 0.25]"
+    assert with_spec_values(parse_vary("bounds.duration.all=1.0:2.0:3"), rabbit).seed() == 1  # [0.2, 1.5]: 1.5
+    assert with_spec_values(parse_vary("solver.max_iter=100:300:3"), rabbit).override(200) == "solver.max_iter=200"
+
+
 def test_the_plan_runs_chains_outward_and_retries_once():
     from hybridc.sweep.grid import Grid, parse_vary
     from hybridc.sweep.plan import COLD, Plan

@@ -37,12 +37,13 @@ class Vary:
         return f"{self.key}=[{v}, {v}]" if self.bound else f"{self.key}={v}"
 
     def seed(self) -> int:
-        """The spec's own value if it lies in the range (a bound: both its ends; the point nearest their middle),
-        else the middle of the range: the point that starts from the spec's initial guess."""
+        """The point that starts from the spec's initial guess: the one nearest the spec's own value if that lies
+        in the range (for a bound, its lower end, else its upper end: a gait the spec solves for with a speed
+        between bounds sits at one of them, DURUS's at the lower), else the middle of the range."""
         lo, hi = min(self.start, self.stop), max(self.start, self.stop)
-        own = self.spec_value
-        if own and all(lo - 1e-12 <= v <= hi + 1e-12 for v in own):
-            return int(np.argmin(np.abs(self.values - sum(own) / len(own))))
+        inside = [v for v in self.spec_value or () if lo - 1e-12 <= v <= hi + 1e-12]
+        if inside:
+            return int(np.argmin(np.abs(self.values - inside[0])))
         return (self.count - 1) // 2
 
 
