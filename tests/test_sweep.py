@@ -7,12 +7,14 @@ RABBIT with five cardinal nodes, compiled once for the module; the sweeps on a c
 from __future__ import annotations
 
 import io
+import json
 import math
 import os
 import shutil
 import signal
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -34,7 +36,7 @@ def work(tmp_path_factory):
     spec.write_text(text.replace("cardinal_nodes: 13", "cardinal_nodes: 5").replace("name: rabbit", "name: small"))
     build = root / "build"
     compiled = hybridc.compile(str(spec), build_dir=str(build))
-    return type("Work", (), {"root": root, "spec": str(spec), "build": str(build), "compiled": compiled})
+    return types.SimpleNamespace(root=root, spec=str(spec), build=str(build), compiled=compiled)
 
 
 @pytest.fixture(scope="module")
@@ -131,12 +133,12 @@ def test_the_plan_runs_chains_outward_and_retries_once():
 
 @pytest.fixture(scope="module")
 def line(work, scheduler):
-    """RABBIT at 0.7, 0.75 and 0.8 m/s on the two workers, with each gait's closed-loop analysis: (directory,
-    the progress lines)."""
+    """RABBIT at 0.7, 0.75 and 0.8 m/s on the two workers: (directory, the progress lines). Without the
+    closed-loop analysis, which the test of failures makes."""
     from hybridc.sweep.run import sweep
     out, lines = work.root / "line", io.StringIO()
     sweep(work.spec, "constraints[0].value=0.7:0.8:3", out=str(out), build_dir=work.build, scheduler=scheduler,
-          quiet=False, progress_out=lines)
+          quiet=False, progress_out=lines, stability=False)
     return out, lines.getvalue().splitlines()
 
 
@@ -154,7 +156,7 @@ def test_a_line_of_gaits_on_a_two_worker_cluster(work, scheduler, line, capsys):
     assert [e["index"] for e in entries] == ["000", "001", "002"]
     for e, v in zip(entries, (0.7, 0.75, 0.8)):
         assert e["status"] == "solved" and abs(e["speed_mps"] - v) < 1e-6
-        assert 0 < e["max_eigenvalue"] < 1 and e["cost_of_transport"] > 0 and e["peak_torque_Nm"] > 0
+        assert e["max_eigenvalue"] is None and e["cost_of_transport"] > 0 and e["peak_torque_Nm"] > 0
         assert sorted(os.listdir(out / e["directory"])) == ["gait.yaml", "solution.npz", "summary.json",
                                                            "trajectories.npz"]
         assert len(e["domains"]["right_stance"]["alpha"]["swing_knee"]) == 6
@@ -237,9 +239,12 @@ def test_a_failed_point_is_retried_then_recorded_and_the_sweep_goes_on(work, sch
 
     # 30 iterations: 0.75 m/s converges from the spec's guess in 26; 1.75 needs 34 cold, 2.75 more
     library = sweep(work.spec, "constraints[0].value=0.75:2.75:3", out=str(work.root / "failing"),
-                    sets=["solver.max_iter=30"], build_dir=work.build, scheduler=scheduler, stability=False)
+                    sets=["solver.max_iter=30"], build_dir=work.build, scheduler=scheduler)
     rows = {p[0]: r for p, r in library.rows.items()}
     assert rows[0]["status"] == "solved" and rows[0]["start"] == "the spec's initial guess"
+    assert 0 < rows[0]["max_eigenvalue"] < 1  # the closed-loop analysis of a solved point, on its worker
+    summary = json.loads(open(os.path.join(rows[0]["directory"], "summary.json")).read())
+    assert summary["stability"]["max_eigenvalue"] == rows[0]["max_eigenvalue"] and summary["stability"]["stable"]
     for k in (1, 2):
         assert rows[k]["status"] == "failed" and rows[k]["attempts"] == 2
         assert rows[k]["start"] == "the spec's initial guess"  # the retry; the first try was from point 000
@@ -247,7 +252,8 @@ def test_a_failed_point_is_retried_then_recorded_and_the_sweep_goes_on(work, sch
     entries = yaml.safe_load(open(os.path.join(library.out, "library.yaml")))["points"]
     assert [e["status"] for e in entries] == ["solved", "failed", "failed"]
     assert "Maximum_Iterations_Exceeded" in entries[1]["failure"]
-    assert np.isnan(np.load(os.path.join(library.out, "library.npz"))["period_s"][1:]).all()
+    arrays = np.load(os.path.join(library.out, "library.npz"))
+    assert np.isnan(arrays["period_s"][1:]).all() and np.isnan(arrays["max_eigenvalue"][1:]).all()
     assert "failed" in open(os.path.join(library.out, "report.html")).read()
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..errors import BuildError, HybridcError, SpecError
 from .grid import Grid, parse_vary, with_spec_values
@@ -57,7 +57,7 @@ class Library:
     out: str
     times: dict
     where: str
-    tasks: list = None  # (seconds inside the task, seconds from submit to its result) per attempt
+    tasks: list = field(default_factory=list)  # (seconds inside the task, from submit to result) per attempt
 
     @property
     def failed(self) -> list:
