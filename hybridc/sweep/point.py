@@ -10,12 +10,14 @@ another copy of the spec fails the sweep clearly instead of solving another prob
 """
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import sys
 import time
 
 import numpy as np
+import yaml
 
 from ..errors import BuildError
 
@@ -101,9 +103,14 @@ def read_start(directory: str) -> dict:
 def read_row(directory: str) -> dict:
     """A point's directory (solved, or `.failed`) as the library's row: status, the solve, the gait's figures,
     and per domain T, θ±, α and η̄."""
-    from ..gait import directory as result_directory
-    stored = result_directory.read(directory)
-    s, g = stored.summary, stored.gait
+    try:  # summary.json and gait.yaml only (a row per point: libyaml where there is one, 10x faster)
+        with open(os.path.join(directory, "summary.json")) as fh:
+            s = json.load(fh)
+        with open(os.path.join(directory, "gait.yaml")) as fh:
+            g = yaml.load(fh, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)) or {}
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        raise BuildError(f"{directory} holds a damaged result ({type(exc).__name__}: {exc}); remove it to solve "
+                         "the point again") from None
     solved = bool(s.get("success"))
     figures = s.get("gait") or {}
     stability = s.get("stability") or {}
@@ -114,7 +121,7 @@ def read_row(directory: str) -> dict:
         "solve_time_s": float((s.get("solve") or {}).get("wall_time_s") or 0.0),
         "objective": float(s.get("objective", np.nan)),
         "max_constraint_violation": float((s.get("verification") or {}).get("max_constraint_violation", np.nan)),
-        "directory": stored.directory,
+        "directory": os.path.abspath(directory),
     }
     if not solved:
         row["failure"] = (s.get("failure") or {}).get("message")
