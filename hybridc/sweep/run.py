@@ -78,7 +78,7 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
     spec = os.path.abspath(os.fspath(spec))
     from .. import api
     from .library import write_library
-    from .point import prepare, read_row, read_start, remember, solve_point
+    from .point import prepare, read_row, remember
 
     t0 = time.perf_counter()
     compiled = api.compile(spec, sets, build_dir=build_dir, max_memory=max_memory)
@@ -92,51 +92,16 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
     rows = {p: _resumed(read_row(d)) for p, d in _kept(compiled, grid, sets, out).items()}
     plan = Plan(grid, solved=rows)
     progress = Progress(len(grid), len(rows), quiet, progress_out)
-    starts, running, submitted, tasks = {}, {}, {}, []
     t1 = time.perf_counter()
     runner = _runner(scheduler, workers) if not plan.finished else None  # all kept: no cluster to start
+    tasks = []
     try:
         if runner is not None:
             runner.run_everywhere(prepare, job)
         times["start_workers_s"] = time.perf_counter() - t1
         t2 = time.perf_counter()
-
-        def submit(point, source):
-            if source is COLD:
-                start = None
-            else:
-                if source not in starts:
-                    starts[source] = read_start(os.path.join(out, "points", grid.name(source)))
-                start = starts[source]
-            plan.start(point, source)
-            handle = runner.submit(solve_point, job, grid.name(point), grid.overrides(point), start)
-            running[handle], submitted[handle] = point, time.perf_counter()
-
-        while not plan.finished:
-            for point in plan.ready()[:runner.slots - len(running)]:
-                submit(point, plan.source(point))
-            progress.state(plan.count("solved"), plan.count("failed"), len(running))
-            if not running:
-                break
-            handle, value = runner.next()
-            point = running.pop(handle)
-            if isinstance(value, BaseException):
-                raise value
-            tasks.append((value["worker_time_s"], time.perf_counter() - submitted.pop(handle)))
-            row, source = value["row"], plan.tried[point][-1]
-            retry = plan.finish(point, row["status"] == "solved")
-            if row["status"] == "solved":
-                starts[point] = value["start"]
-            text = f"point {grid.name(point)} ({grid.label(point)}): {_outcome(row)} from {_from(grid, source)}"
-            if retry is not False:
-                progress.line(f"{text}; retrying from {_from(grid, retry)}", finished=False)
-                submit(point, retry)
-                continue
-            rows[point] = {**row, "start": _from(grid, source), "attempts": len(plan.tried[point])}
-            progress.line(text)
-            for p in [p for p in starts if not plan.needed(p)]:
-                del starts[p]  # read again from its directory should a point past a failed one need it
-        progress.state(plan.count("solved"), plan.count("failed"), 0)
+        if runner is not None:
+            tasks = _solve_points(plan, runner, job, rows, progress)
     finally:
         progress.close()
         where = runner.where() if runner is not None else "without workers (every point was kept)"
@@ -146,6 +111,52 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
     library = Library(grid, rows, out, times, where, tasks)
     write_library(library, compiled, job)
     return library
+
+
+def _solve_points(plan: Plan, runner, job: dict, rows: dict, progress: Progress) -> list:
+    """The continuation: keep every worker busy with the points the plan has made ready, each from its
+    source's solution; record each finished point in `rows`. Returns (task, round trip) seconds per attempt."""
+    from .point import read_start, solve_point
+    grid = plan.grid
+    starts, running, submitted, tasks = {}, {}, {}, []
+
+    def submit(point, source):
+        if source is COLD:
+            start = None
+        else:
+            if source not in starts:
+                starts[source] = read_start(os.path.join(job["out"], "points", grid.name(source)))
+            start = starts[source]
+        plan.start(point, source)
+        handle = runner.submit(solve_point, job, grid.name(point), grid.overrides(point), start)
+        running[handle], submitted[handle] = point, time.perf_counter()
+
+    while not plan.finished:
+        for point in plan.ready()[:runner.slots - len(running)]:
+            submit(point, plan.source(point))
+        progress.state(plan.count("solved"), plan.count("failed"), len(running))
+        if not running:
+            break
+        handle, value = runner.next()
+        point = running.pop(handle)
+        if isinstance(value, BaseException):
+            raise value
+        tasks.append((value["worker_time_s"], time.perf_counter() - submitted.pop(handle)))
+        row, source = value["row"], plan.tried[point][-1]
+        retry = plan.finish(point, row["status"] == "solved")
+        if row["status"] == "solved":
+            starts[point] = value["start"]
+        text = f"point {grid.name(point)} ({grid.label(point)}): {_outcome(row)} from {_from(grid, source)}"
+        if retry is not False:
+            progress.line(f"{text}; retrying from {_from(grid, retry)}", finished=False)
+            submit(point, retry)
+            continue
+        rows[point] = {**row, "start": _from(grid, source), "attempts": len(plan.tried[point])}
+        progress.line(text)
+        for p in [p for p in starts if not plan.needed(p)]:
+            del starts[p]  # read again from its directory should a point past a failed one need it
+    progress.state(plan.count("solved"), plan.count("failed"), 0)
+    return tasks
 
 
 def _runner(scheduler, workers):
