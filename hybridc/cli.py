@@ -127,7 +127,7 @@ def cmd_check(args) -> int:
     from .nlp.initial_guess import initial_guess
     from .pipeline import Pipeline
 
-    from .nlp.problem import layout_memory
+    from .nlp.problem import build_memory, layout_memory
 
     p = Pipeline(args.spec, overrides=args.set, max_memory=args.max_memory)
     system, _, _, problem = p.problem(hessian=False)
@@ -135,7 +135,8 @@ def cmd_check(args) -> int:
     print(f"{system.name}: spec OK; NLP {problem.n_x} variables, {problem.n_g} constraints, "
           f"{problem.jacobian_nnz} Jacobian non-zeros "
           f"(density {100.0 * problem.jacobian_nnz / max(problem.n_x * problem.n_g, 1):.3f} %); "
-          f"about {layout_memory(problem.n_x) / 1e6:.0f} MB to lay out")
+          f"about {layout_memory(problem.n_x) / 1e6:.0f} MB to lay out, {build_memory(problem.n_x) / 1e6:.0f} MB "
+          "to build")
     return 0
 
 

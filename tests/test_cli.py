@@ -135,7 +135,7 @@ def test_check_prints_the_nlp_size(capsys):
     assert main(["check", RABBIT]) == 0
     text = capsys.readouterr().out
     assert "NLP 1354 variables, 1467 constraints" in text
-    assert "; about 1 MB to lay out" in text
+    assert "; about 1 MB to lay out, 8 MB to build" in text
 
 
 def test_max_memory_refuses_a_larger_nlp_in_one_line(capsys):
@@ -148,7 +148,7 @@ def test_max_memory_refuses_a_larger_nlp_in_one_line(capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].endswith(
         "domains.right_stance: the NLP would have at least 625 variables ('right_stance': 25 nodes of 25 "
-        "variables), more than the 90 that fit in --max-memory 100 kB; use fewer cardinal_nodes, or a larger "
+        "variables), more than the 16 that fit in --max-memory 100 kB; use fewer cardinal_nodes, or a larger "
         "--max-memory"), err
     assert main(["check", RABBIT, "--max-memory", "8G"]) == 0
 

@@ -269,7 +269,7 @@ def test_a_large_nlp_is_refused_before_it_is_laid_out(faults, monkeypatch, capsy
     assert rc == 2
     assert _one_error_line(types.SimpleNamespace(stderr=err)) == (
         f"{faults.spec}:21: domains.right_stance: the NLP would have at least 999,975 variables ('right_stance': "
-        "39,999 nodes of 25 variables), more than the 909,090 that fit in --max-memory 1 GB; use fewer "
+        "39,999 nodes of 25 variables), more than the 166,666 that fit in --max-memory 1 GB; use fewer "
         "cardinal_nodes, or a larger --max-memory")
 
 

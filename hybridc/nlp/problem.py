@@ -154,20 +154,28 @@ def _inherited_parameters(system) -> dict:
 # Peak memory of `hybridc check` per NLP variable (with its constraints, Jacobian and names), measured on RABBIT:
 # 134 MB at 274 variables, 356 MB at 216,058 (2,001 cardinal nodes)
 BYTES_PER_VARIABLE = 1100
+# Peak memory of a whole build per NLP variable (IPOPT's KKT system and MUMPS's factors come on top of the layout),
+# measured on RABBIT with three iterations and the verification: 266 MB at 21,658 variables, 689 MB at 108,058
+BUILD_BYTES_PER_VARIABLE = 6000
 MEMORY_FRACTION = 0.5
 
 
 def max_variables(max_memory: int | None = None) -> int:
-    """The largest NLP laid out before refusing: `max_memory` bytes (`--max-memory`), else a fraction of the
-    machine's memory, at the measured cost per variable."""
+    """The largest NLP built before refusing: `max_memory` bytes (`--max-memory`), else a fraction of the
+    machine's memory, at the measured cost of a build per variable."""
     if max_memory is None:
         max_memory = MEMORY_FRACTION * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    return int(max_memory / BYTES_PER_VARIABLE)
+    return int(max_memory / BUILD_BYTES_PER_VARIABLE)
 
 
 def layout_memory(n_x: int) -> float:
     """The estimated peak memory in bytes of laying out an NLP of n_x variables."""
     return float(n_x * BYTES_PER_VARIABLE)
+
+
+def build_memory(n_x: int) -> float:
+    """The estimated peak memory in bytes of building (laying out, solving, verifying) an NLP of n_x variables."""
+    return float(n_x * BUILD_BYTES_PER_VARIABLE)
 
 
 def _bytes(n: float) -> str:
@@ -176,7 +184,7 @@ def _bytes(n: float) -> str:
 
 
 def check_size(spec, n: int, max_memory: int | None = None) -> None:
-    """Refuse, before anything is allocated per node, a spec whose NLP would not fit in memory: its node
+    """Refuse, before anything is allocated per node, a spec whose NLP would not be built in memory: its node
     variables (q, dq, ddq and the torques of each node, a lower bound of the layout's) are counted from the
     domains' node counts, so `cardinal_nodes: 2000000` fails at once instead of exhausting the machine."""
     limit = max_variables(max_memory)
