@@ -26,7 +26,7 @@ from .gait.results import gait_description
 from .gait.verify import VerificationReport, verify
 from .nlp.initial_guess import initial_guess, named_guess
 from .pipeline import Pipeline, generation_key, record_analysis, simulate
-from .solve.ipopt import Solution, solve
+from .solve.ipopt import Solution, SolveInterrupted, solve
 from .spec.loader import load_spec, normalise_overrides
 
 
@@ -107,10 +107,12 @@ class CompiledProblem:
                                   "it instead (hybridc.compile(spec, overrides=...) or hybridc build --set)")
         return system, self.pipeline.layout(system)
 
-    def solve(self, overrides=None, guess=None, *, progress=None) -> "Result":
+    def solve(self, overrides=None, guess=None, *, progress=None, max_time: float | None = None) -> "Result":
         """Solve with IPOPT. `guess`: None (the spec's initial guess), a Result or a result directory (matched by
         variable name, resampled if its node counts differ), or an array of x.
-        `progress(iteration, objective, violation, seconds)` is called every 10 s of a long solve."""
+        `progress(iteration, objective, violation, seconds)` is called every 10 s of a long solve. `max_time`
+        (seconds) or SIGTERM stop the solve with a Result of its last iterate; Ctrl-C raises SolveInterrupted (a
+        KeyboardInterrupt) whose `result` is that Result."""
         system, problem = self.variant(overrides)
         # a small initial barrier only for the spec's own `file` guess (a restart); a neighbouring gait of other
         # runtime values starts from IPOPT's default barrier: on RABBIT 0.6 -> 0.7 m/s that took 11 iterations
@@ -118,11 +120,15 @@ class CompiledProblem:
         warm = guess is None and system.spec.initial_guess.type == "file"
         x0 = self._start(system, problem, guess)
         spec_solver = system.spec.solver
-        sol = self.pipeline.stage(
-            "solve", solve, problem, self.library, spec_solver, x0, warm, progress,
-            note=lambda s: f"{s.status} after {s.iterations} iterations, objective {s.objective:.6g} "
-                           f"(IPOPT + {spec_solver.linear_solver.upper()}, "
-                           f"{'exact Hessian' if spec_solver.hessian == 'exact' else 'L-BFGS'})")
+        try:
+            sol = self.pipeline.stage(
+                "solve", solve, problem, self.library, spec_solver, x0, warm, progress, None, max_time,
+                note=lambda s: f"{s.status} after {s.iterations} iterations, objective {s.objective:.6g} "
+                               f"(IPOPT + {spec_solver.linear_solver.upper()}, "
+                               f"{'exact Hessian' if spec_solver.hessian == 'exact' else 'L-BFGS'})")
+        except SolveInterrupted as exc:
+            exc.result = Result(self, system, problem, exc.solution)
+            raise
         return Result(self, system, problem, sol)
 
     @staticmethod
@@ -183,7 +189,8 @@ class Result:
         report, sol, tol = self.verify(), self.solution, self.system.spec.verify_tolerance
         families = sorted(((v, f) for f, v in report.families.items() if v > tol), reverse=True)
         worst = [(v, d) for v, d in report.worst if v > tol][:3]
-        why = (f"IPOPT returned {sol.status} after {sol.iterations} iterations" if not sol.success else
+        why = (f"stopped by {sol.stopped_by} after {sol.iterations} iterations" if sol.stopped_by else
+               f"IPOPT returned {sol.status} after {sol.iterations} iterations" if not sol.success else
                f"IPOPT returned {sol.status}, but the verification found violations above {tol:g}")
         text = f"{why}; max constraint violation {report.max_violation:.2e} (tolerance {tol:g})"
         if families:

@@ -1,8 +1,9 @@
 """`hybridc` command line: build (the whole pipeline), check (spec and NLP size only), new (a starting spec
 from a URDF), generate (C only), simulate and report (of a solved gait).
 
-Exit codes: 0 success, 1 a failure that is not the user's typo (solver, compiler, verification, a full disk), 2 a
-mistake in the spec or in an argument (a result directory that cannot be written), 130 interrupted.
+Exit codes: 0 success, 1 a failure that is not the user's typo (solver, compiler, verification, a full disk; a
+solve stopped by --max-time or SIGTERM), 2 a mistake in the spec or in an argument (a result directory that
+cannot be written), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -31,6 +32,16 @@ def _memory_size(text: str) -> int:
     return int(value)
 
 
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number of seconds > 0")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="hybridc", description="HZD gait optimisation compiler (Hereid et al. 2018).")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -40,6 +51,9 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--build-dir", default=".hybridc-build", help="where objects and libraries are cached")
     b.add_argument("--quiet", action="store_true", help="no progress lines")
     b.add_argument("--no-report", action="store_true", help="skip the closed-loop simulation and the report")
+    b.add_argument("--max-time", type=_seconds, metavar="S",
+                   help="stop the solve after S seconds and write its last iterate to OUT.failed/ (IPOPT's "
+                        "max_wall_time); SIGTERM stops it the same way")
     c = sub.add_parser("check", help="run every check of a spec and print the NLP's size; nothing is written")
     c.add_argument("spec")
     n = sub.add_parser("new", help="write a commented starting spec for a robot from its URDF")
@@ -89,8 +103,10 @@ def main(argv=None) -> int:
     except HybridcError as exc:
         print(f"hybridc: error: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
-        print("hybridc: interrupted; earlier results are untouched", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        saved = getattr(exc, "saved", None)  # the last iterate of an interrupted solve (cmd_build)
+        kept = f"; last iterate saved in {os.path.relpath(saved)}" if saved else ""
+        print(f"hybridc: interrupted; earlier results are untouched{kept}", file=sys.stderr)
         return 130
     except OSError as exc:  # a file that no check foresaw: still one line
         where = f"{exc.filename}: " if exc.filename else ""
@@ -175,7 +191,11 @@ def cmd_build(args) -> int:
         p.say("solve", seconds, f"iteration {iteration}, objective {objective:.6g}, "
                                 f"largest constraint violation {violation:.1e}", decimals=0)
 
-    result = compiled.solve(progress=None if args.quiet else progress)
+    try:
+        result = compiled.solve(progress=None if args.quiet else progress, max_time=args.max_time)
+    except api.SolveInterrupted as exc:  # Ctrl-C: still nothing replaced, but the work so far is kept
+        exc.saved = exc.result.write(out, dict(p.stage_times), time.perf_counter() - t0)
+        raise
     finish(p, result, out, t0, report=not args.no_report)
     gait = result.gait
     width = f", width {gait['step_width_m']:.3f} m" if gait["step_width_m"] is not None else ""

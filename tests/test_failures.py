@@ -17,6 +17,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -287,3 +288,85 @@ def test_an_interrupt_during_the_solve_leaves_the_good_gait(work, monkeypatch, c
     assert _contents(out) == before
     assert not os.path.exists(str(out) + ".failed")
     assert not [n for n in os.listdir(work) if n.startswith(".interrupted_in_solve")]  # no temporary result directory
+
+
+def _stopped_build(work, monkeypatch, capsys, name: str, sig=None, *extra) -> tuple:
+    """The good gait copied to `work/name`, then built again with `extra` arguments; with `sig`, the solve sends
+    itself that signal at its third iteration (a real signal, delivered while IPOPT runs). Returns (exit code,
+    the stderr lines, the result directory, its contents before)."""
+    import hybridc.api as api
+    from hybridc.cli import main
+
+    out = work / name
+    shutil.copytree(work / "good", out)
+    before = _contents(out)
+    real = api.solve
+
+    def signalled(problem, library, solver, x0, warm, progress, interval, max_time):
+        def at_iteration(iteration, *_):
+            if iteration == 2:
+                os.kill(os.getpid(), sig)
+        return real(problem, library, solver, x0, warm, at_iteration, 0.0, max_time)
+
+    if sig is not None:
+        monkeypatch.setattr(api, "solve", signalled)
+    spec = _spec(str(work), "rabbit_small")
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)  # as at a terminal (see _start)
+    try:
+        rc = main(["build", spec, "--out", str(out), "--build-dir", str(work / "build"), "--no-report", "--quiet",
+                   *extra])
+    finally:
+        signal.signal(signal.SIGINT, inherited)
+        monkeypatch.undo()  # a restart from the iterate solves for real
+    return rc, capsys.readouterr().err.strip().splitlines(), out, before
+
+
+def _restarts_from(work, failed, iterations: int, solve: bool = False) -> None:
+    """`failed` holds IPOPT's last iterate after `iterations` iterations, and `initial_guess: {type: file}` on it
+    starts the same problem from exactly that point (and, with `solve`, converges from it)."""
+    import hybridc
+
+    summary = json.loads((failed / "summary.json").read_text())
+    assert summary["success"] is False and summary["iterations"] == iterations
+    assert "converged: false" in (failed / "gait.yaml").read_text()
+    stored = np.load(failed / "solution.npz")["x"]
+    compiled = hybridc.compile(_spec(str(work), "rabbit_small"), build_dir=str(work / "build"),
+                               overrides={"initial_guess": {"type": "file", "path": str(failed)}})
+    p = compiled.problem
+    assert np.array_equal(np.clip(compiled._start(compiled.system, p, None), p.x_lb, p.x_ub),
+                          np.clip(stored, p.x_lb, p.x_ub))
+    if solve:
+        result = compiled.solve()
+        assert result.success, result.failure()
+
+
+def test_max_time_ends_the_solve_and_keeps_the_last_iterate(work, monkeypatch, capsys):
+    # far less than one iteration: IPOPT stops at its first check of the clock, on any machine
+    rc, err, out, before = _stopped_build(work, monkeypatch, capsys, "timed", None, "--max-time", "1e-9")
+    assert rc == 1 and len(err) == 1, err
+    m = re.fullmatch(r"hybridc: error: no gait: IPOPT returned Maximum_WallTime_Exceeded after ([01]) iterations; "
+                     r".*; last iterate saved in (\S+) \(not converged; earlier results untouched\)", err[0])
+    assert m, err[0]
+    assert os.path.abspath(m.group(2)) == str(out) + ".failed"
+    assert _contents(out) == before
+    _restarts_from(work, work / "timed.failed", int(m.group(1)))
+
+
+def test_sigterm_during_the_solve_keeps_the_last_iterate(work, monkeypatch, capsys):
+    rc, err, out, before = _stopped_build(work, monkeypatch, capsys, "terminated", signal.SIGTERM)
+    assert rc == 1 and len(err) == 1, err
+    assert re.fullmatch(r"hybridc: error: no gait: stopped by SIGTERM after 3 iterations; max constraint "
+                        r"violation .*; last iterate saved in \S+terminated\.failed \(not converged; earlier "
+                        r"results untouched\)", err[0]), err[0]
+    assert _contents(out) == before
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the solve's handler is gone
+    _restarts_from(work, work / "terminated.failed", 3, solve=True)
+
+
+def test_ctrl_c_during_the_solve_keeps_the_last_iterate_beside_the_good_gait(work, monkeypatch, capsys):
+    rc, err, out, before = _stopped_build(work, monkeypatch, capsys, "ctrl_c", signal.SIGINT)
+    assert rc == 130
+    assert len(err) == 1 and re.fullmatch(r"hybridc: interrupted; earlier results are untouched; last iterate "
+                                          r"saved in \S+ctrl_c\.failed", err[0]), err
+    assert _contents(out) == before
+    _restarts_from(work, work / "ctrl_c.failed", 3)

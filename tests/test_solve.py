@@ -1,4 +1,5 @@
-"""The IPOPT runner (hybridc/solve/ipopt.py): the progress report of a long solve."""
+"""The IPOPT runner (hybridc/solve/ipopt.py): the progress report of a long solve, and how a signal or a time
+budget stops it."""
 from __future__ import annotations
 
 import casadi as ca
@@ -38,9 +39,10 @@ def test_without_an_interval_passed_nothing_is_reported(rabbit):
     assert seen == []
 
 
-def test_ctrl_c_stops_the_solve_at_the_next_iteration(rabbit):
-    """SIGINT while IPOPT runs: the solve stops at the next iteration and raises KeyboardInterrupt (the command
-    line then exits 130 and writes nothing), rather than running to the end first; the handler is restored."""
+def _signalled_solve(rabbit, sig, at: int = 3):
+    """A RABBIT solve that sends itself `sig` at iteration `at`; returns (what solve() returned or raised, the
+    iterations reported). SIGINT as at a terminal: a test runner started in the background of a shell inherits
+    it ignored, and a process that ignores a signal keeps ignoring it during the solve too."""
     import os
     import signal
 
@@ -51,21 +53,55 @@ def test_ctrl_c_stops_the_solve_at_the_next_iteration(rabbit):
 
     def progress(iteration, *_):
         seen.append(iteration)
-        if iteration == 3:
-            os.kill(os.getpid(), signal.SIGINT)
+        if iteration == at:
+            os.kill(os.getpid(), sig)
 
-    # SIGINT as at a terminal: a test runner started in the background of a shell inherits it ignored, and a
-    # process that ignores SIGINT keeps ignoring it during the solve too
     inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        before = signal.getsignal(signal.SIGINT)
-        with pytest.raises(KeyboardInterrupt):
-            solve(rabbit.problem, rabbit.library, rabbit.system.spec.solver,
-                  initial_guess(rabbit.system, rabbit.problem), progress=progress, progress_interval=0.0)
-        assert seen == [0, 1, 2, 3]
-        assert signal.getsignal(signal.SIGINT) is before
+        before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            outcome = solve(rabbit.problem, rabbit.library, rabbit.system.spec.solver,
+                            initial_guess(rabbit.system, rabbit.problem), progress=progress, progress_interval=0.0)
+        except KeyboardInterrupt as exc:
+            outcome = exc
+        assert {s: signal.getsignal(s) for s in before} == before  # the handlers are restored
     finally:
         signal.signal(signal.SIGINT, inherited)
+    return outcome, seen
+
+
+def test_ctrl_c_stops_the_solve_at_the_next_iteration_with_its_last_iterate(rabbit, rabbit_solution):
+    """SIGINT while IPOPT runs: the solve stops at the next iteration, rather than running to the end first, and
+    raises KeyboardInterrupt (SolveInterrupted) with the last iterate, which the command line saves."""
+    from hybridc.solve.ipopt import SolveInterrupted
+
+    exc, seen = _signalled_solve(rabbit, __import__("signal").SIGINT)
+    assert isinstance(exc, SolveInterrupted), exc
+    assert seen == [0, 1, 2, 3]
+    sol = exc.solution
+    assert sol.stopped_by == "SIGINT" and not sol.success and sol.status == "User_Requested_Stop"
+    assert sol.iterations == 4 and sol.x.shape == rabbit_solution.x.shape
+    assert not np.allclose(sol.x, rabbit_solution.x, atol=1e-6)  # an iterate of the way, not the solution
+
+
+def test_sigterm_stops_the_solve_and_returns_its_last_iterate(rabbit):
+    import signal
+
+    sol, seen = _signalled_solve(rabbit, signal.SIGTERM, at=2)
+    assert seen == [0, 1, 2]
+    assert sol.stopped_by == "SIGTERM" and not sol.success and sol.iterations == 3
+    assert np.all(np.isfinite(sol.x))
+
+
+def test_max_time_stops_the_solve_with_ipopts_status(rabbit):
+    from hybridc.nlp.initial_guess import initial_guess
+    from hybridc.solve.ipopt import solve
+
+    # far less than one iteration: IPOPT stops at its first check, whatever the machine's speed
+    sol = solve(rabbit.problem, rabbit.library, rabbit.system.spec.solver,
+                initial_guess(rabbit.system, rabbit.problem), max_time=1e-9)
+    assert sol.status == "Maximum_WallTime_Exceeded" and not sol.success and sol.stopped_by is None
+    assert sol.iterations <= 1
 
 
 def test_a_progress_report_that_cannot_be_written_does_not_stop_the_solve(rabbit, rabbit_solution):

@@ -28,20 +28,30 @@ class Solution:
     wall_time_s: float
     function_time_s: float  # wall time inside the generated functions, as CasADi measured it
     stats: dict = field(default_factory=dict)
+    stopped_by: str | None = None  # 'SIGTERM' or 'SIGINT' when a signal stopped the solve at an iteration
+
+
+class SolveInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped the solve at an iteration: still a KeyboardInterrupt, with IPOPT's last iterate (not
+    converged) as `solution`, so that the work so far can be kept."""
+
+    def __init__(self, solution: Solution):
+        super().__init__()
+        self.solution = solution
 
 
 class _Iterations(ca.Callback):
     """IPOPT's per-iteration callback. It reports progress: (iteration, objective, largest constraint violation,
     seconds since the start) go to `report` once `interval` seconds have passed since the start or the last
     report, so a short solve reports nothing; the violation is measured against the NLP's own bounds, unscaled.
-    And it stops IPOPT (a non-zero return) once `interrupted` is set."""
+    And it stops IPOPT (a non-zero return) once `interrupted` names a signal."""
 
     def __init__(self, problem, report, interval: float):
         ca.Callback.__init__(self)
         self.n_x, self.n_g = problem.n_x, problem.n_g
         self.g_lb, self.g_ub = problem.g_lb, problem.g_ub
         self.report, self.interval, self.last = report, interval, -np.inf
-        self.iteration, self.t0, self.interrupted = -1, time.perf_counter(), False
+        self.iteration, self.t0, self.interrupted = -1, time.perf_counter(), None
         self.f_index, self.g_index = ca.nlpsol_out().index("f"), ca.nlpsol_out().index("g")
         self.construct("iterations", {})
 
@@ -78,35 +88,36 @@ class _Iterations(ca.Callback):
 
 
 @contextlib.contextmanager
-def _stop_on_interrupt(callback: _Iterations):
-    """Ctrl-C during a solve. IPOPT runs in C, where Python would only raise KeyboardInterrupt once the whole
-    solve has returned (minutes for DURUS); instead the signal marks the callback, which stops IPOPT at the
-    next iteration, and solve() raises KeyboardInterrupt then. Only the main thread can set handlers, and a
-    process that ignores SIGINT keeps ignoring it."""
-    if threading.current_thread() is not threading.main_thread() or \
-            signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
-        yield
-        return
+def _stop_on_signals(callback: _Iterations):
+    """Ctrl-C or SIGTERM (`timeout`, a batch scheduler) during a solve. IPOPT runs in C, where Python would only
+    raise KeyboardInterrupt once the whole solve has returned (minutes for DURUS), and SIGTERM would end the
+    process without a word; instead either signal marks the callback, which stops IPOPT at the next iteration,
+    and solve() then returns (SIGTERM) or raises SolveInterrupted (SIGINT) with the last iterate. Only the main
+    thread can set handlers, and a signal the process ignores stays ignored."""
+    watched = [s for s in (signal.SIGINT, signal.SIGTERM) if signal.getsignal(s) is not signal.SIG_IGN] \
+        if threading.current_thread() is threading.main_thread() else []
 
     def interrupted(signum, frame):
-        callback.interrupted = True
+        callback.interrupted = signal.Signals(signum).name
 
-    previous = signal.signal(signal.SIGINT, interrupted)
+    previous = {s: signal.signal(s, interrupted) for s in watched}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 PROGRESS_INTERVAL_S = 10.0  # seconds between progress reports of a solve
 
 
 def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = False, progress=None,
-          progress_interval: float | None = None) -> Solution:
+          progress_interval: float | None = None, max_time: float | None = None) -> Solution:
     """Solve from x0; `warm_start` (x0 is an earlier solution) starts the barrier parameter small, so that
     IPOPT does not first push the point back into the interior. `progress(iteration, objective, violation,
     seconds)`, when given, is called every `progress_interval` seconds of the solve (default
-    PROGRESS_INTERVAL_S; see `_Iterations`)."""
+    PROGRESS_INTERVAL_S; see `_Iterations`). `max_time`: seconds after which IPOPT stops with its last iterate
+    (its `max_wall_time`, which it replaces)."""
     f = ca.external("nlp_f", library)
     g = ca.external("nlp_g", library)
     grad_f = ca.external("nlp_grad_f", library)
@@ -118,6 +129,8 @@ def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = Fals
         opts.setdefault("ipopt.bound_frac", 1e-6)
     opts["grad_f"] = grad_f
     opts["jac_g"] = jac_g
+    if max_time is not None:
+        opts["ipopt.max_wall_time"] = float(max_time)
     if solver.hessian == "exact":
         opts["hess_lag"] = ca.external("nlp_hess_l", library)
     interval = PROGRESS_INTERVAL_S if progress_interval is None else progress_interval
@@ -131,15 +144,18 @@ def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = Fals
     lbx, ubx = problem.x_lb, problem.x_ub  # unbounded entries are ±inf already
     x0 = np.clip(x0, lbx, ubx)
     t0 = callback.t0 = time.perf_counter()
-    with _stop_on_interrupt(callback):
+    with _stop_on_signals(callback):
         res = s(x0=x0, p=problem.params, lbx=lbx, ubx=ubx, lbg=problem.g_lb, ubg=problem.g_ub)
     wall = time.perf_counter() - t0
-    if callback.interrupted:
-        raise KeyboardInterrupt
     st = s.stats()
     ftime = sum(v for k, v in st.items() if k.startswith("t_wall_nlp_"))
-    return Solution(
+    # a stopped solve's x is IPOPT's last iterate
+    sol = Solution(
         x=np.array(res["x"]).ravel(), lam_g=np.array(res["lam_g"]).ravel(), status=st["return_status"],
-        success=bool(st["success"]), iterations=int(st["iter_count"]), objective=float(res["f"]),
-        wall_time_s=wall, function_time_s=ftime,
-        stats={k: v for k, v in st.items() if isinstance(v, (int, float, str, bool))})
+        success=bool(st["success"]) and callback.interrupted is None, iterations=int(st["iter_count"]),
+        objective=float(res["f"]), wall_time_s=wall, function_time_s=ftime,
+        stats={k: v for k, v in st.items() if isinstance(v, (int, float, str, bool))},
+        stopped_by=callback.interrupted)
+    if sol.stopped_by == "SIGINT":
+        raise SolveInterrupted(sol)
+    return sol
