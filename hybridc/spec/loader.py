@@ -7,6 +7,8 @@ and one function per dataclass. Every mistake in the spec becomes a one-line `Sp
 """
 from __future__ import annotations
 
+import dataclasses
+
 import math
 import os
 import re
@@ -533,22 +535,101 @@ def _phase_reference(n: _Node, shared: dict) -> PhaseVariable:
     return _phase_variable(n)
 
 
-def _output(n: _Node) -> Output:
-    f = _Fields(n, "name linear")
-    return Output(name=get_name(f["name"]), linear=get_linear(f["linear"]), loc=n.loc)
+class _OutputScope:
+    """The outputs declared once under the top-level `outputs` (name -> [Output]; a posture is several), and the
+    constant desired values of posture outputs (output name -> (value, Loc)), which become fixed `bounds.alpha`."""
+
+    def __init__(self):
+        self.declared, self.held = {}, {}
+
+    def define(self, n: _Node, name: Name | None = None) -> list:
+        """An output written out: `{name, linear}` or `{name, posture}`; at the top level the key is the name."""
+        f = _Fields(n, "" if name else "name", "linear posture")
+        name = name or get_name(f["name"])
+        if "linear" not in f and "posture" not in f:
+            raise n.error("missing required key 'linear'", "or 'posture', for joints held at constant values")
+        if "linear" in f and "posture" in f:
+            raise f.entries["posture"].error("an output is either a linear map of coordinates ('linear') or a "
+                                             "posture ('posture'), not both")
+        if "linear" in f:
+            return [Output(name=name, linear=get_linear(f.entries["linear"]), loc=n.loc)]
+        return self._posture(name, f.entries["posture"])
+
+    def _posture(self, name: Name, n: _Node) -> list:
+        """Joints held at constant desired values: one output per joint, y = q_j, each with all its Bézier
+        coefficients fixed to the value (the fixed-α path, which keeps the NLP free of dependent rows).
+        `[joint, ...]` holds them at 0, `{joint: value, ...}` at the values."""
+        if isinstance(n.node, SequenceNode):
+            joints = {}
+            for item in get_list(n, nonempty=True):
+                joint = get_str(item)
+                if joint in joints:
+                    raise item.error(f"joint '{joint}' is held twice")
+                joints[joint] = (0.0, item.loc)
+        else:
+            entries = get_map(n)
+            if not entries:
+                raise n.error("expected at least one joint: a list [joint, ...] or a mapping {joint: value}")
+            joints = {child.name(key): (get_float(child), child.loc) for key, child in entries.items()}
+        outputs = []
+        for joint, (value, loc) in joints.items():
+            out = Name(f"{name}_{re.sub(r'[^A-Za-z0-9_]', '_', joint)}", loc)
+            if out in self.held and self.held[out][0] != value:
+                raise SpecError(loc, f"posture output '{out}' is held at {value:g} here and at "
+                                     f"{self.held[out][0]:g} at {self.held[out][1]}; declare the posture once "
+                                     "under the top-level 'outputs' and refer to it by name")
+            self.held.setdefault(out, (value, loc))
+            outputs.append(Output(name=out, linear={joint: 1.0}, loc=loc))
+        return outputs
+
+    def declare(self, n: _Node) -> None:
+        for key, child in get_map(n).items():
+            self.declared[_check_identifier(child, key)] = self.define(child, child.name(key))
+
+    def entry(self, n: _Node) -> list:
+        """A domain's output: the name of a declared one, or one written out (whose name no declaration has)."""
+        if _is_scalar(n, _STR):
+            name = get_str(n)
+            if name not in self.declared:
+                raise n.error(f"unknown output '{name}'", did_you_mean(name, self.declared) or
+                              "declare it under the top-level 'outputs', or write it out: {name: ..., linear: ...}")
+            # at the reference, so that a domain's checks point into the domain
+            return [dataclasses.replace(o, name=Name(o.name, n.loc), loc=n.loc) for o in self.declared[name]]
+        outputs = self.define(n)
+        for o in outputs:
+            if o.name in self.declared:
+                raise SpecError(o.name.loc, f"output '{o.name}' is declared under the top-level 'outputs' (line "
+                                            f"{self.declared[o.name][0].loc.line}); refer to it by its name, or "
+                                            "rename this one")
+        return outputs
+
+    def fix(self, bounds: Bounds) -> Bounds:
+        """bounds.alpha with the postures' values; a posture output that `alpha` bounds too is a conflict."""
+        for out, (value, loc) in self.held.items():
+            if out in bounds.alpha:
+                raise SpecError(bounds.alpha[out].loc, f"output '{out}' is held at {value:g} by the posture at {loc}, which fixes all its "
+                                "coefficients; remove this bound")
+            bounds.alpha[out] = Bound(lower=value, upper=value, loc=loc)
+        return bounds
 
 
-def _outputs(n: _Node) -> Outputs:
+def _outputs(n: _Node, scope: _OutputScope) -> Outputs:
     f = _Fields(n, "epsilon bezier_order position", "velocity")
     epsilon = get_float(f["epsilon"], positive=True)
     bezier_order = get_int(f["bezier_order"], minimum=1)
-    position = [_output(item) for item in get_list(f["position"])]
-    velocity = f.get("velocity", _output)
+    position = [o for item in get_list(f["position"]) for o in scope.entry(item)]
+    velocity = None
+    if "velocity" in f:
+        entry = scope.entry(f.entries["velocity"])
+        if len(entry) != 1 or entry[0].name in scope.held:
+            raise f.entries["velocity"].error("a velocity output is one linear map (d/dt y1^a(q) tracks v_d); "
+                                              "a posture holds positions: list it under 'position'")
+        velocity = entry[0]
     _unique_names(position + ([velocity] if velocity else []), "output name")
     return Outputs(epsilon=epsilon, bezier_order=bezier_order, position=position, loc=n.loc, velocity=velocity)
 
 
-def _domain(name: Name, n: _Node, shared: dict) -> Domain:
+def _domain(name: Name, n: _Node, shared: dict, scope: _OutputScope) -> Domain:
     f = _Fields(n, "cardinal_nodes actuated phase_variable outputs", "contacts holonomic unilateral")
     domain = Domain(
         name=name,
@@ -558,7 +639,7 @@ def _domain(name: Name, n: _Node, shared: dict) -> Domain:
         holonomic=[_holonomic(item) for item in f.items("holonomic")],
         unilateral=[_unilateral(item) for item in f.items("unilateral")],
         phase_variable=_phase_reference(f["phase_variable"], shared),
-        outputs=_outputs(f["outputs"]),
+        outputs=_outputs(f["outputs"], scope),
         loc=n.loc,
     )
     _unique_names(domain.contacts + domain.holonomic + domain.unilateral, "constraint name")
@@ -780,7 +861,7 @@ def _spec(root: _Node, overrides=()) -> Spec:
     # top-level keys starting with 'x-' hold anchors for the rest of the file and are otherwise ignored
     entries = {k: v for k, v in entries.items() if not k.startswith("x-")}
     f = _Fields(root, "hybridc name robot domains edges",
-                "include phase_variables cost constraints bounds solver initial_guess verify_tolerance "
+                "include phase_variables outputs cost constraints bounds solver initial_guess verify_tolerance "
                 "domain_parameters",
                 entries=entries)
     name = get_name(f["name"])
@@ -789,13 +870,16 @@ def _spec(root: _Node, overrides=()) -> Spec:
     for key, child in f.get("phase_variables", get_map, {}).items():
         pv_name = _check_identifier(child, key)
         shared[pv_name] = _phase_variable(child, name=pv_name)
+    scope = _OutputScope()
+    if "outputs" in f:
+        scope.declare(f.entries["outputs"])
     domains = {}
     domain_entries = get_map(f["domains"])
     if not domain_entries:
         raise f["domains"].error("expected at least one domain")
     for key, child in domain_entries.items():
         domain_name = _check_identifier(child, key)
-        domains[domain_name] = _domain(domain_name, child, shared)
+        domains[domain_name] = _domain(domain_name, child, shared, scope)
     edges = [_edge(item) for item in get_list(f["edges"], nonempty=True)]
     _unique_names(edges, "edge name")
     return Spec(
@@ -807,7 +891,7 @@ def _spec(root: _Node, overrides=()) -> Spec:
         edges=edges,
         cost=[_cost_term(item) for item in f.items("cost")],
         constraints=[_constraint(item) for item in f.items("constraints")],
-        bounds=_bounds(f.section("bounds")),
+        bounds=scope.fix(_bounds(f.section("bounds"))),
         solver=_solver(f.section("solver")),
         initial_guess=_initial_guess(f.section("initial_guess")),
         verify_tolerance=f.get("verify_tolerance", get_float, 1e-6, positive=True),
