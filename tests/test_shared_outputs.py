@@ -9,6 +9,8 @@ import os
 import re
 import shutil
 
+import numpy as np
+
 from hybridc.pipeline import _canonical
 from hybridc.spec.loader import load_spec
 
@@ -83,11 +85,35 @@ def test_a_posture_is_one_output_per_joint_with_its_coefficients_fixed(tmp_path)
 
 def test_a_declared_posture_without_values_holds_its_joints_at_zero(tmp_path):
     path = _rabbit(tmp_path, KNEES, "        - {name: swing_hip, linear: {left_hip: 1.0}}\n        - knees\n")
-    text = open(path).read().replace("\ndomains:\n", "\noutputs:\n  knees: {posture: [right_knee, left_knee]}\n\n"
-                                                     "domains:\n")
+    # a declared posture that no domain uses fixes nothing
+    text = open(path).read().replace("\ndomains:\n", "\noutputs:\n  knees: {posture: [right_knee, left_knee]}\n"
+                                                     "  hips: {posture: {right_hip: 0.1}}\n\ndomains:\n")
     open(path, "w").write(text)
     spec = load_spec(path)
     held = {name: (b.lower, b.upper) for name, b in spec.bounds.alpha.items()}
     assert held == {"knees_right_knee": (0.0, 0.0), "knees_left_knee": (0.0, 0.0)}
     out = spec.domains["right_stance"].outputs.position[3]
     assert out.linear == {"left_knee": 1.0} and out.loc.path == "domains.right_stance.outputs.position[2]"
+
+
+def test_a_gait_with_a_posture_converges_and_holds_the_joint(build_spec):
+    """RABBIT (5 cardinal nodes, L-BFGS) with a stiff stance knee, held by a posture: IPOPT converges (no dependent rows
+    from the fixed coefficients), and the knee stays at its value at every node of the solution."""
+    from hybridc.solve.ipopt import solve
+
+    text = open(os.path.join(ROOT, "specs", "rabbit.yaml")).read()
+    for old, new in (("urdf: robots/rabbit.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'rabbit.urdf')}"),
+                     ("cardinal_nodes: 13", "cardinal_nodes: 5"),
+                     ("hessian: exact", "hessian: limited-memory"),  # no Hessians to generate and compile
+                     ("        - {name: stance_knee, linear: {right_knee: 1.0}}\n",
+                      "        - {name: stiff, posture: {right_knee: 0.3}}\n")):
+        assert old in text
+        text = text.replace(old, new)
+    built = build_spec("rabbit_posture", text)
+    assert "stiff_right_knee" in built.system.spec.bounds.alpha
+    sol = solve(built.problem, built.library, built.system.spec.solver, built.x0)
+    assert sol.success, sol.status
+    knee = [k for k, name in enumerate(built.problem.x_names) if re.fullmatch(r"right_stance\[\d+\]\.q\[right_knee\]",
+                                                                                name)]
+    assert len(knee) >= 5
+    np.testing.assert_allclose(sol.x[knee], 0.3, atol=1e-6)

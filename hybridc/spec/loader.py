@@ -540,7 +540,7 @@ class _OutputScope:
     constant desired values of posture outputs (output name -> (value, Loc)), which become fixed `bounds.alpha`."""
 
     def __init__(self):
-        self.declared, self.held = {}, {}
+        self.declared, self.held, self.used = {}, {}, set()
 
     def define(self, n: _Node, name: Name | None = None) -> list:
         """An output written out: `{name, linear}` or `{name, posture}`; at the top level the key is the name."""
@@ -593,9 +593,11 @@ class _OutputScope:
             if name not in self.declared:
                 raise n.error(f"unknown output '{name}'", did_you_mean(name, self.declared) or
                               "declare it under the top-level 'outputs', or write it out: {name: ..., linear: ...}")
+            self.used.update(o.name for o in self.declared[name])
             # at the reference, so that a domain's checks point into the domain
             return [dataclasses.replace(o, name=Name(o.name, n.loc), loc=n.loc) for o in self.declared[name]]
         outputs = self.define(n)
+        self.used.update(o.name for o in outputs)
         for o in outputs:
             if o.name in self.declared:
                 raise SpecError(o.name.loc, f"output '{o.name}' is declared under the top-level 'outputs' (line "
@@ -604,8 +606,11 @@ class _OutputScope:
         return outputs
 
     def fix(self, bounds: Bounds) -> Bounds:
-        """bounds.alpha with the postures' values; a posture output that `alpha` bounds too is a conflict."""
+        """bounds.alpha with the values of the postures that domains use; a posture output that `alpha` bounds
+        too is a conflict."""
         for out, (value, loc) in self.held.items():
+            if out not in self.used:
+                continue
             if out in bounds.alpha:
                 raise SpecError(bounds.alpha[out].loc, f"output '{out}' is held at {value:g} by the posture at {loc}, which fixes all its "
                                 "coefficients; remove this bound")
