@@ -28,6 +28,7 @@ from ..hybrid.system import posed_configuration
 from ..model.mechanics import (
     Holonomic, Kinematics, Mechanics, euler_zyx, holonomic_9_10, linear_motion, phase_variable, position_outputs_18,
 )
+from ..spec.polygon import half_planes
 from ..spec.types import AverageVelocity, StepLength
 from ..symbolic.families import FAMILIES
 
@@ -210,7 +211,11 @@ def wrench_admissibility(contact, lam_c) -> tuple:
         g = contact.torsional_friction
         rows += [g * normal - moments[2], g * normal + moments[2]]
         names += [f"{name}.torsional_friction+", f"{name}.torsional_friction-"]
-    if contact.zmp:
+    if contact.sole and 0 in moments and 1 in moments:  # (-m_y, m_x) / f_z inside the polygon
+        for k, (a, b, c) in enumerate(half_planes(contact.sole)):
+            rows.append(c * normal + a * moments[1] - b * moments[0])
+            names.append(f"{name}.zmp[{k}]")
+    elif contact.zmp:
         if 1 in moments:  # -m_y / f_z in [lo, hi]
             lo, hi = contact.zmp["x"]
             rows += [hi * normal + moments[1], -lo * normal - moments[1]]

@@ -11,9 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import SpecError
+from ..errors import SpecError, did_you_mean
 from ..model.multibody import Multibody
 from ..model.numeric import PinocchioModel
+from ..spec.polygon import convex_hull, polygon_problem
 from ..spec.types import PathConstraint
 from .numeric import holonomic_jacobian, holonomic_values, linear_gradient
 
@@ -54,8 +55,9 @@ class ContactModel:
     friction: float
     friction_model: str
     torsional_friction: float | None = None
-    zmp: dict | None = None  # {'x': (lo, hi), 'y': (lo, hi)}
+    zmp: dict | None = None  # {'x': (lo, hi), 'y': (lo, hi)}; of a support polygon, its bounding box
     friction_margin: float = 0.0  # the NLP uses μ - margin; slipping is judged against μ
+    sole: list | None = None  # corners of a convex support polygon [(x, y)], counter-clockwise, instead of the box
 
     @property
     def design_friction(self) -> float:
@@ -265,8 +267,29 @@ def _contact_model(c, points, planar_base: bool) -> ContactModel:
         axes = [0, 1, 2]
         rotations = {"point": [], "line": [0, 2], "planar": [0, 1, 2]}[c.type]
     zmp = {k: (b.lower, b.upper) for k, b in c.zmp.items()} if c.zmp else None
+    sole = c.zmp_polygon or (_sole_corners(c, points) if c.zmp_points else None)
+    if sole:  # a planar base holds no roll: its CoP row is the polygon's extent along x
+        zmp = {a: (min(p[k] for p in sole), max(p[k] for p in sole)) for k, a in enumerate("xy")}
     return ContactModel(c.name, c.type, points[c.point], axes, rotations, len(axes) - 1, c.friction,
-                        c.friction_model, c.torsional_friction, zmp, c.friction_margin)
+                        c.friction_model, c.torsional_friction, zmp, c.friction_margin, sole)
+
+
+def _sole_corners(c, points) -> list:
+    """The support polygon of `zmp: {points: [...]}`: the convex hull of the points, about the contact point, in
+    the plane (x, y) of their common link's frame (their z is left out)."""
+    origin = points[c.point]
+    for name in c.zmp_points:
+        if name not in points:
+            raise SpecError(name.loc, f"unknown point '{name}'", did_you_mean(name, points))
+        if points[name].link != origin.link:
+            raise SpecError(name.loc, f"point '{name}' is on link '{points[name].link}', but the sole of contact "
+                                      f"'{c.name}' is on link '{origin.link}' (of its point '{c.point}')")
+    given = [tuple(np.subtract(points[p].offset, origin.offset)[:2]) for p in c.zmp_points]
+    corners = convex_hull(given)
+    problem = polygon_problem(corners, len(corners))  # points inside the hull are allowed here
+    if problem:
+        raise SpecError(c.zmp_points[0].loc, f"the sole points of contact '{c.name}': {problem}")
+    return corners
 
 
 def _hold_model(h, points) -> ContactModel:

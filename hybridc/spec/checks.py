@@ -113,6 +113,10 @@ def _check_sole_edge(spec, source, guard) -> None:
         raise SpecError(where, f"guard edge '{guard.edge}' is an edge of a sole, but contact '{c.name}' is a "
                                f"{c.type} contact", "leave out 'edge' to guard the contact's whole normal force, "
                                                     "or make it a planar contact with a zmp extent")
+    if c.zmp is None and (c.zmp_polygon or c.zmp_points):
+        raise SpecError(where, f"guard edge '{guard.edge}' is an edge of a sole, but planar contact '{c.name}' has a "
+                               "support polygon, whose edges have no names",
+                        f"give it a zmp extent {{x, y}} at {c.loc.path}: the zmp bounds are the sole's edges")
     if c.zmp is None:
         raise SpecError(where, f"guard edge '{guard.edge}' is an edge of a sole, but planar contact '{c.name}' has "
                                f"no zmp extent", f"give it one at {c.loc.path}: the zmp bounds are the sole's edges")

@@ -20,6 +20,7 @@ from hybridc.errors import SpecError, did_you_mean
 from hybridc.fileio import file_problem
 from hybridc.spec.checks import check_cycle
 from hybridc.spec.paths import key_parts
+from hybridc.spec.polygon import convex_hull, polygon_problem
 from hybridc.spec.types import (
     AddedMass, AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc,
     Name, Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, SpecPath,
@@ -448,16 +449,11 @@ def _robot(n: _Node) -> Robot:
 def _contact(n: _Node) -> Contact:
     f = _Fields(n, "name point type friction", "friction_model friction_margin torsional_friction zmp")
     kind = get_enum(f["type"], CONTACT_TYPES)
-    zmp = None
+    zmp = polygon = sole_points = None
     if "zmp" in f:
         if kind != "planar":
             raise f.entries["zmp"].error(f"'zmp' applies to planar contacts (a sole), not to a {kind} contact")
-        zf = _Fields(f.entries["zmp"], "x y")
-        zmp = {"x": get_bound(zf["x"]), "y": get_bound(zf["y"])}
-        for axis, b in zmp.items():
-            if not b.lower <= 0.0 <= b.upper:
-                raise zf[axis].error(f"the sole's extent along {axis} must contain the contact point (0), "
-                                     f"got [{b.lower:g}, {b.upper:g}]")
+        zmp, polygon, sole_points = _zmp(f.entries["zmp"])
     if "torsional_friction" in f and kind != "planar":
         raise f.entries["torsional_friction"].error(
             f"'torsional_friction' applies to planar contacts, not to a {kind} contact")
@@ -471,7 +467,41 @@ def _contact(n: _Node) -> Contact:
         torsional_friction=f.get("torsional_friction", get_float, None, minimum=0),
         zmp=zmp,
         friction_margin=_margin(f),
+        zmp_polygon=polygon,
+        zmp_points=sole_points,
     )
+
+
+def _corner(n: _Node) -> tuple:
+    if not isinstance(n.node, SequenceNode) or len(n.node.value) != 2:
+        raise n.error(f"expected a corner [x, y] of the support polygon, got {_describe(n)}")
+    return tuple(get_float(item) for item in get_list(n))
+
+
+def _zmp(n: _Node) -> tuple:
+    """(box, polygon, sole points) of a flat contact's `zmp`, one of them given: the sole's extent `{x, y}`, the
+    corners of a convex support polygon, or points of the contact's link whose convex hull it is."""
+    entries = get_map(n)
+    if "polygon" not in entries and "points" not in entries:
+        zf = _Fields(n, "x y", entries=entries)
+        box = {"x": get_bound(zf["x"]), "y": get_bound(zf["y"])}
+        for axis, b in box.items():
+            if not b.lower <= 0.0 <= b.upper:
+                raise zf[axis].error(f"the sole's extent along {axis} must contain the contact point (0), "
+                                     f"got [{b.lower:g}, {b.upper:g}]")
+        return box, None, None
+    zf = _Fields(n, "", "polygon points", entries=entries)
+    if len(entries) > 1:
+        raise entries["points"].error("the support polygon is given once: its corners ('polygon') or the sole's "
+                                      "points ('points'), not both")
+    if "points" in zf:
+        return None, None, get_names(zf.entries["points"])
+    given = [_corner(item) for item in get_list(zf.entries["polygon"], nonempty=True)]
+    corners = convex_hull(given)
+    problem = polygon_problem(corners, len(given))
+    if problem:
+        raise zf.entries["polygon"].error(problem)
+    return None, corners, None
 
 
 def _margin(f) -> float:

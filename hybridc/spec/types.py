@@ -131,6 +131,10 @@ class Contact:
     loc: Loc
     torsional_friction: Optional[float] = None  # γ of eq. (7); None: no torsional limit
     zmp: Optional[dict] = None  # {'x': Bound, 'y': Bound}: sole extent about the point in the link frame (eq. 8)
+    # or a convex support polygon instead of the box: its corners [(x, y)], counter-clockwise, about the point in
+    # the link frame, or the names of points of the link whose convex hull it is (resolved with the model)
+    zmp_polygon: Optional[list] = None
+    zmp_points: Optional[list] = None
     friction_margin: float = 0.0  # the gait is designed with μ - margin, so that it does not ride the limit
 @dataclass
 class Holonomic:

@@ -20,6 +20,7 @@ from ..hybrid import numeric as hn
 from ..hybrid.system import posed_configuration
 from ..model.mechanics import Mechanics
 from ..model.numeric import PinocchioModel
+from ..spec.polygon import half_planes
 from . import mechanics as M
 from .families import FAMILIES
 from .tape import Tape
@@ -327,7 +328,12 @@ def wrench_admissibility(contact, lam_c) -> tuple:
         g = M._num(contact.torsional_friction)
         rows += [g * normal - moments[2], g * normal + moments[2]]
         names += [f"{contact.name}.torsional_friction+", f"{contact.name}.torsional_friction-"]
-    if contact.zmp:
+    if contact.sole and 0 in moments and 1 in moments:
+        # the centre of pressure (x, y) = (-m_y, m_x) / f_z inside each edge a x + b y <= c of the polygon
+        for k, (a, b, c) in enumerate(half_planes(contact.sole)):
+            rows.append(M._num(c) * normal + M._num(a) * moments[1] - M._num(b) * moments[0])
+            names.append(f"{contact.name}.zmp[{k}]")
+    elif contact.zmp:
         # centre of pressure about the point: x = -m_y / f_z, y = m_x / f_z, inside the sole's extent
         if 1 in moments:
             lo, hi = contact.zmp["x"]
