@@ -33,6 +33,7 @@ from scipy.integrate import solve_ivp
 
 from ..model.mechanics import bezier
 from ..model.numeric import PinocchioModel
+from .qp import QPController, is_overactuated
 
 
 class _OutOfTime(Exception):
@@ -259,6 +260,11 @@ class Domain:
         self.epsilon_sim = self.epsilon if loop.epsilon is None else float(
             loop.epsilon.get(dom.name, dom.epsilon) if isinstance(loop.epsilon, dict) else loop.epsilon)
         self.n_eta = dom.n_eta
+        self.qp = None  # a QPController where the domain is controlled by the QP (ClosedLoop's `controller`)
+
+    @property
+    def controller(self) -> str:
+        return "qp" if self.qp is not None else "io"
 
     # -- linear expressions of q: phase variable and outputs -------------------------------------------------
     def linear(self, expr, q, dq) -> tuple:
@@ -300,6 +306,13 @@ class Domain:
         A = k.jacobian()[:, self.unknown_cols]
         if self.epsilon_sim != self.epsilon:
             F0 = F0 + self._gain_change(q, dq)
+        sol = self.qp.solve(q, dq, F0, A) if self.qp is not None else self.solve_affine(q, F0, A)
+        a, b = self.sizes["ddq"], self.sizes["ddq"] + self.n_u
+        return sol[:a], sol[a:b], sol[b:]
+
+    def solve_affine(self, q, F0, A) -> np.ndarray:
+        """Eq. (19): A z = -F0 for z = (ddq, u, λ); with redundant actuation the z of u nearest the optimised
+        torques."""
         if A.shape[0] == A.shape[1]:
             sol = np.linalg.solve(A, -F0)
         else:  # redundant actuation: the solution whose u is nearest the optimised torques at this phase, so
@@ -311,8 +324,7 @@ class Domain:
             ref[off:off + self.n_u] = self.torque_reference(q)
             kkt = np.block([[np.diag(w), A.T], [A, np.zeros((A.shape[0], A.shape[0]))]])
             sol = np.linalg.lstsq(kkt, np.concatenate([w * ref, -F0]), rcond=None)[0][:A.shape[1]]
-        a, b = self.sizes["ddq"], self.sizes["ddq"] + self.n_u
-        return sol[:a], sol[a:b], sol[b:]
+        return sol
 
     def torque_reference(self, q) -> np.ndarray:
         """The optimised u interpolated at the phase progress of q (clipped to the gait's range)."""
@@ -515,10 +527,13 @@ class ClosedLoop:
     """The hybrid closed loop of a solved gait (its solution vector x in the layout of `problem`).
 
     `epsilon` overrides the gait's output gain ε (a number, or a dict by domain name) to study the effect of the
-    gain; by default the simulation uses the gains the gait was optimised with."""
+    gain; by default the simulation uses the gains the gait was optimised with. `controller`: 'io' (eq. (19) in
+    every domain), 'qp' (the QP of qp.py in every domain) or None: the QP where a domain has more actuators
+    than outputs, eq. (19) where they are as many."""
 
-    def __init__(self, system, problem, library, x, *, epsilon=None, rtol: float = 1e-10, atol: float = 1e-10,
-                 arm: float = 0.5, max_duration: float = 3.0, tolerance: float = 1e-6):
+    def __init__(self, system, problem, library, x, *, epsilon=None, controller: str | None = None,
+                 rtol: float = 1e-10, atol: float = 1e-10, arm: float = 0.5, max_duration: float = 3.0,
+                 tolerance: float = 1e-6):
         self.system, self.problem, self.library = system, problem, library
         self.x = np.asarray(x, dtype=float)
         self.mb = system.model
@@ -528,6 +543,9 @@ class ClosedLoop:
         self.tolerance = tolerance
         self.pin = PinocchioModel(system.model, system.gravity)
         self.domains = [Domain(self, dom) for dom in system.domains]
+        for d in self.domains:
+            if controller == "qp" or (controller is None and is_overactuated(d)):
+                d.qp = QPController(d)
         self.edges = [Edge(self, system.edge_from(d.dom.index)) for d in self.domains]
         self.free = sorted({i for e in system.edges for i in e.free})
 
@@ -568,6 +586,8 @@ class ClosedLoop:
         d, e, n = self.domains[k], self.edges[k], self.n
         t_max = t0 + self.max_duration * d.T + 0.05
         pieces = []
+        if d.qp is not None:
+            d.qp.reset()
         try:
             if d.progress(y0[:n]) < self.arm:
                 def armed(t, y):
