@@ -194,11 +194,19 @@ class Result:
                 "tolerance": tol, "families": {f: v for v, f in families}, "worst": [[v, d] for v, d in worst],
                 "message": text}
 
-    def simulate(self, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None):
-        """The closed loop of eq. (19) on this gait: the first step, the Poincaré map's eigenvalues, `steps` steps
-        from a perturbed fixed point. Kept as `self.analysis`; `write` records it."""
-        self.analysis = simulate(self, steps, perturb, seed, epsilon)
+    def simulate(self, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None, controller=None):
+        """The closed loop on this gait: the first step, the Poincaré map's eigenvalues, `steps` steps from a
+        perturbed fixed point. `controller`: 'io' (eq. 19), 'qp', or None (the QP where a domain has more
+        actuators than outputs). Kept as `self.analysis`; `write` records it."""
+        self.analysis = simulate(self, steps, perturb, seed, epsilon, controller)
         return self.analysis
+
+    def simulate_mujoco(self, steps: int = 20, controller=None, epsilon=None):
+        """`steps` steps of this gait in MuJoCo from the optimised orbit's start, under the controller chosen as
+        in `simulate` (simulate/mujoco_run.py): a MujocoRun with a record per step."""
+        from .simulate.mujoco_run import simulate_mujoco
+        return simulate_mujoco(self.compiled.kernels, self.system, self.problem, self.x, steps, controller,
+                               epsilon)
 
     def write(self, directory: str, stage_times: dict | None = None, wall_time_s: float | None = None) -> str:
         """gait.yaml, trajectories.npz, solution.npz and summary.json (and the simulation, if simulated) into

@@ -68,6 +68,12 @@ def _parser() -> argparse.ArgumentParser:
                        help="relative size of the perturbation of the fixed point (default 0.01)")
         s.add_argument("--seed", type=int, default=0, help="seed of the perturbation (default 0)")
         s.add_argument("--build-dir", default=".hybridc-build", help="where objects and libraries are cached")
+        s.add_argument("--controller", choices=("qp", "io"),
+                       help="qp: the QP with admissible contact wrenches in every domain; io: eq. (19) in every "
+                            "domain (default: the QP where a domain has more actuators than outputs)")
+        s.add_argument("--engine", choices=("hybridc", "mujoco"), default="hybridc",
+                       help="mujoco: walk the gait in MuJoCo from the orbit's start (writes mujoco.npz and the "
+                            "summary's mujoco block; for report, in addition to hybridc's simulation)")
     sub.choices["simulate"].add_argument(
         "--epsilon", type=float, help="simulate with this output gain ε instead of the gait's (summary.json is "
                                       "then left as it is)")
@@ -186,7 +192,9 @@ def cmd_simulate(args) -> int:
 
     t0 = time.perf_counter()
     result = api.load(args.result, build_dir=args.build_dir)
-    a = result.simulate(args.steps, args.perturb, args.seed, epsilon=args.epsilon)
+    if args.engine == "mujoco":
+        return _mujoco(args, result, t0, args.epsilon)
+    a = result.simulate(args.steps, args.perturb, args.seed, epsilon=args.epsilon, controller=args.controller)
     for line in describe(a):
         print(line)
     if args.epsilon is None:
@@ -200,13 +208,29 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _mujoco(args, result, t0, epsilon=None) -> int:
+    from .pipeline import record_mujoco
+    from .simulate.mujoco_run import describe_mujoco
+
+    run = result.simulate_mujoco(args.steps, args.controller, epsilon)
+    for line in describe_mujoco(run):
+        print(line)
+    record_mujoco(result, run, summary=epsilon is None)
+    print(f"wrote {os.path.relpath(os.path.join(result.directory, 'mujoco.npz'))}; "
+          f"{'summary.json updated' if epsilon is None else 'summary.json left as it is'}; "
+          f"{time.perf_counter() - t0:.2f} s")
+    return 0
+
+
 def cmd_report(args) -> int:
     from . import api
     from .pipeline import record_analysis, write_report
 
     t0 = time.perf_counter()
     result = api.load(args.result, build_dir=args.build_dir)
-    a = result.simulate(args.steps, args.perturb, args.seed)
+    if args.engine == "mujoco":
+        _mujoco(args, result, t0)
+    a = result.simulate(args.steps, args.perturb, args.seed, controller=args.controller)
     record_analysis(result, a)
     t1 = time.perf_counter()
     path = write_report(result, a, animate=not args.no_animation)

@@ -229,14 +229,14 @@ class Pipeline:
 # -- after the solve: the closed loop and the report of a written gait ---------------------------------------------
 
 
-def simulate(result, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None):
+def simulate(result, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None, controller=None):
     """The closed-loop analysis of a solved gait (an api.Result): first step, Poincaré map, perturbed steps."""
     # the simulator loads scipy.integrate, which doubles the time to import the pipeline (best of 5: 1.5 s
     # against 3.3 s on a loaded machine): only what simulates pays for it, not `hybridc check` or --no-report
     from .simulate.run import GaitResult, analyse
     gr = GaitResult(result.system, result.problem, result.compiled.kernels, result.x, result.directory,
                     result.summary or {})
-    return analyse(gr, steps, perturb, seed, epsilon=epsilon)
+    return analyse(gr, steps, perturb, seed, epsilon=epsilon, controller=controller)
 
 
 def record_analysis(result, a, stage_times: dict | None = None, arrays: bool = False) -> None:
@@ -246,6 +246,15 @@ def record_analysis(result, a, stage_times: dict | None = None, arrays: bool = F
     result.summary = result_directory.update_summary(result.directory, summary_blocks(a), stage_times)
     if arrays:
         result_directory.write_arrays(result.directory, "simulation.npz", simulation_arrays(a))
+
+
+def record_mujoco(result, run, summary: bool = True) -> None:
+    """A MuJoCo run into the result's directory: mujoco.npz, and (with `summary`) the `mujoco` block of
+    summary.json."""
+    if summary:
+        result.summary = result_directory.update_summary(result.directory,
+                                                         {"mujoco": {**run.to_dict(), "hybridc_code": source_digest()}})
+    result_directory.write_arrays(result.directory, "mujoco.npz", run.arrays)
 
 
 def write_report(result, a, **render) -> str:

@@ -28,7 +28,7 @@ from .results import plain, trajectories
 # 1: the summary below. A reader accepts a summary without the key (written before it was recorded) as 1.
 SCHEMA_VERSION = 1
 GAIT_FILES = ("gait.yaml", "trajectories.npz", "solution.npz", "summary.json")
-ANALYSIS_FILES = ("report.html", "animation.gif", "simulation.npz")
+ANALYSIS_FILES = ("report.html", "animation.gif", "simulation.npz", "mujoco.npz")
 GAIT_FIGURES = ("period_s", "step_length_m", "speed_mps", "step_width_m", "desired_velocity_mps", "mechanical_cot")
 
 
@@ -182,7 +182,7 @@ def kept_analysis(directory: str, x_names, x, code: str) -> dict | None:
                 with open(path, "rb") as fh:
                     files[name] = fh.read()
         return {"files": files,
-                "blocks": {k: stored.summary[k] for k in ("stability", "simulation") if k in stored.summary}}
+                "blocks": {k: stored.summary[k] for k in ("stability", "simulation", "mujoco") if k in stored.summary}}
     except (BuildError, OSError, KeyError, ValueError):
         return None
 

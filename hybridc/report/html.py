@@ -119,6 +119,27 @@ def _sim_peak_torques(a) -> dict:
     return out
 
 
+def _mujoco_section(run: dict | None) -> dict | None:
+    """The MuJoCo block of summary.json (simulate/mujoco_run.py) as the report's rows."""
+    if not run:
+        return None
+    st, opt = run["settings"], run["optimised"]
+    rows = [(r["step"], f"{r['period_s']:.4f}", f"{r['step_length_m']:.4f}", _num(r["post_impact_distance"], "{:.2e}"),
+             f"{100 * r['peak_torque']:.1f} % ({r['peak_torque_joint']} {r['peak_torque_value']:.1f} N m)",
+             f"{1e3 * r['slip_m']:.2f}") for r in run["records"]]
+    done = f"{run['steps_completed']} of {run['steps']} steps"
+    verdict = f"Walks {done} without falling." if run["status"] == "completed" else f"{done}: {run['status']}."
+    qp = "; ".join(f"QP in {k}: {v['ms_per_step']:.3f} ms per control step" for k, v in run["qp"].items())
+    return {"version": run.get("mujoco_version", ""), "timestep": f"{1e3 * st['timestep_s']:g} ms",
+            "solref": ", ".join(f"{v:g}" for v in st["solref"]), "solimp": ", ".join(f"{v:g}" for v in st["solimp"]),
+            "radius": f"{1e3 * st['contact_radius_m']:g} mm", "control": f"{1e3 * st['control_period_s']:g} ms",
+            "controllers": ", ".join(f"{k} {'QP' if v == 'qp' else 'eq. (19)'}" for k, v in run["controller"].items()),
+            "cls": "ok" if run["status"] == "completed" else "bad", "verdict": verdict, "rows": rows,
+            "period": f"{opt['period_s']:.4f}", "step": f"{opt['step_length_m']:.4f}",
+            "peak": f"{100 * opt.get('peak_torque', 0.0):.1f} %",
+            "timing": f"{run['simulated_s']:.2f} s simulated in {run['wall_s']:.2f} s" + (f"; {qp}." if qp else ".")}
+
+
 def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title: str) -> str:
     """The report as one HTML string: the numbers formatted here, the page in templates/report.html.j2."""
     st, sim, fe = a.stability, a.perturbed, a.first_error
@@ -188,7 +209,9 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
                  "max_eigenvalue": f"{st.max_eigenvalue:.3f}"},
         sim={"status": sim.status, "steps": sim.steps, "steps_completed": sim.steps_completed,
              "distance_start": f"{a.distances[0]:.2e}", "distance_end": f"{a.distances[-1]:.2e}",
-             "gains": ", ".join(f"{d.dom.name}: {d.epsilon_sim:g}" for d in domains), "rtol": f"{a.loop.rtol:g}"},
+             "gains": ", ".join(f"{d.dom.name}: {d.epsilon_sim:g}" for d in domains), "rtol": f"{a.loop.rtol:g}",
+             "controllers": ", ".join(f"{d.dom.name} {'QP' if d.controller == 'qp' else 'eq. (19)'}" for d in domains)},
+        mujoco=_mujoco_section(summary.get("mujoco")),
         violations=[{"kind": r["kind"], "row": r["row"], "worst": f"{r['worst']:.4g}", "bound": f"{r['bound']:g}",
                      "steps": len(r["steps"]), "ms": f"{1e3 * r['duration_s']:.2f}"} for r in violations],
         violation_rows=[(r["kind"], r["row"], r["domain"], f"{r['steps'][0]}..{r['steps'][-1]} ({len(r['steps'])})",

@@ -392,12 +392,13 @@ class Edge:
         lo, hi = _bounds(loop.problem, self.reset_kernel.name, self.impulse_names)
         self.impulse_lower, self.impulse_upper = lo, hi
 
-    def value(self, q, dq) -> float:
+    def value(self, q, dq, solution=None) -> float:
+        """The guard at (q, dq); `solution`: the source domain's (ddq, u, λ) there, if already solved."""
         k = self.term
         k.set("q", q)
         k.set("dq", dq)
         if any(k.has(b) for b in UNKNOWNS):
-            ddq, u, lam = self.source.solve(q, dq)
+            ddq, u, lam = solution if solution is not None else self.source.solve(q, dq)
             for b, v in (("ddq", ddq), ("u", u), ("lambda", lam)):
                 if k.has(b):
                     k.set(b, v)

@@ -53,9 +53,18 @@ class MujocoModel:
     floor: int  # geom id of the floor
 
 
+def import_mujoco():
+    """The mujoco module, or the user's error of a missing optional dependency."""
+    try:
+        import mujoco
+    except ImportError:
+        raise BuildError("the MuJoCo engine needs the mujoco package: pip install 'hybridc[mujoco]'") from None
+    return mujoco
+
+
 def _quat(R) -> str:
     """A rotation matrix as MuJoCo's (w, x, y, z)."""
-    import mujoco
+    mujoco = import_mujoco()
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, np.asarray(R, dtype=float).reshape(9))
     return _vec(q)
@@ -115,7 +124,7 @@ def torque_bounds(system, problem) -> dict:
 
 def build_model(system, problem=None) -> MujocoModel:
     """The MJCF of the system, compiled by MuJoCo; with the NLP's layout `problem`, the motors' torque bounds."""
-    import mujoco
+    mujoco = import_mujoco()
 
     mb = system.model
     if system.added_masses:
@@ -211,8 +220,9 @@ def build_model(system, problem=None) -> MujocoModel:
 
 
 def mass_matrix_and_bias(mm: MujocoModel, q, dq) -> tuple:
-    """MuJoCo's M(q) and bias forces c(q, dq) (Coriolis, centrifugal, gravity; springs and damping apart)."""
-    import mujoco
+    """MuJoCo's M(q), bias forces c(q, dq) (Coriolis, centrifugal, gravity) and passive forces (springs,
+    damping)."""
+    mujoco = import_mujoco()
     m = mm.model
     d = mujoco.MjData(m)
     d.qpos[:] = q

@@ -26,6 +26,8 @@ import time
 
 import numpy as np
 
+from ..errors import BuildError
+
 STAGES = ("hard", "soft", "io")
 INF = 1e20  # proxsuite's "no bound"
 
@@ -39,7 +41,10 @@ class QPController:
     cone_iterations = 3  # re-linearisations of non-linear wrench rows per control step
 
     def __init__(self, domain):
-        from proxsuite import proxqp  # loaded only where a QP is solved: `hybridc build --no-report` never is
+        try:  # loaded only where a QP is solved: `hybridc build --no-report` never is
+            from proxsuite import proxqp
+        except ImportError:
+            raise BuildError("the QP controller needs proxsuite: pip install proxsuite") from None
 
         self._proxqp = proxqp
         self.d = d = domain

@@ -66,10 +66,11 @@ def _section_distance(stability: Stability, x, names) -> float:
 
 
 def analyse(result: GaitResult, steps: int = 20, perturb: float = 0.01, seed: int = 0, epsilon=None,
-            samples: int = 80) -> Analysis:
+            samples: int = 80, controller: str | None = None) -> Analysis:
     times = {}
     t0 = time.perf_counter()
-    loop = ClosedLoop(result.system, result.problem, result.library, result.x, epsilon=epsilon)
+    loop = ClosedLoop(result.system, result.problem, result.library, result.x, epsilon=epsilon,
+                      controller=controller)
     q, dq = loop.gait_start()
     first = loop.simulate(q, dq, 1, samples=samples)
     first_error = loop.compare_first_step(first)
@@ -150,6 +151,7 @@ def summary_blocks(a: Analysis) -> dict:
             "violations": violations_table(sim),
             "friction_demand": friction_demand(a.loop, sim),
         },
+        "controller": controller_summary(a.loop),
         "integrator": {"method": "DOP853", "rtol": a.loop.rtol, "atol": a.loop.atol,
                        "admissibility_tolerance": a.loop.tolerance,
                        "epsilon": {d.dom.name: d.epsilon_sim for d in a.loop.domains}},
@@ -158,6 +160,19 @@ def summary_blocks(a: Analysis) -> dict:
         "hybridc_code": source_digest(),
     }
     return {"stability": stability, "simulation": simulation}
+
+
+def controller_summary(loop) -> dict:
+    """Per domain: 'io' (eq. 19) or 'qp', and for the QP how its control steps went and their cost."""
+    out = {}
+    for d in loop.domains:
+        entry = {"controller": d.controller}
+        if d.qp is not None:
+            calls = sum(d.qp.stats.values())
+            entry.update({"output_dynamics_held": d.qp.stats["hard"], "output_dynamics_weighted": d.qp.stats["soft"],
+                          "eq19_fallback": d.qp.stats["io"], "ms_per_step": 1e3 * d.qp.time_s / max(calls, 1)})
+        out[d.dom.name] = entry
+    return out
 
 
 def simulation_arrays(a: Analysis) -> dict:
@@ -198,6 +213,8 @@ def describe(a: Analysis) -> list:
         f"{sim.status}; distance to the fixed point {a.distances[0]:.2e} -> {a.distances[-1]:.2e} "
         f"({orbit_words(a)})",
     ]
+    lines.append("controller: " + ", ".join(f"{name} {c['controller']}" for name, c in
+                                            controller_summary(a.loop).items()))
     table = violations_table(sim)
     if not table:
         lines.append("admissible all the way (contact forces, friction, unilateral heights, phase variable, "
