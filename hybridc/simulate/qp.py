@@ -1,9 +1,9 @@
 """A QP controller for domains with more actuators than outputs (e.g. double support).
 
-There eq. (19) leaves m - (n - n_v) directions of the torques free, and the least-squares choice of the
-closed loop ignores the contact wrenches. At every control step this controller solves, in z = (ddq, u, λ),
+There eq. (19) leaves m - (n - n_v) directions of the torques free, and the closed loop's least-squares choice
+ignores the contact wrenches. At every control step this controller solves, in z = (ddq, u, λ),
 
-    min  ½ ||u - u_ref||² + ½ δ ||z||²                 u_ref: the optimised torques at this phase
+    min  ½ ||u - u_ref||²                                 u_ref: the optimised torques at this phase
     s.t. D ddq + H - B u - Jᵀλ = 0,  J ddq + J̇ dq = 0     the constrained dynamics (eqs. 9-10)
          ÿ + 2ε ẏ + ε² y = 0  (and the velocity output)    eq. (19)'s output dynamics (eqs. 20-21)
          A_v(q, dq, λ) >= its NLP bounds                  the spec's wrench rows (kernel admissibility_<v>)
@@ -11,14 +11,18 @@ closed loop ignores the contact wrenches. At every control step this controller 
 
 with the rows of the NLP's own kernels: the equality rows are those of `dynamics_<v>` (affine in z), the
 wrench rows those of `admissibility_<v>` that depend on λ (normal force, friction pyramid or cone, torsional
-friction, ZMP), linearised at the previous λ where they are not linear (the cone), so that they are the spec's
-definitions and no others. If the output dynamics cannot hold with admissible wrenches and bounded torques, they
-become an objective of weight `soft_weight`; if even that is infeasible (no admissible wrench at all: the robot
-is falling), eq. (19) itself is used and the step counted. After the QP, (ddq, λ) are solved again exactly from
-the dynamics rows with the QP's u, so the integrated motion satisfies the equations of motion to round-off, not
-to the QP's tolerance.
+friction, ZMP), linearised at the previous λ where they are not linear (the cone, re-linearised until λ
+settles), so that they are the spec's definitions and no others.
 
-Where the domain has as many actuators as outputs, the equality rows fix z and the QP returns eq. (19)'s
+The dynamics rows give (ddq, λ) as an affine function of u (the matrix [D -Jᵀ; J 0] is invertible where the
+contacts are independent), so the QP is solved in u alone (Clarabel, an interior-point solver that reports an
+infeasible problem as such) and (ddq, λ) follow exactly: the
+integrated motion satisfies the equations of motion to round-off, whatever the QP's tolerance. If the output
+dynamics cannot hold with admissible wrenches and bounded torques, they become an objective of weight
+`soft_weight`; if even that is infeasible (no admissible wrench at all, e.g. while falling), eq. (19) itself is
+used. Each control step is counted by how it was solved.
+
+Where the domain has as many actuators as outputs, the output rows fix u and the QP returns eq. (19)'s
 solution (tests/test_qp.py)."""
 from __future__ import annotations
 
@@ -29,138 +33,144 @@ import numpy as np
 from ..errors import BuildError
 
 STAGES = ("hard", "soft", "io")
-INF = 1e20  # proxsuite's "no bound"
+INF = np.inf
 
 
 class QPController:
     """The QP of one closed-loop Domain (closed_loop.Domain); `solve(q, dq, F0, A)` returns z = (ddq, u, λ)."""
 
     soft_weight = 1e6  # on the output rows when they cannot hold as equalities
-    regularisation = 1e-9  # δ on all of z: keeps the Hessian positive definite
-    tolerance = 1e-9
-    cone_iterations = 3  # re-linearisations of non-linear wrench rows per control step
+    tolerance = 1e-9  # Clarabel's gap and feasibility tolerances (tighter stall on the rows' scale of 100 N)
+    cone_iterations = 4  # linearisations of non-linear wrench rows per control step
 
     def __init__(self, domain):
         try:  # loaded only where a QP is solved: `hybridc build --no-report` never is
-            from proxsuite import proxqp
+            import clarabel
         except ImportError:
-            raise BuildError("the QP controller needs proxsuite: pip install proxsuite") from None
-
-        self._proxqp = proxqp
+            raise BuildError("the QP controller needs clarabel: pip install clarabel") from None
+        self._clarabel = clarabel
+        self._settings = clarabel.DefaultSettings()
+        self._settings.verbose = False
+        for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
+            setattr(self._settings, name, self.tolerance)
+        self._solved = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
         self.d = d = domain
         n_ddq, m, n_lam = d.sizes["ddq"], d.n_u, d.sizes["lambda"]
         self.N = n_ddq + m + n_lam
         self.u_cols = np.arange(n_ddq, n_ddq + m)
-        self.lam_cols = np.arange(n_ddq + m, self.N)
-        self.rest_cols = np.concatenate([np.arange(n_ddq), self.lam_cols])
+        self.rest_cols = np.concatenate([np.arange(n_ddq), np.arange(n_ddq + m, self.N)])
+        self.lam_in_rest = np.arange(n_ddq, n_ddq + n_lam)  # λ's place in (ddq, λ)
         out = set(d.out_rows) | set(d.vel_rows)
         self.out_rows = sorted(out)
         self.phys_rows = [k for k in range(len(d.dyn.output_names)) if k not in out]
-        # the wrench rows: admissibility rows whose Jacobian has an entry in λ
-        adm = d.adm
-        if adm.has("lambda"):
-            lam_in = set(adm.columns("lambda").tolist())
-            self.wrench_rows = sorted({int(r) for r, c in zip(adm.rows, adm.cols) if int(c) in lam_in})
-            self.adm_lam_cols = adm.columns("lambda")
-        else:
-            self.wrench_rows, self.adm_lam_cols = [], np.zeros(0, dtype=int)
+        adm = d.adm  # the wrench rows: admissibility rows whose Jacobian has an entry in λ
+        lam_in = set(adm.columns("lambda").tolist()) if adm.has("lambda") else set()
+        self.wrench_rows = sorted({int(r) for r, c in zip(adm.rows, adm.cols) if int(c) in lam_in})
+        self.adm_lam_cols = adm.columns("lambda") if lam_in else np.zeros(0, dtype=int)
         self.wrench_names = [adm.output_names[k] for k in self.wrench_rows]
         self.lower = d.adm_lower[self.wrench_rows]
-        self._linear_rows = None  # which wrench rows are linear in λ (found at the first call)
+        self.u_lower, self.u_upper = d.u_lower, d.u_upper
+        self.linear_rows = None  # which wrench rows are linear in λ (found at the first call)
         self.lam_prev = None
         self.stats = {s: 0 for s in STAGES}
         self.time_s = 0.0
+
+    def reset(self) -> None:
+        """Forget the previous λ (a new visit of the domain linearises at eq. (19)'s first)."""
+        self.lam_prev = None
 
     # ---------------------------------------------------------------------------------------------------
     def solve(self, q, dq, F0, A) -> np.ndarray:
         t0 = time.perf_counter()
         d = self.d
+        # (ddq, λ) = r0 - R u from the dynamics rows; the output rows then read O u = o
+        Ap = A[self.phys_rows]
+        S = Ap[:, self.rest_cols]
+        sol = np.linalg.solve(S, np.column_stack([-F0[self.phys_rows], Ap[:, self.u_cols]]))
+        r0, R = sol[:, 0], sol[:, 1:]
+        Ao = A[self.out_rows]
+        O = Ao[:, self.u_cols] - Ao[:, self.rest_cols] @ R
+        o = -F0[self.out_rows] - Ao[:, self.rest_cols] @ r0
+        lam0, lamR = r0[self.lam_in_rest], R[self.lam_in_rest]
+        u_ref = d.torque_reference(q)
         io = None
-        lam0 = self.lam_prev
-        if lam0 is None:
+        lin = self.lam_prev
+        if lin is None:
             io = d.solve_affine(q, F0, A)
-            lam0 = io[self.lam_cols]
-        z, stage = None, "io"
+            lin = io[self.u_cols[-1] + 1:]
+        u, stage = None, "io"
         for _ in range(self.cone_iterations):
-            C, lo = self._wrench_rows(q, dq, lam0)
-            z, stage = self._qp(q, F0, A, C, lo)
-            if z is None:
+            G, g = self._wrench_rows(q, dq, lin, lam0, lamR)
+            u, stage = self._qp(u_ref, O, o, G, g)
+            if u is None:
                 break
-            lam = z[self.lam_cols]
-            if self._linear_rows.all() or np.abs(lam - lam0).max() <= 1e-9 * max(1.0, np.abs(lam).max()):
+            lam = lam0 - lamR @ u
+            if self.linear_rows.all() or np.abs(lam - lin).max() <= 1e-9 * max(1.0, np.abs(lam).max()):
                 break
-            lam0 = lam
-        if z is None:
+            lin = lam
+        if u is None:
             z = io if io is not None else d.solve_affine(q, F0, A)
-            stage = "io"
         else:
-            z = self._exact(F0, A, z)
-        self.lam_prev = z[self.lam_cols].copy()
+            z = np.empty(self.N)
+            z[self.u_cols] = u
+            z[self.rest_cols] = r0 - R @ u
+        self.lam_prev = z[self.u_cols[-1] + 1:].copy()
         self.stats[stage] += 1
         self.time_s += time.perf_counter() - t0
         return z
 
-    def reset(self) -> None:
-        """Forget the previous λ (a new visit of the domain starts from eq. (19)'s)."""
-        self.lam_prev = None
-
-    # ---------------------------------------------------------------------------------------------------
-    def _wrench_rows(self, q, dq, lam0) -> tuple:
-        """The wrench rows linearised at λ0, as C z >= lo (exact for the rows that are linear in λ)."""
+    def _wrench_rows(self, q, dq, lin, lam0, lamR) -> tuple:
+        """The wrench rows linearised at λ = lin, in u: G u >= g (exact where a row is linear in λ)."""
         k = self.d.adm
         if not self.wrench_rows:
-            self._linear_rows = np.ones(0, dtype=bool)
-            return np.zeros((0, self.N)), np.zeros(0)
+            self.linear_rows = np.ones(0, dtype=bool)
+            return np.zeros((0, self.d.n_u)), np.zeros(0)
         k.set("q", q)
         k.set("dq", dq)
-        k.set("lambda", lam0)
-        g = k.eval()[self.wrench_rows]
-        G = k.jacobian()[np.ix_(self.wrench_rows, self.adm_lam_cols)]
-        C = np.zeros((len(self.wrench_rows), self.N))
-        C[:, self.lam_cols] = G
-        lo = self.lower - g + G @ lam0
-        if self._linear_rows is None:  # a row is linear if it is its own linearisation one unit of λ away
-            k.set("lambda", lam0 + 1.0)
-            g1 = k.eval()[self.wrench_rows]
-            self._linear_rows = np.abs(g1 - g - G.sum(axis=1)) <= 1e-9 * (1.0 + np.abs(g))
-        return C, lo
+        k.set("lambda", lin)
+        a = k.eval()[self.wrench_rows]
+        W = k.jacobian()[np.ix_(self.wrench_rows, self.adm_lam_cols)]
+        if self.linear_rows is None:  # a row is linear if it is its own linearisation one unit of λ away
+            k.set("lambda", lin + 1.0)
+            self.linear_rows = np.abs(k.eval()[self.wrench_rows] - a - W.sum(axis=1)) <= 1e-9 * (1.0 + np.abs(a))
+        # a + W (λ(u) - lin) >= lower with λ(u) = lam0 - lamR u
+        return -W @ lamR, self.lower - a - W @ (lam0 - lin)
 
-    def _qp(self, q, F0, A, C, lo) -> tuple:
-        d = self.d
-        H = np.full(self.N, self.regularisation)
-        H[self.u_cols] += 1.0
-        g = np.zeros(self.N)
-        g[self.u_cols] = -d.torque_reference(q)
-        # the torque bounds as rows of C under the wrench rows
-        Cu = np.zeros((d.n_u, self.N))
-        Cu[np.arange(d.n_u), self.u_cols] = 1.0
-        C = np.vstack([C, Cu])
-        up = np.minimum(np.concatenate([np.full(len(lo), INF), d.u_upper]), INF)
-        lo = np.maximum(np.concatenate([lo, d.u_lower]), -INF)
-        Ap, bp = A[self.phys_rows], -F0[self.phys_rows]
-        Ao, bo = A[self.out_rows], -F0[self.out_rows]
+    def _qp(self, u_ref, O, o, G, g) -> tuple:
+        """(u, 'hard') with the output rows as equalities, else (u, 'soft') with them weighted, else (None, 'io')."""
+        cl = self._clarabel
+        m, k = self.d.n_u, len(o)
+        lo_ok, hi_ok = np.isfinite(self.u_lower), np.isfinite(self.u_upper)
+        eye = np.eye(m)
+        # inequalities as A x + s = b, s >= 0: -G u <= -g, u <= u_max, -u <= -u_min
+        ineq = np.vstack([-G, eye[hi_ok], -eye[lo_ok]])
+        b_in = np.concatenate([-g, self.u_upper[hi_ok], -self.u_lower[lo_ok]])
         for stage in ("hard", "soft"):
-            if stage == "hard":
-                Hm, gm, Aeq, beq = np.diag(H), g, np.vstack([Ap, Ao]), np.concatenate([bp, bo])
-            else:  # ½ w ||Ao z - bo||² added to the objective
-                w = self.soft_weight
-                Hm, gm, Aeq, beq = np.diag(H) + w * Ao.T @ Ao, g - w * Ao.T @ bo, Ap, bp
-            r = self._proxqp.dense.solve(Hm, gm, Aeq, beq, C, lo, up, eps_abs=self.tolerance, eps_rel=0.0,
-                                         max_iter=300, verbose=False)
-            if r.info.status == self._proxqp.QPSolverOutput.PROXQP_SOLVED:
-                return np.array(r.x), stage
+            if stage == "hard":  # x = u
+                P, c = eye, -u_ref
+                Aeq, A_in = O, ineq
+            else:  # x = (u, e), O u - e = o, ½ w ||e||² in the objective
+                P = np.diag(np.concatenate([np.ones(m), np.full(k, self.soft_weight)]))
+                c = np.concatenate([-u_ref, np.zeros(k)])
+                Aeq = np.hstack([O, -np.eye(k)])
+                A_in = np.hstack([ineq, np.zeros((len(ineq), k))])
+            solver = cl.DefaultSolver(_csc(np.triu(P)), c, _csc(np.vstack([Aeq, A_in])),
+                                      np.concatenate([o, b_in]), [cl.ZeroConeT(k), cl.NonnegativeConeT(len(b_in))],
+                                      self._settings)
+            r = solver.solve()
+            if r.status in self._solved:
+                return np.array(r.x[:m]), stage
         return None, "io"
 
-    def _exact(self, F0, A, z) -> np.ndarray:
-        """(ddq, λ) from the dynamics rows with u fixed: the equations of motion hold to round-off."""
-        Ap = A[self.phys_rows]
-        rhs = -F0[self.phys_rows] - Ap[:, self.u_cols] @ z[self.u_cols]
-        out = z.copy()
-        out[self.rest_cols] = np.linalg.solve(Ap[:, self.rest_cols], rhs)
-        return out
+
+def _csc(M):
+    """A dense matrix as a CSC matrix with every entry stored (scipy's conversion costs more than the solve)."""
+    from scipy import sparse
+    rows, cols = M.shape
+    return sparse.csc_matrix((M.ravel(order="F"), np.tile(np.arange(rows, dtype=np.int64), cols),
+                              np.arange(0, rows * cols + 1, rows, dtype=np.int64)), shape=M.shape)
 
 
 def is_overactuated(domain) -> bool:
     """More unknowns than rows in eq. (19): the torques are not fixed by the outputs."""
-    A = domain.dyn.info
-    return len(domain.unknown_cols) > A.n_out
+    return len(domain.unknown_cols) > domain.dyn.info.n_out
