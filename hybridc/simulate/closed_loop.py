@@ -383,6 +383,10 @@ class Edge:
         self.guard_row = next((k for k, nm in enumerate(names) if nm.startswith("guard[") and nm.endswith("_force]")),
                               names.index("guard") if "guard" in names else None)
         self.direction = int(edge.guard_direction)
+        # the QP keeps a leaving contact's normal force >= 0, so it would rest at 0 instead of crossing it: under
+        # the QP that contact leaves when its force falls below a thousandth of the robot's weight
+        self.threshold = (1e-3 * loop.mb.total_mass * loop.system.gravity
+                          if edge.guard_contact is not None and self.source.qp is not None else 0.0)
         self.R = np.asarray(edge.relabel, dtype=float)
         self.reset_kernel = _Kernel(loop.library, f"reset_{edge.name}")
         names = self.reset_kernel.output_names
@@ -402,7 +406,7 @@ class Edge:
             for b, v in (("ddq", ddq), ("u", u), ("lambda", lam)):
                 if k.has(b):
                     k.set(b, v)
-        return float(k.eval()[self.guard_row])
+        return float(k.eval()[self.guard_row]) + self.direction * self.threshold
 
     def reset(self, q, dq) -> tuple:
         """(q+, dq+, δF, impulse rows): relabelling, then the plastic impact if the edge has one."""

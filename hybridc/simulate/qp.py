@@ -11,8 +11,9 @@ ignores the contact wrenches. At every control step this controller solves, in z
 
 with the rows of the NLP's own kernels: the equality rows are those of `dynamics_<v>` (affine in z), the
 wrench rows those of `admissibility_<v>` that depend on λ (normal force, friction pyramid or cone, torsional
-friction, ZMP), linearised at the previous λ where they are not linear (the cone, re-linearised until λ
-settles), so that they are the spec's definitions and no others.
+friction, ZMP), linearised at the previous control step's λ where they are not linear (the cone; linearised
+again at the QP's λ while the row itself is violated there), so that they are the spec's definitions and no
+others.
 
 The dynamics rows give (ddq, λ) as an affine function of u (the matrix [D -Jᵀ; J 0] is invertible where the
 contacts are independent), so the QP is solved in u alone (Clarabel, an interior-point solver that reports an
@@ -105,7 +106,7 @@ class QPController:
             if u is None:
                 break
             lam = lam0 - lamR @ u
-            if self.linear_rows.all() or np.abs(lam - lin).max() <= 1e-9 * max(1.0, np.abs(lam).max()):
+            if self.linear_rows.all() or self._admissible(lam):
                 break
             lin = lam
         if u is None:
@@ -118,6 +119,13 @@ class QPController:
         self.stats[stage] += 1
         self.time_s += time.perf_counter() - t0
         return z
+
+    def _admissible(self, lam) -> bool:
+        """The non-linear wrench rows hold at λ themselves, not only in their linearisation (q, dq are set)."""
+        k = self.d.adm
+        k.set("lambda", lam)
+        a = k.eval()[self.wrench_rows]
+        return bool((a - self.lower >= -self.tolerance * (1.0 + np.abs(a)))[~self.linear_rows].all())
 
     def _wrench_rows(self, q, dq, lin, lam0, lamR) -> tuple:
         """The wrench rows linearised at λ = lin, in u: G u >= g (exact where a row is linear in λ)."""
