@@ -139,10 +139,16 @@ def test_build_simulate_report_commands(rabbit, tmp_path, capsys):
     assert summary["simulation"]["perturbed"]["steps"] == 3
 
     os.remove(out / "report.html")
-    assert main(["report", str(out), "--steps", "2", "--no-animation", "--build-dir", build]) == 0
-    assert "wrote" in capsys.readouterr().out
+    # with MuJoCo too: its steps in summary.json, mujoco.npz and the report
+    assert main(["report", str(out), "--steps", "2", "--no-animation", "--engine", "mujoco", "--build-dir", build]) == 0
+    text = capsys.readouterr().out
+    assert "MuJoCo: 2/2 steps, completed" in text and "wrote" in text
     html = (out / "report.html").read_text()
     assert len(_images(html)) == html.count("<img ") == 7
+    assert "<h2>MuJoCo</h2>" in html and "Walks 2 of 2 steps without falling." in html
+    mj = json.loads((out / "summary.json").read_text())["mujoco"]
+    assert mj["steps_completed"] == 2 and len(mj["records"]) == 2 and mj["settings"]["timestep_s"] == 0.0005
+    assert np.load(out / "mujoco.npz")["q"].shape[1] == 7
 
 
 def test_simulate_a_directory_that_is_not_a_result(tmp_path, capsys):

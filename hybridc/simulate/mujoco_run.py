@@ -27,6 +27,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .closed_loop import ClosedLoop
+from .run import controller_summary
 from .mujoco_model import CONTACT_RADIUS, SOLIMP, SOLREF, TIMESTEP, build_model, import_mujoco, torque_bounds
 
 SETTLE = 0.01  # s after a touchdown: the post-impact state
@@ -56,7 +57,7 @@ class MujocoRun:
     fell: bool = False
     records: list = field(default_factory=list)
     controller: dict = field(default_factory=dict)  # domain -> 'io' | 'qp'
-    qp: dict = field(default_factory=dict)  # domain -> {'hard': .., 'soft': .., 'io': .., 'ms_per_step': ..}
+    qp: dict = field(default_factory=dict)  # domain -> run.controller_summary's entry, for the QP's domains
     optimised: dict = field(default_factory=dict)  # period_s, step_length_m, peak_torque of the gait
     mujoco_version: str = ""
     simulated_s: float = 0.0
@@ -260,10 +261,7 @@ class MujocoWalk:
         out.simulated_s = float(d.time)
         out.wall_s = time.perf_counter() - wall0
         out.physics_s, out.controller_s = phys_s, ctrl_s
-        for dd in loop.domains:
-            if dd.qp is not None:
-                calls = sum(dd.qp.stats.values())
-                out.qp[dd.dom.name] = {**dd.qp.stats, "ms_per_step": 1e3 * dd.qp.time_s / max(calls, 1)}
+        out.qp = {name: c for name, c in controller_summary(loop).items() if c["controller"] == "qp"}
         out.arrays = {key: np.array(v) for key, v in rec.items()}
         out.arrays["coordinates"] = np.array(self.mb.coordinates)
         return out
@@ -303,6 +301,7 @@ def describe_mujoco(r: MujocoRun) -> list:
         lines.append(f"  {s.step:4d}  {s.period_s:10.4f}  {s.step_length_m:10.4f}  {dist:>13}  "
                      f"{100 * s.peak_torque:5.1f} % {s.peak_torque_joint:<14} {1e3 * s.slip_m:9.2f}")
     for name, q in r.qp.items():
-        lines.append(f"  QP in {name}: {q['hard']} steps with the output dynamics held, {q['soft']} as an "
-                     f"objective, {q['io']} by eq. (19); {q['ms_per_step']:.3f} ms per control step")
+        lines.append(f"  QP in {name}: {q['output_dynamics_held']} steps with the output dynamics held, "
+                     f"{q['output_dynamics_weighted']} as an objective, {q['eq19_fallback']} by eq. (19); "
+                     f"{q['ms_per_step']:.3f} ms per control step")
     return lines
