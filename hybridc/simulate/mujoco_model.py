@@ -208,9 +208,11 @@ def build_model(system, problem=None) -> MujocoModel:
         raise BuildError(f"MuJoCo does not accept the model of {system.name}: {str(exc).splitlines()[0]}") from None
     body_of_joint = [model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j.name)]
                      for j in mb.joints]
-    for i, j in enumerate(mb.joints):  # the layout of qpos is hybridc's q
+    for i, j in enumerate(mb.joints):  # the controller reads qpos as hybridc's q
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j.name)
-        assert model.jnt_qposadr[jid] == i and model.jnt_dofadr[jid] == i, j.name
+        if model.jnt_qposadr[jid] != i or model.jnt_dofadr[jid] != i:
+            raise BuildError(f"MuJoCo ordered the joints of {system.name} differently from hybridc ({j.name} is "
+                             f"coordinate {i}, MuJoCo's {model.jnt_qposadr[jid]})")
     geom_body = {}
     for i, s in sets.items():
         for k in range(len(s.points)):

@@ -28,7 +28,7 @@ import numpy as np
 
 from .closed_loop import ClosedLoop
 from .run import controller_summary
-from .mujoco_model import CONTACT_RADIUS, SOLIMP, SOLREF, TIMESTEP, build_model, import_mujoco, torque_bounds
+from .mujoco_model import CONTACT_RADIUS, SOLIMP, SOLREF, TIMESTEP, build_model, import_mujoco
 
 SETTLE = 0.01  # s after a touchdown: the post-impact state
 FALL_HEIGHT = 0.7  # of the lowest centre-of-mass height on the optimised orbit
@@ -95,11 +95,8 @@ class MujocoWalk:
         self.mm = build_model(system, problem)
         self.system, self.mb = system, system.model
         self.n = self.mb.n
-        bounds = torque_bounds(system, problem)
-        # per domain, the bounds of its actuated coordinates (an unbounded one never counts as a peak)
-        self.domain_bounds = [tuple(np.array([bounds[j][s] if np.isfinite(bounds[j][s]) else (-1) ** (s + 1) * np.inf
-                                              for j in d.dom.actuated]) for s in (0, 1))
-                              for d in self.loop.domains]
+        # per domain, the torque bounds of its actuated coordinates (an unbounded one is never a peak: |u|/∞ = 0)
+        self.domain_bounds = [(d.u_lower, d.u_upper) for d in self.loop.domains]
         # the guard point's body of every impact edge, and the stance contact's of every domain
         self.guard_body = {}
         for k, d in enumerate(self.loop.domains):

@@ -77,7 +77,7 @@ class QPController:
         self.time_s = 0.0
 
     def reset(self) -> None:
-        """Forget the previous λ (a new visit of the domain linearises at eq. (19)'s first)."""
+        """Forget the previous λ (a new visit of the domain linearises first at the optimised torques' λ)."""
         self.lam_prev = None
 
     # ---------------------------------------------------------------------------------------------------
@@ -94,11 +94,7 @@ class QPController:
         o = -F0[self.out_rows] - Ao[:, self.rest_cols] @ r0
         lam0, lamR = r0[self.lam_in_rest], R[self.lam_in_rest]
         u_ref = d.torque_reference(q)
-        io = None
-        lin = self.lam_prev
-        if lin is None:
-            io = d.solve_affine(q, F0, A)
-            lin = io[self.u_cols[-1] + 1:]
+        lin = self.lam_prev if self.lam_prev is not None else lam0 - lamR @ u_ref  # λ of the optimised torques
         u, stage = None, "io"
         for _ in range(self.cone_iterations):
             G, g = self._wrench_rows(q, dq, lin, lam0, lamR)
@@ -110,7 +106,7 @@ class QPController:
                 break
             lin = lam
         if u is None:
-            z = io if io is not None else d.solve_affine(q, F0, A)
+            z = d.solve_affine(q, F0, A)
         else:
             z = np.empty(self.N)
             z[self.u_cols] = u

@@ -1,7 +1,7 @@
 """MuJoCo walking time: wall time per simulated second, split into MuJoCo's steps and the controller, and the QP's
 time per control step, for solved gaits (result directories of `hybridc build`).
 
-    python bench/mujoco.py results/rabbit results/durus_flat [--steps 20] [--controller qp|io] [--out FILE]
+    python bench/mujoco_walk.py results/rabbit results/durus_flat [--steps 20] [--controller qp|io] [--out FILE]
 
 Each gait walks `--steps` steps in MuJoCo from its orbit's start (hybridc/simulate/mujoco_run.py); the table and
 bench/results/mujoco.json (or --out) report the outcome per gait with the times. Set OPENBLAS_NUM_THREADS=1 on a
