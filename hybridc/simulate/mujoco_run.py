@@ -43,7 +43,7 @@ class StepRecord:
     step_length_m: float
     post_impact_distance: float | None  # to the first step's post-impact state (max-norm, free coordinates out)
     peak_torque: float  # largest |u_j| / bound_j commanded in the step, as a fraction of the bound
-    peak_torque_joint: str
+    peak_torque_joint: str  # the physical joint
     peak_torque_value: float
     peak_torque_bound: float
     slip_m: float  # horizontal drift of the stance foot while it was the stance foot
@@ -241,7 +241,9 @@ class MujocoWalk:
             ratio = np.abs(u) / bound
             kk = int(np.argmax(ratio))
             if ratio[kk] > peak[0]:
-                peak = (float(ratio[kk]), self.mb.coordinates[dom.dom.actuated[kk]], float(u[kk]), float(bound[kk]))
+                # named by the physical joint (the model's label after the relabellings is perm's preimage)
+                joint = self.mb.coordinates[perm[dom.dom.actuated[kk]]]
+                peak = (float(ratio[kk]), joint, float(u[kk]), float(bound[kk]))
             d.ctrl[:] = (T.T @ f)[self.mm.actuated]
             if sample:
                 rec_t = float(d.time)
