@@ -16,12 +16,13 @@ again at the QP's λ while the row itself is violated there), so that they are t
 others.
 
 The dynamics rows give (ddq, λ) as an affine function of u (the matrix [D -Jᵀ; J 0] is invertible where the
-contacts are independent), so the QP is solved in u alone (Clarabel, an interior-point solver that reports an
-infeasible problem as such) and (ddq, λ) follow exactly: the
+contacts are independent), so the QP is solved in u alone and (ddq, λ) follow exactly: the
 integrated motion satisfies the equations of motion to round-off, whatever the QP's tolerance. If the output
 dynamics cannot hold with admissible wrenches and bounded torques, they become an objective of weight
 `soft_weight`; if even that is infeasible (no admissible wrench at all, e.g. while falling), eq. (19) itself is
-used. Each control step is counted by how it was solved.
+used. Each control step is counted by how it was solved. Without the inequalities the minimiser is u_ref
+projected onto the output rows; where that projection is admissible it is the solution and no solver runs,
+else Clarabel (an interior-point solver that reports an infeasible problem as such) solves the QP.
 
 Where the domain has as many actuators as outputs, the output rows fix u and the QP returns eq. (19)'s
 solution (tests/test_qp.py)."""
@@ -96,9 +97,15 @@ class QPController:
         u_ref = d.torque_reference(q)
         lin = self.lam_prev if self.lam_prev is not None else lam0 - lamR @ u_ref  # λ of the optimised torques
         u, stage = None, "io"
+        # without the inequalities the QP's minimiser is u_ref projected onto O u = o; where that is admissible it
+        # is the QP's solution too, and no solver runs (on and near the orbit, nearly always)
+        u_eq = u_ref - np.linalg.lstsq(O, O @ u_ref - o, rcond=None)[0]
         for _ in range(self.cone_iterations):
             G, g = self._wrench_rows(q, dq, lin, lam0, lamR)
-            u, stage = self._qp(u_ref, O, o, G, g)
+            if self._feasible(u_eq, O, o, G, g):
+                u, stage = u_eq, "hard"
+            else:
+                u, stage = self._qp(u_ref, O, o, G, g)
             if u is None:
                 break
             lam = lam0 - lamR @ u
@@ -115,6 +122,12 @@ class QPController:
         self.stats[stage] += 1
         self.time_s += time.perf_counter() - t0
         return z
+
+    def _feasible(self, u, O, o, G, g) -> bool:
+        tol = self.tolerance
+        return bool(np.abs(O @ u - o).max(initial=0.0) <= tol * (1.0 + np.abs(o).max(initial=0.0))
+                    and (G @ u - g >= -tol * (1.0 + np.abs(g))).all()
+                    and (u >= self.u_lower).all() and (u <= self.u_upper).all())
 
     def _admissible(self, lam) -> bool:
         """The non-linear wrench rows hold at λ themselves, not only in their linearisation (q, dq are set)."""
