@@ -96,7 +96,9 @@ def test_closed_loop_walks_the_four_domains(walker):
     from hybridc.simulate.poincare import gait_stability
 
     lib = KernelLibrary(walker.library, walker.kernel_info)
-    loop = ClosedLoop(walker.system, walker.problem, lib, walker.solution.x)
+    # eq. (19) in every domain, as the test says: the default QP of the overactuated toe and heel strikes relaxes
+    # the output dynamics in about half of heel_strike's control steps, and its Poincaré map takes 6 x as long
+    loop = ClosedLoop(walker.system, walker.problem, lib, walker.solution.x, controller="io")
     q, dq = loop.gait_start()
     sim = loop.simulate(q, dq, 1)
     assert sim.completed and sim.steps_completed == 1, sim.status
