@@ -302,11 +302,11 @@ def _stopped_build(work, monkeypatch, capsys, name: str, sig=None, *extra) -> tu
     before = _contents(out)
     real = api.solve
 
-    def signalled(problem, library, solver, x0, warm, progress, interval, max_time):
+    def signalled(problem, library, solver, x0, warm, progress, interval, *rest):
         def at_iteration(iteration, *_):
             if iteration == 2:
                 os.kill(os.getpid(), sig)
-        return real(problem, library, solver, x0, warm, at_iteration, 0.0, max_time)
+        return real(problem, library, solver, x0, warm, at_iteration, 0.0, *rest)
 
     if sig is not None:
         monkeypatch.setattr(api, "solve", signalled)
