@@ -258,10 +258,12 @@ def test_a_failed_point_is_retried_then_recorded_and_the_sweep_goes_on(work, sch
 
 
 def test_ctrl_c_keeps_finished_points_and_the_rerun_continues(work, scheduler, capsys):
-    """On the LocalCluster the command starts itself; interrupted after two points, then run again."""
+    """On the LocalCluster the command starts itself; interrupted after two points, then run again. Enough points
+    that the signal comes while most are still to solve (a warm point takes a fraction of a second)."""
     out = work.root / "interrupted"
-    args = [work.spec, "--vary", "constraints[0].value=0.7:0.85:4", "--out", str(out), "--build-dir", work.build,
-            "--no-stability"]
+    count = 16
+    args = [work.spec, "--vary", f"constraints[0].value=0.7:0.85:{count}", "--out", str(out), "--build-dir",
+            work.build, "--no-stability"]
     proc = subprocess.Popen([sys.executable, "-m", "hybridc.cli", "sweep", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
@@ -282,7 +284,7 @@ def test_ctrl_c_keeps_finished_points_and_the_rerun_continues(work, scheduler, c
     entries = yaml.safe_load((out / "library.yaml").read_text())["points"]
     assert sum(e["start"] == "kept from an earlier run" for e in entries) == len(finished)
     assert all(e["status"] == "solved" for e in entries)
-    assert len([ln for ln in lines if ln.startswith("[    sweep]")]) == 4 - len(finished)
+    assert len([ln for ln in lines if ln.startswith("[    sweep]")]) == count - len(finished)
 
 
 def test_a_grid_fills_from_solved_neighbours(work):
