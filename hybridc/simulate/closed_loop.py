@@ -219,11 +219,10 @@ class Domain:
         self.nodes_dq = np.array([x[problem.node_slices[(dom.index, i)]["dq"]] for i in range(dom.nodes)])
         self.outputs = [(output_name(o), output_expr(o)) for o in dom.outputs]
         self.velocity_output = getattr(dom, "velocity_output", None)
-        rows = []
-        for name, _ in self.outputs:
-            idx = ([self.pnames.index(f"alpha[{name}][{k}]") for k in range(dom.bezier_order + 1)])
-            rows.append(self.P[idx])
-        self.alpha = np.array(rows).reshape(len(self.outputs), dom.bezier_order + 1)
+        self.P_gait = self.P.copy()  # the optimised P; the event-based law changes α from step to step
+        self.alpha_index = np.array([[self.pnames.index(f"alpha[{name}][{k}]") for k in range(dom.bezier_order + 1)]
+                                     for name, _ in self.outputs], dtype=int).reshape(len(self.outputs), -1)
+        self.alpha = self.P[self.alpha_index]
 
         self.dyn = _Kernel(loop.library, f"dynamics_{dom.name}")
         self.dyn.set("P", self.P)
@@ -265,6 +264,15 @@ class Domain:
     @property
     def controller(self) -> str:
         return "qp" if self.qp is not None else "io"
+
+    def set_parameters(self, P) -> None:
+        """Run the domain with the constants P (T, α, ...) in every kernel that reads them: the event-based
+        law's α of the next step (event_law.py)."""
+        self.P = np.array(P, dtype=float)
+        self.alpha = self.P[self.alpha_index]
+        self.dyn.set("P", self.P)
+        if self.adm.has("P"):
+            self.adm.set("P", self.P)
 
     # -- linear expressions of q: phase variable and outputs -------------------------------------------------
     def linear(self, expr, q, dq) -> tuple:
@@ -503,6 +511,7 @@ class Simulation:
     transitions: list = field(default_factory=list)
     guard_states: list = field(default_factory=list)  # pre-reset states on the last guard, one per step
     guard_times: list = field(default_factory=list)
+    corrections: list = field(default_factory=list)  # δα of the event-based law, one per cycle it set
     violations: list = field(default_factory=list)
     status: str = "completed"
     steps: int = 0  # steps requested
@@ -553,6 +562,20 @@ class ClosedLoop:
                 d.qp = QPController(d)
         self.edges = [Edge(self, system.edge_from(d.dom.index)) for d in self.domains]
         self.free = sorted({i for e in system.edges for i in e.free})
+        self.law = None  # an event-based law (event_law.EventLaw), applied at every crossing of the last guard
+
+    def set_correction(self, delta=None) -> None:
+        """The parameters of the next cycle: the gait's, plus δα = `delta` in the law's parameters (None or an
+        empty correction: the gait's own)."""
+        for d in self.domains:
+            P = d.P_gait.copy()
+            if delta is not None and self.law is not None:
+                for p_index, j in self.law.columns(d):
+                    P[p_index] += delta[j]
+            d.set_parameters(P)
+        for e in self.edges:
+            if e.term.has("P"):
+                e.term.set("P", e.source.P)
 
     # -- states of the optimised orbit ------------------------------------------------------------------------
     def gait_start(self) -> tuple:
@@ -627,15 +650,35 @@ class ClosedLoop:
 
     # -- a whole simulation -----------------------------------------------------------------------------------
     def simulate(self, q0, dq0, steps: int = 1, *, from_guard: bool = False, record: bool = True,
-                 samples: int = 80) -> Simulation:
+                 samples: int = 80, correction=None) -> Simulation:
         """Simulate `steps` periods of the cycle from (q0, dq0): the start of the first domain, or (from_guard)
-        a state on the last domain's guard, which goes through that edge's reset first."""
+        a state on the last domain's guard, which goes through that edge's reset first.
+
+        With an event-based law (`self.law`), every state on the last guard sets the next cycle's α, the one
+        it starts from included (from_guard); `correction` instead fixes the first cycle's δα (the law's
+        parameters, the return map's derivative in them)."""
+        try:
+            return self._simulate(q0, dq0, steps, from_guard, record, samples, correction)
+        finally:
+            self.set_correction(None)
+
+    def _correct(self, sim: Simulation, y, correction=None) -> None:
+        if correction is None and self.law is not None:
+            correction = self.law.correction(y)
+        if correction is not None:
+            sim.corrections.append(np.asarray(correction, dtype=float).copy())
+        self.set_correction(correction)
+
+    def _simulate(self, q0, dq0, steps, from_guard, record, samples, correction) -> Simulation:
         n = self.n
         sim = Simulation(steps=steps)
         y = np.concatenate([q0, dq0]).astype(float)
         t = 0.0
         if from_guard:
+            self._correct(sim, y, correction)
             y = self._transition(sim, len(self.edges) - 1, -1, t, y)
+        else:
+            self.set_correction(correction)
         for step in range(steps):
             for k in range(len(self.domains)):
                 pieces, end, t_end, y_end = self.run_domain(k, t, y, dense=record)
@@ -652,6 +695,8 @@ class ClosedLoop:
                     sim.steps_completed = step + 1
                     if step == steps - 1:
                         break
+                    if self.law is not None:
+                        self._correct(sim, y)
                 y = self._transition(sim, k, step, t, y)
         self._check(sim)
         return sim

@@ -135,6 +135,7 @@ class Stability:
     evaluations: int
     step: float
     notes: list = field(default_factory=list)
+    chart: GuardChart | None = None  # the section's coordinates ξ (what an event-based law measures)
 
     @property
     def max_eigenvalue(self) -> float:
@@ -213,7 +214,7 @@ def analyse(flow, guard, x0, free=(), names=None, *, step: float = 1e-5, tol: fl
                      solved=names[chart.solved], free=[names[i] for i in free], fixed_point=chart.state(xi),
                      residual=float(np.abs(f).max()), start_residual=start_residual,
                      distance_from_gait=float(np.abs(xi - xi0).max()), jacobian=jac, eigenvalues=ev,
-                     newton_iterations=it, evaluations=count[0], step=step, notes=notes)
+                     newton_iterations=it, evaluations=count[0], step=step, notes=notes, chart=chart)
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -24,7 +24,7 @@ from hybridc.spec.polygon import convex_hull, polygon_problem
 from hybridc.spec.types import (
     AddedMass, AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc,
     Name, Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, SpecPath,
-    Spring, StepLength, Unilateral,
+    Spring, Stabilize, StepLength, Unilateral,
 )
 
 LANGUAGE_VERSION = 1
@@ -897,7 +897,7 @@ def _spec(root: _Node, overrides=()) -> Spec:
     entries = {k: v for k, v in entries.items() if not k.startswith("x-")}
     f = _Fields(root, "hybridc name robot domains edges",
                 "include phase_variables outputs cost constraints bounds solver initial_guess verify_tolerance "
-                "domain_parameters",
+                "domain_parameters stabilize",
                 entries=entries)
     name = get_name(f["name"])
     robot = _robot(f["robot"])
@@ -933,6 +933,60 @@ def _spec(root: _Node, overrides=()) -> Spec:
         loc=root.loc,
         phase_variables=shared,
         domain_parameters=f.get("domain_parameters", lambda n: get_enum(n, DOMAIN_PARAMETERS), "per_node"),
+        stabilize=f.get("stabilize", _stabilize, None, domains=domains, scope=scope),
+    )
+
+
+def _stabilize(n: _Node, domains: dict, scope: _OutputScope) -> Stabilize:
+    """`stabilize`: the position outputs whose Bézier coefficients the event-based law may change, which of
+    their coefficients (not α_0, α_1: the post-impact state fixes them), and the LQR weights."""
+    f = _Fields(n, "outputs", "coefficients weights")
+    shaped = {}  # position output name -> the smallest bezier_order of the domains that have it
+    velocity = set()
+    for d in domains.values():
+        for o in d.outputs.position:
+            shaped[o.name] = min(shaped.get(o.name, d.outputs.bezier_order), d.outputs.bezier_order)
+        if d.outputs.velocity is not None:
+            velocity.add(d.outputs.velocity.name)
+    outputs = []
+    for item in get_list(f["outputs"], nonempty=True):
+        name = get_str(item)
+        if name in velocity and name not in shaped:
+            raise item.error(f"'{name}' is a velocity output: it tracks a constant v_d and has no Bézier "
+                             "coefficients for the law to change; name a position output")
+        if name not in shaped:
+            raise item.error(f"unknown output '{name}'", did_you_mean(name, shaped) or
+                             "name a position output of a domain")
+        if name in scope.held:
+            raise item.error(f"output '{name}' is a posture output: its coefficients are fixed at "
+                             f"{scope.held[name][0]:g}; name an output the gait shapes")
+        if name in outputs:
+            raise item.error(f"output '{name}' is named twice")
+        outputs.append(name)
+    order = min(shaped[o] for o in outputs)
+    coefficients = None
+    if "coefficients" in f:
+        coefficients = []
+        for item in get_list(f.entries["coefficients"], nonempty=True):
+            k = get_int(item, minimum=0)
+            if k < 2:
+                raise item.error(f"coefficient {k} of the Bézier polynomial is fixed by the post-impact state "
+                                 f"(y = 0 and ẏ = 0 at τ = 0, eqs. 34j-k fix α_0 and α_1); the law may change "
+                                 f"coefficients 2..{order}")
+            if k > order:
+                raise item.error(f"coefficient {k} is beyond bezier_order {order} of the named outputs; the law "
+                                 f"may change coefficients 2..{order}")
+            if k in coefficients:
+                raise item.error(f"coefficient {k} is listed twice")
+            coefficients.append(k)
+    elif order < 2:
+        raise f["outputs"].error(f"with bezier_order {order} every coefficient is fixed by the post-impact state "
+                                 "(α_0, α_1); the law needs bezier_order >= 2")
+    w = _Fields(f.entries["weights"], "", "state parameters") if "weights" in f else None
+    return Stabilize(
+        outputs=outputs, loc=n.loc, coefficients=coefficients,
+        state_weight=w.get("state", get_float, 1.0, positive=True) if w else 1.0,
+        parameter_weight=w.get("parameters", get_float, 1.0, positive=True) if w else 1.0,
     )
 
 

@@ -345,6 +345,18 @@ class InitialGuess:
 
 
 @dataclass
+class Stabilize:
+    """The event-based law of the closed loop (simulate/event_law.py): which Bézier coefficients it may change at
+    every impact, and the LQR weights of the section's state and of those parameters."""
+
+    outputs: list  # position output names
+    loc: Loc
+    coefficients: Optional[list] = None  # Bézier indices k >= 2 of each named output; None: 2..M
+    state_weight: float = 1.0
+    parameter_weight: float = 1.0
+
+
+@dataclass
 class Spec:
     version: int
     name: str
@@ -363,6 +375,8 @@ class Spec:
     # P = (T, α, ...) at every node, tied node to node (eqs. 44-45), or one block per domain
     domain_parameters: str = "per_node"
     overrides: list = field(default_factory=list, metadata=RUNTIME)  # 'KEY=VALUE' entries applied to the file
+    # the closed loop's event-based law; the NLP does not depend on it
+    stabilize: Optional[Stabilize] = field(default=None, metadata=RUNTIME)
 
     @property
     def parameter_copies(self) -> bool:
