@@ -235,11 +235,13 @@ class Result:
                 "tolerance": tol, "families": {f: v for v, f in families}, "worst": [[v, d] for v, d in worst],
                 "message": text}
 
-    def simulate(self, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None, controller=None):
-        """The closed loop on this gait: the first step, the Poincaré map's eigenvalues, `steps` steps from a
-        perturbed fixed point. `controller`: 'io' (eq. 19), 'qp', or None (the QP where a domain has more
-        actuators than outputs). Kept as `self.analysis`; `write` records it."""
-        self.analysis = simulate(self, steps, perturb, seed, epsilon, controller)
+    def simulate(self, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None, controller=None,
+                 stabilize: bool = True):
+        """The closed loop on this gait: the first step, the Poincaré map's eigenvalues, the spec's event-based
+        law (`stabilize` section; not with stabilize=False), `steps` steps from a perturbed fixed point.
+        `controller`: 'io' (eq. 19), 'qp', or None (the QP where a domain has more actuators than outputs).
+        Kept as `self.analysis`; `write` records it."""
+        self.analysis = simulate(self, steps, perturb, seed, epsilon, controller, stabilize)
         return self.analysis
 
     def simulate_mujoco(self, steps: int = 20, controller=None, epsilon=None):

@@ -103,6 +103,9 @@ def _parser() -> argparse.ArgumentParser:
         s.add_argument("--controller", choices=("qp", "io"),
                        help="qp: the QP with admissible contact wrenches in every domain; io: eq. (19) in every "
                             "domain (default: the QP where a domain has more actuators than outputs)")
+        s.add_argument("--no-event-law", action="store_true",
+                       help="leave out the spec's event-based law (stabilize): eq. (19) alone (summary.json is then "
+                            "left as it is)")
         s.add_argument("--engine", choices=("hybridc", "mujoco"), default="hybridc",
                        help="mujoco: walk the gait in MuJoCo from the orbit's start (writes mujoco.npz and the "
                             "summary's mujoco block; for report, in addition to hybridc's simulation)")
@@ -251,15 +254,17 @@ def cmd_simulate(args) -> int:
     result = api.load(args.result, build_dir=args.build_dir)
     if args.engine == "mujoco":
         return _mujoco(args, result, t0, args.epsilon)
-    a = result.simulate(args.steps, args.perturb, args.seed, epsilon=args.epsilon, controller=args.controller)
+    a = result.simulate(args.steps, args.perturb, args.seed, epsilon=args.epsilon, controller=args.controller,
+                        stabilize=not args.no_event_law)
     for line in describe(a):
         print(line)
-    if args.epsilon is None:
+    if args.epsilon is None and not args.no_event_law:
         record_analysis(result, a, arrays=True)
         note = "summary.json updated"
     else:
         write_arrays(result.directory, "simulation.npz", simulation_arrays(a))
-        note = f"simulated with ε = {args.epsilon:g}: summary.json left as it is"
+        how = f"with ε = {args.epsilon:g}" if args.epsilon is not None else "without the event-based law"
+        note = f"simulated {how}: summary.json left as it is"
     print(f"wrote {os.path.relpath(os.path.join(result.directory, 'simulation.npz'))}; {note}; "
           f"{time.perf_counter() - t0:.2f} s (simulation and Poincaré analysis {a.times['total_s']:.2f} s)")
     return 0
@@ -287,12 +292,16 @@ def cmd_report(args) -> int:
     result = api.load(args.result, build_dir=args.build_dir)
     if args.engine == "mujoco":
         _mujoco(args, result, t0)
-    a = result.simulate(args.steps, args.perturb, args.seed, controller=args.controller)
-    record_analysis(result, a)
+    a = result.simulate(args.steps, args.perturb, args.seed, controller=args.controller,
+                        stabilize=not args.no_event_law)
+    if not args.no_event_law:
+        record_analysis(result, a)
     t1 = time.perf_counter()
     path = write_report(result, a, animate=not args.no_animation)
+    law = "" if a.law is None else \
+        f", with the event-based law {a.law.max_eigenvalue:.4f} ({'stable' if a.law.stable else 'NOT stable'})"
     print(f"wrote {os.path.relpath(path)}: max |eigenvalue| {a.stability.max_eigenvalue:.4f} "
-          f"({'stable' if a.stability.stable else 'NOT stable'}), {a.perturbed.steps_completed}/{args.steps} steps "
+          f"({'stable' if a.stability.stable else 'NOT stable'}){law}, {a.perturbed.steps_completed}/{args.steps} steps "
           f"{'admissible' if a.perturbed.admissible else 'NOT admissible'}; simulation {t1 - t0:.2f} s, "
           f"figures and animation {time.perf_counter() - t1:.2f} s")
     return 0

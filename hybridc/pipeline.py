@@ -231,21 +231,25 @@ class Pipeline:
 # -- after the solve: the closed loop and the report of a written gait ---------------------------------------------
 
 
-def simulate(result, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None, controller=None):
-    """The closed-loop analysis of a solved gait (an api.Result): first step, Poincaré map, perturbed steps."""
+def simulate(result, steps: int = 3, perturb: float = 0.01, seed: int = 0, epsilon=None, controller=None,
+             stabilize: bool = True):
+    """The closed-loop analysis of a solved gait (an api.Result): first step, Poincaré map, the spec's
+    event-based law (unless not `stabilize`), perturbed steps."""
     # the simulator loads scipy.integrate, which doubles the time to import the pipeline (best of 5: 1.5 s
     # against 3.3 s on a loaded machine): only what simulates pays for it, not `hybridc check` or --no-report
     from .simulate.run import GaitResult, analyse
     gr = GaitResult(result.system, result.problem, result.compiled.kernels, result.x, result.directory,
                     result.summary or {})
-    return analyse(gr, steps, perturb, seed, epsilon=epsilon, controller=controller)
+    return analyse(gr, steps, perturb, seed, epsilon=epsilon, controller=controller, stabilize=stabilize)
 
 
 def record_analysis(result, a, stage_times: dict | None = None, arrays: bool = False) -> None:
     """The analysis into the result's directory: the `stability` and `simulation` blocks of summary.json, and
     with `arrays` the simulation itself (simulation.npz)."""
     from .simulate.run import simulation_arrays, summary_blocks  # scipy.integrate, as in simulate()
-    result.summary = result_directory.update_summary(result.directory, summary_blocks(a), stage_times)
+    blocks = summary_blocks(a)
+    result.summary = result_directory.update_summary(result.directory, blocks, stage_times)
+    result_directory.update_gait_law(result.directory, blocks["stability"].get("event_law"))
     if arrays:
         result_directory.write_arrays(result.directory, "simulation.npz", simulation_arrays(a))
 
@@ -280,7 +284,11 @@ def analyse_written(pipeline: Pipeline, result, steps: int = 3, perturb: float =
             "simulate", simulate, result, steps, perturb, seed,
             note=lambda r: (f"first step {r.first_error['max_q_error']:.1e} from the optimised one; Poincaré max "
                             f"|eigenvalue| {r.stability.max_eigenvalue:.4f} "
-                            f"({'stable' if r.stability.stable else 'NOT stable'}); {steps} steps from "
+                            f"({'stable' if r.stability.stable else 'NOT stable'})"
+                            + (f", with the event-based law {r.law.max_eigenvalue:.4f} "
+                               f"({'stable' if r.law.stable else 'NOT stable'})" if r.law is not None else
+                               "; event-based law not designed" if r.law_error else "")
+                            + f"; {steps} steps from "
                             f"{100 * perturb:g} %: {'admissible' if r.perturbed.admissible else 'NOT admissible'}, "
                             f"{orbit_words(r)}"))
     except Exception as exc:  # noqa: BLE001 - reported, the verified gait stays
@@ -310,6 +318,11 @@ def finish(pipeline: Pipeline, result, out: str, t0: float, report: bool = True)
                                   "re-evaluated with pinocchio + numpy")
     kept = result_directory.kept_analysis(out, result.problem.x_names, result.x, source_digest()) \
         if result.success else None
+    if kept is not None:
+        from .simulate.event_law import law_spec  # scipy.integrate, as in simulate(); only for a gait kept
+        spec = law_spec(result.system.spec.stabilize)
+        if kept["blocks"].get("stability", {}).get("event_law", {}).get("design") != (spec and spec.design()):
+            kept = None  # the same gait, but the spec's stabilize changed: the law is designed again
 
     written = pipeline.stage("write", lambda: result.write(out, dict(pipeline.stage_times), time.perf_counter() - t0),
                              note=lambda d: os.path.relpath(d))

@@ -212,6 +212,26 @@ def restore_analysis(directory: str, kept: dict) -> None:
     for name, data in kept["files"].items():
         atomic_write(os.path.join(directory, name), data, mode="wb")
     update_summary(directory, kept["blocks"])
+    update_gait_law(directory, kept["blocks"].get("stability", {}).get("event_law"))
+
+
+# what gait.yaml keeps of the summary's `stability.event_law`: what a controller needs to apply the law
+GAIT_LAW_KEYS = ("law", "outputs", "parameters", "coordinates", "fixed_point", "gain", "max_eigenvalue")
+
+
+def update_gait_law(directory: str, law: dict | None) -> None:
+    """gait.yaml's `event_law` (the gain the closed-loop analysis designs after the gait is written) from the
+    summary's block, or no `event_law` without one; atomically."""
+    path = os.path.join(directory, "gait.yaml")
+    with open(path) as fh:
+        gait = yaml.safe_load(fh) or {}
+    if law and "gain" in law:
+        gait["event_law"] = {k: law[k] for k in GAIT_LAW_KEYS}
+    elif "event_law" in gait:
+        del gait["event_law"]
+    else:
+        return
+    atomic_write(path, yaml.safe_dump(plain(gait), sort_keys=False, default_flow_style=None, width=110))
 
 
 def _json(data: dict) -> str:

@@ -140,12 +140,33 @@ def _mujoco_section(run: dict | None) -> dict | None:
             "timing": f"{run['simulated_s']:.2f} s simulated in {run['wall_s']:.2f} s" + (f"; {qp}." if qp else ".")}
 
 
+def _law_section(a) -> dict | None:
+    """The event-based law's part of the stability section, or None without a `stabilize` in the spec."""
+    if a.law_error is not None:
+        return {"error": a.law_error}
+    law = a.law
+    if law is None:
+        return None
+    spec, K = law.spec, law.law.K
+    rows = [(k + 1, _complex(v), f"{abs(v):.4g}", _complex(p), f"{abs(p):.4g}")
+            for k, (v, p) in enumerate(zip(law.eigenvalues, law.predicted))]
+    return {"error": None, "outputs": ", ".join(spec.outputs), "count": len(law.law.parameters),
+            "parameters": ", ".join(f"α[{o}][{k}]" for o, k in law.law.parameters),
+            "weights": f"state {spec.state_weight:g}, parameters {spec.parameter_weight:g}",
+            "gain": f"{K.shape[0]} × {K.shape[1]}, largest entry {float(np.abs(K).max()):.3g}",
+            "max_eigenvalue": f"{law.max_eigenvalue:.4f}", "stable": law.stable,
+            "corrections": f"{max((float(np.abs(c).max()) for c in a.perturbed.corrections), default=0.0):.3g}",
+            "evaluations": law.evaluations, "time": f"{law.time_s:.1f}", "rows": rows}
+
+
 def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title: str) -> str:
     """The report as one HTML string: the numbers formatted here, the page in templates/report.html.j2."""
     st, sim, fe = a.stability, a.perturbed, a.first_error
     domains = a.loop.domains
     violations = violations_table(sim)
-    verdict = "ok" if a.walks else "warn" if st.stable and a.converging else "bad"
+    verdict = "ok" if a.walks else "warn" if a.closed_loop_stable and a.converging else "bad"
+    law = a.law
+    max_eig = law.max_eigenvalue if law is not None else st.max_eigenvalue
 
     g = summary.get("gait", {}) or {}
     peak, peak_sim = _peak_torques(a), _sim_peak_torques(a)
@@ -157,7 +178,11 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
         ("cost", _num(summary.get("objective"))),
         ("peak torques (optimised gait)", ", ".join(f"{k} {v:.1f} N m" for k, v in peak.items())),
         ("peak torques (perturbed simulation)", ", ".join(f"{k} {v:.1f} N m" for k, v in peak_sim.items())),
-        ("Poincaré max |eigenvalue|", f"{st.max_eigenvalue:.4f} ({'stable' if st.stable else 'not stable'})")]
+        ("Poincaré max |eigenvalue|", f"{st.max_eigenvalue:.4f} ({'stable' if st.stable else 'not stable'})"
+                                      + (" under eq. (19) alone" if law is not None or a.law_error else ""))]
+    if law is not None:
+        gait_rows.append(("Poincaré max |eigenvalue| with the event-based law",
+                          f"{law.max_eigenvalue:.4f} ({'stable' if law.stable else 'not stable'})"))
     for key, f in friction_demand(a.loop, sim).items():
         gait_rows.append((f"friction needed, {key}", f"max |λt|/λn = {f['max_ratio']:.4f} (μ = {f['mu']:g}), min "
                                                      f"normal force {f['min_normal_force']:.1f} N"))
@@ -205,8 +230,9 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
     return _ENV.get_template("report.html.j2").render(
         title=title, spec=summary.get("spec", ""), generated=time.strftime("%Y-%m-%d %H:%M"),
         perturb=f"{100 * a.perturb:g}",
-        verdict={"cls": verdict, "stable": st.stable, "converging": a.converging, "returned": a.returned,
-                 "max_eigenvalue": f"{st.max_eigenvalue:.3f}"},
+        verdict={"cls": verdict, "stable": a.closed_loop_stable, "converging": a.converging, "returned": a.returned,
+                 "max_eigenvalue": f"{max_eig:.3f}", "law": law is not None},
+        law=_law_section(a),
         sim={"status": sim.status, "steps": sim.steps, "steps_completed": sim.steps_completed,
              "distance_start": f"{a.distances[0]:.2e}", "distance_end": f"{a.distances[-1]:.2e}",
              "gains": ", ".join(f"{d.dom.name}: {d.epsilon_sim:g}" for d in domains), "rtol": f"{a.loop.rtol:g}",

@@ -47,6 +47,11 @@ class LawSpec:
     state_weight: float = 1.0
     parameter_weight: float = 1.0
 
+    def design(self) -> dict:
+        """What the law was designed from, as summary.json keeps it (a rebuild compares it with the spec's)."""
+        return {"outputs": list(self.outputs), "coefficients": self.coefficients,
+                "weights": {"state": self.state_weight, "parameters": self.parameter_weight}}
+
 
 def law_spec(stabilize) -> LawSpec | None:
     """The spec's `stabilize` section (spec/types.py Stabilize) as a LawSpec, or None without one."""
@@ -147,9 +152,9 @@ class LawStability:
         return {
             "law": "alpha_{k+1} = alpha* + dalpha_k, dalpha_k = -K (xi_k - xi*) at every crossing of the section "
                    "(xi: the section's coordinates of the state before the last reset)",
+            "design": self.spec.design(),
             "outputs": list(self.spec.outputs),
             "parameters": [f"alpha[{o}][{k}]" for o, k in self.law.parameters],
-            "weights": {"state": self.spec.state_weight, "parameters": self.spec.parameter_weight},
             "coordinates": [names[i] for i in self.law.keep],
             "fixed_point": [float(v) for v in self.law.xi_star],
             "gain": self.law.K.tolist(),

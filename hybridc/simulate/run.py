@@ -14,6 +14,7 @@ import numpy as np
 
 from ..provenance import source_digest
 from .closed_loop import ClosedLoop, Simulation, contact_blocks
+from .event_law import LawStability, design, law_spec
 from .poincare import Stability, gait_stability, perturbed_guard_state, state_names
 
 
@@ -41,6 +42,14 @@ class Analysis:
     start: np.ndarray  # the perturbed state on the section
     distances: list  # max-norm distance to the fixed point in section coordinates: start, then after each step
     times: dict
+    law: LawStability | None = None  # the spec's event-based law (stabilize), which the perturbed steps apply
+    law_error: str | None = None  # why the spec's law could not be designed
+
+    @property
+    def closed_loop_stable(self) -> bool:
+        """The orbit is stable under the controller the perturbed steps ran: eq. (19) with the event-based law
+        where the spec has one, else eq. (19) alone."""
+        return self.law.stable if self.law is not None else self.stability.stable
 
     @property
     def returned(self) -> bool:
@@ -57,7 +66,7 @@ class Analysis:
     @property
     def walks(self) -> bool:
         """Stable, admissible all the way, and back on (or, for a short run, converging to) the orbit."""
-        return bool(self.stability.stable and self.converging and self.perturbed.admissible)
+        return bool(self.closed_loop_stable and self.converging and self.perturbed.admissible)
 
 
 def _section_distance(stability: Stability, x, names) -> float:
@@ -66,7 +75,9 @@ def _section_distance(stability: Stability, x, names) -> float:
 
 
 def analyse(result: GaitResult, steps: int = 20, perturb: float = 0.01, seed: int = 0, epsilon=None,
-            samples: int = 80, controller: str | None = None) -> Analysis:
+            samples: int = 80, controller: str | None = None, stabilize: bool = True) -> Analysis:
+    """The analysis; with `stabilize` (and a `stabilize` section in the spec) the event-based law is designed
+    on the Poincaré map and the perturbed steps apply it."""
     times = {}
     t0 = time.perf_counter()
     loop = ClosedLoop(result.system, result.problem, result.library, result.x, epsilon=epsilon,
@@ -78,6 +89,15 @@ def analyse(result: GaitResult, steps: int = 20, perturb: float = 0.01, seed: in
     t1 = time.perf_counter()
     stability = gait_stability(loop)
     times["poincare_s"] = time.perf_counter() - t1
+    law, law_error = None, None
+    spec = law_spec(getattr(result.system.spec, "stabilize", None)) if stabilize else None
+    if spec is not None:
+        t1 = time.perf_counter()
+        try:
+            law = design(loop, stability, spec)
+        except ValueError as exc:  # the named outputs cannot stabilise the orbit, or a step does not complete
+            loop.law, law_error = None, str(exc)
+        times["event_law_s"] = time.perf_counter() - t1
     t2 = time.perf_counter()
     n = loop.n
     start = perturbed_guard_state(loop, stability.fixed_point, perturb, seed)
@@ -87,7 +107,8 @@ def analyse(result: GaitResult, steps: int = 20, perturb: float = 0.01, seed: in
     distances = [_section_distance(stability, start, names)]
     distances += [_section_distance(stability, g, names) for g in perturbed.guard_states]
     times["total_s"] = time.perf_counter() - t0
-    return Analysis(loop, first, first_error, stability, perturbed, perturb, seed, start, distances, times)
+    return Analysis(loop, first, first_error, stability, perturbed, perturb, seed, start, distances, times, law,
+                    law_error)
 
 
 def violations_table(sim: Simulation) -> list:
@@ -125,6 +146,10 @@ def summary_blocks(a: Analysis) -> dict:
     sim = a.perturbed
     stability = a.stability.to_dict()
     stability["walks"] = a.walks
+    if a.law is not None:
+        stability["event_law"] = a.law.to_dict(state_names(a.loop.mb))
+    elif a.law_error is not None:
+        stability["event_law"] = {"design": law_spec(a.loop.system.spec.stabilize).design(), "error": a.law_error}
     simulation = {
         "first_step": {
             "max_q_error": a.first_error["max_q_error"],
@@ -148,6 +173,8 @@ def summary_blocks(a: Analysis) -> dict:
             "converging_to_orbit": a.converging,
             "distance_to_fixed_point": [float(d) for d in a.distances],
             "step_periods_s": [float(v) for v in sim.step_periods()],
+            "event_law": a.law is not None,
+            "max_correction": max((float(np.abs(c).max()) for c in sim.corrections), default=0.0),
             "violations": violations_table(sim),
             "friction_demand": friction_demand(a.loop, sim),
         },
@@ -190,6 +217,10 @@ def simulation_arrays(a: Analysis) -> dict:
     arrays["guard_states"] = np.array(a.perturbed.guard_states)
     arrays["fixed_point"] = a.stability.fixed_point
     arrays["eigenvalues"] = a.stability.eigenvalues
+    if a.law is not None:
+        arrays["event_law_gain"] = a.law.law.K
+        arrays["event_law_eigenvalues"] = a.law.eigenvalues
+        arrays["corrections"] = np.array(a.perturbed.corrections).reshape(-1, len(a.law.law.parameters))
     arrays["distance_to_fixed_point"] = np.array(a.distances)
     arrays["coordinates"] = np.array(a.loop.mb.coordinates)
     return arrays
@@ -209,7 +240,11 @@ def describe(a: Analysis) -> list:
         f"({'stable' if st.stable else 'NOT stable'}); fixed point {st.distance_from_gait:.2e} from the optimised "
         f"orbit",
         "  eigenvalues: " + ", ".join(_complex(v) for v in st.eigenvalues),
-        f"{sim.steps_completed}/{sim.steps} steps from a {100 * a.perturb:g} % perturbation (seed {a.seed}): "
+    ]
+    lines += law_lines(a)
+    lines += [
+        f"{sim.steps_completed}/{sim.steps} steps from a {100 * a.perturb:g} % perturbation (seed {a.seed}"
+        f"{', event-based law' if a.law is not None else ''}): "
         f"{sim.status}; distance to the fixed point {a.distances[0]:.2e} -> {a.distances[-1]:.2e} "
         f"({orbit_words(a)})",
     ]
@@ -228,6 +263,29 @@ def describe(a: Analysis) -> list:
         lines.append(f"friction needed at {key}: max |λt|/λn = {f['max_ratio']:.4f} (μ = {f['mu']:g}); "
                      f"min normal force {f['min_normal_force']:.1f} N")
     return lines
+
+
+def law_lines(a: Analysis) -> list:
+    """The event-based law for the terminal: its parameters and the return map's eigenvalues with it."""
+    if a.law_error is not None:
+        return [f"event-based law (stabilize): not designed: {a.law_error}"]
+    if a.law is None:
+        return []
+    law, spec = a.law, a.law.spec
+    return [
+        f"event-based law (stabilize): {len(law.law.parameters)} parameters, α[{_ranges(law.law.parameters)}] of "
+        f"{', '.join(spec.outputs)}, discrete LQR (weights: state {spec.state_weight:g}, parameters "
+        f"{spec.parameter_weight:g}); with it max |eigenvalue| {law.max_eigenvalue:.4f} "
+        f"({'stable' if law.stable else 'NOT stable'}; predicted from A - BK "
+        f"{float(np.abs(law.predicted).max()):.4f}), largest gain {float(np.abs(law.law.K).max()):.3g}",
+        "  eigenvalues with the law: " + ", ".join(_complex(v) for v in law.eigenvalues),
+    ]
+
+
+def _ranges(parameters) -> str:
+    ks = sorted({k for _, k in parameters})
+    return f"{ks[0]}..{ks[-1]}" if ks == list(range(ks[0], ks[-1] + 1)) and len(ks) > 1 else \
+        ",".join(str(k) for k in ks)
 
 
 def orbit_words(a: Analysis) -> str:
