@@ -117,3 +117,14 @@ def rabbit_per_domain(build_spec):
 def pytest_addoption(parser):
     parser.addoption("--update-golden", action="store_true", default=False,
                      help="rewrite the golden generated code under generated/ instead of comparing with it")
+    parser.addoption("--run-slow", action="store_true", default=False,
+                     help="also run the tests marked slow (each over a minute: a cold compile and a 3-D closed loop)")
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption("--run-slow"):
+        return
+    skip = pytest.mark.skip(reason="slow: run with --run-slow")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
