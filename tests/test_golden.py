@@ -16,8 +16,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # name -> spec: the shipped RABBIT and the test walkers of flat-footed and of heel-toe walking
 SHIPPED = {"rabbit": "specs/rabbit.yaml", "springfoot": "tests/specs/springfoot.yaml",
            "heeltoe": "tests/specs/heeltoe.yaml"}
-# specs whose generated code is too large to keep (DURUS: ~10 MB of C): a SHA-256 per file is kept instead
-HASHED = ["durus_flat", "durus_heeltoe"]
+# specs whose generated code is too large to keep (DURUS: ~10 MB of C, PACER 2.4 MB): a SHA-256 per file is kept
+# instead
+HASHED = ["durus_flat", "durus_heeltoe", "pacer"]
 
 
 def _read_tree(path: str) -> dict:
