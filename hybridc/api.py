@@ -244,12 +244,19 @@ class Result:
         self.analysis = simulate(self, steps, perturb, seed, epsilon, controller, stabilize)
         return self.analysis
 
-    def simulate_mujoco(self, steps: int = 20, controller=None, epsilon=None):
+    def simulate_mujoco(self, steps: int = 20, controller=None, epsilon=None, stabilize: bool = True):
         """`steps` steps of this gait in MuJoCo from the optimised orbit's start, under the controller chosen as
-        in `simulate` (simulate/mujoco_run.py): a MujocoRun with a record per step."""
+        in `simulate` (simulate/mujoco_run.py), and the event-based law the analysis designed (summary.json's
+        `stability.event_law`, unless not `stabilize`): a MujocoRun with a record per step."""
         from .simulate.mujoco_run import simulate_mujoco
+        from .simulate.poincare import state_names
+        law = None
+        if stabilize and self.analysis is not None and self.analysis.law is not None:
+            law = self.analysis.law.to_dict(state_names(self.system.model))
+        elif stabilize:
+            law = ((self.summary or {}).get("stability") or {}).get("event_law")
         return simulate_mujoco(self.compiled.kernels, self.system, self.problem, self.x, steps, controller,
-                               epsilon)
+                               epsilon, law if law and "gain" in law else None)
 
     def write(self, directory: str, stage_times: dict | None = None, wall_time_s: float | None = None) -> str:
         """gait.yaml, trajectories.npz, solution.npz and summary.json (and the simulation, if simulated) into

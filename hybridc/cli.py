@@ -274,7 +274,7 @@ def _mujoco(args, result, t0, epsilon=None) -> int:
     from .pipeline import record_mujoco
     from .simulate.mujoco_run import describe_mujoco
 
-    run = result.simulate_mujoco(args.steps, args.controller, epsilon)
+    run = result.simulate_mujoco(args.steps, args.controller, epsilon, stabilize=not args.no_event_law)
     for line in describe_mujoco(run):
         print(line)
     record_mujoco(result, run, summary=epsilon is None)

@@ -30,6 +30,7 @@ differencing the simulated closed loop, law applied.
 """
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import dataclass, field
 
@@ -97,6 +98,20 @@ class EventLaw:
 
     def correction(self, x) -> np.ndarray:
         return -self.K @ (np.asarray(x, dtype=float)[self.keep] - self.xi_star)
+
+
+def from_block(block: dict, loop) -> EventLaw:
+    """The law as the summary (`stability.event_law`) or gait.yaml (`event_law`) keeps it, bound to `loop`:
+    what a controller that reads the gait applies (the MuJoCo run does)."""
+    from .poincare import state_names
+    names = state_names(loop.mb)
+    params = []
+    for text in block["parameters"]:
+        m = re.fullmatch(r"alpha\[(\w+)\]\[(\d+)\]", text)
+        params.append((m.group(1), int(m.group(2))))
+    keep = np.array([names.index(c) for c in block["coordinates"]], dtype=int)
+    return EventLaw(params, np.array(block["gain"], dtype=float).reshape(len(params), len(keep)), keep,
+                    np.array(block["fixed_point"], dtype=float)).bind(loop)
 
 
 def stabilizable(A, B, tol: float = 1e-8) -> list:

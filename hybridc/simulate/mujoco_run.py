@@ -28,6 +28,7 @@ import numpy as np
 
 from .closed_loop import ClosedLoop
 from .run import controller_summary
+from .event_law import from_block
 from .mujoco_model import CONTACT_RADIUS, SOLIMP, SOLREF, TIMESTEP, build_model, import_mujoco
 
 SETTLE = 0.01  # s after a touchdown: the post-impact state
@@ -64,6 +65,8 @@ class MujocoRun:
     wall_s: float = 0.0
     physics_s: float = 0.0  # inside mj_step
     controller_s: float = 0.0
+    event_law: bool = False  # the gait's event-based law applied at the touchdowns
+    corrections: list = field(default_factory=list)  # max |δα| the law set at each touchdown
     arrays: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -88,10 +91,12 @@ class MujocoWalk:
     """A gait's controller on MuJoCo. `controller` as in ClosedLoop ('io', 'qp' or None for per domain)."""
 
     def __init__(self, system, problem, library, x, *, controller=None, epsilon=None, arm: float = 0.5,
-                 max_duration: float = 3.0):
+                 max_duration: float = 3.0, law: dict | None = None):
         self.mj = import_mujoco()
         self.loop = ClosedLoop(system, problem, library, x, controller=controller, epsilon=epsilon, arm=arm,
                                max_duration=max_duration)
+        if law is not None:  # the event-based law as the gait keeps it (event_law.py), applied at each touchdown
+            self.loop.law = from_block(law, self.loop)
         self.mm = build_model(system, problem)
         self.system, self.mb = system, system.model
         self.n = self.mb.n
@@ -140,6 +145,7 @@ class MujocoWalk:
         mj, m, loop, n = self.mj, self.mm.model, self.loop, self.n
         d = mj.MjData(m)
         out = MujocoRun(steps=steps, controller={dd.dom.name: dd.controller for dd in loop.domains},
+                        event_law=loop.law is not None,
                         optimised={"period_s": loop.period, "step_length_m": self._optimised_step(),
                                    "peak_torque": self._optimised_peak()},
                         mujoco_version=mj.__version__)
@@ -197,6 +203,12 @@ class MujocoWalk:
             if switch:
                 T = edge.R @ T
                 perm = _permutation(T)
+                if k == len(loop.domains) - 1 and loop.law is not None:
+                    # the next step's α from MuJoCo's state at the touchdown, on (or within a soft contact's
+                    # depth of) the section
+                    delta = loop.law.correction(np.concatenate([qm, dqm]))
+                    loop.set_correction(delta)
+                    out.corrections.append(float(np.abs(delta).max()))
                 if k == len(loop.domains) - 1:  # the touchdown that ends a step
                     base = d.qpos[free].copy()
                     step = StepRecord(out.steps_completed + 1, float(d.time - step_start_t),
@@ -280,10 +292,11 @@ class MujocoWalk:
         return float(np.linalg.norm(last[free] - first[free]))
 
 
-def simulate_mujoco(library, system, problem, x, steps: int = 20, controller=None, epsilon=None) -> MujocoRun:
+def simulate_mujoco(library, system, problem, x, steps: int = 20, controller=None, epsilon=None,
+                    law: dict | None = None) -> MujocoRun:
     """`steps` steps of a solved gait (its kernels `library`, system, layout and x) in MuJoCo from the optimised
-    orbit's start."""
-    return MujocoWalk(system, problem, library, x, controller=controller, epsilon=epsilon).run(steps)
+    orbit's start; with `law` (the summary's `stability.event_law`) under the event-based law."""
+    return MujocoWalk(system, problem, library, x, controller=controller, epsilon=epsilon, law=law).run(steps)
 
 
 def describe_mujoco(r: MujocoRun) -> list:
@@ -291,6 +304,7 @@ def describe_mujoco(r: MujocoRun) -> list:
     opt = r.optimised
     lines = [f"MuJoCo: {r.steps_completed}/{r.steps} steps, {r.status}; controller "
              + ", ".join(f"{k} {v}" for k, v in r.controller.items())
+             + (f", event-based law (largest |δα| {max(r.corrections, default=0.0):.3g})" if r.event_law else "")
              + f"; {r.simulated_s:.2f} s simulated in {r.wall_s:.2f} s "
                f"({r.wall_s / max(r.simulated_s, 1e-9):.2f} s per simulated second)"]
     lines.append(f"  optimised gait: period {opt['period_s']:.4f} s, step length {opt['step_length_m']:.4f} m")
