@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .poincare import Stability, gait_flow, jacobian, _map
+from .poincare import Spectrum, Stability, by_magnitude, gait_flow, jacobian, _map
 
 
 @dataclass
@@ -141,7 +141,7 @@ def lqr_gain(A, B, Q, R) -> np.ndarray:
 
 
 @dataclass
-class LawStability:
+class LawStability(Spectrum):
     """The law, and the return map's eigenvalues with it."""
 
     spec: LawSpec
@@ -152,14 +152,6 @@ class LawStability:
     jacobian: np.ndarray
     evaluations: int
     time_s: float
-
-    @property
-    def max_eigenvalue(self) -> float:
-        return float(np.abs(self.eigenvalues).max()) if len(self.eigenvalues) else 0.0
-
-    @property
-    def stable(self) -> bool:
-        return self.max_eigenvalue < 1.0
 
     def to_dict(self, names) -> dict:
         """The summary's `event_law` block; `names` the state's component names (gain columns)."""
@@ -182,10 +174,6 @@ class LawStability:
             "return_map_evaluations": int(self.evaluations),
             "time_s": float(self.time_s),
         }
-
-
-def _sorted(ev) -> np.ndarray:
-    return ev[np.argsort(-np.abs(ev), kind="stable")]
 
 
 def design(loop, stability: Stability, spec: LawSpec, step: float | None = None) -> LawStability:
@@ -215,11 +203,11 @@ def design(loop, stability: Stability, spec: LawSpec, step: float | None = None)
     B = np.array([(values[j] - values[p + j]) / (2 * step) for j in range(p)]).T.reshape(k, p)
     A = stability.jacobian
     law.K = lqr_gain(A, B, spec.state_weight * np.eye(k), spec.parameter_weight * np.eye(p))
-    predicted = _sorted(np.linalg.eigvals(A - B @ law.K))
+    predicted = by_magnitude(np.linalg.eigvals(A - B @ law.K))
 
     def closed(xi):  # the return map with the law applied at the section (simulate does it, from_guard)
         return chart.coords(flow(chart.state(xi)))
 
     jac = jacobian(closed, xi_star, step)
-    ev = _sorted(np.linalg.eigvals(jac))
+    ev = by_magnitude(np.linalg.eigvals(jac))
     return LawStability(spec, law, B, predicted, ev, jac, 2 * p + 2 * k, time.perf_counter() - t0)

@@ -117,8 +117,25 @@ def jacobian(fun, xi, step: float = 1e-5, f0=None) -> np.ndarray:
     return np.array([(values[i] - values[k + i]) / (2 * step) for i in range(k)]).T
 
 
+def by_magnitude(ev) -> np.ndarray:
+    """Eigenvalues by decreasing magnitude."""
+    return ev[np.argsort(-np.abs(ev), kind="stable")]
+
+
+class Spectrum:
+    """The stability verdict of a return map from its `eigenvalues`."""
+
+    @property
+    def max_eigenvalue(self) -> float:
+        return float(np.abs(self.eigenvalues).max()) if len(self.eigenvalues) else 0.0
+
+    @property
+    def stable(self) -> bool:
+        return self.max_eigenvalue < 1.0
+
+
 @dataclass
-class Stability:
+class Stability(Spectrum):
     """The return map's fixed point and the eigenvalues of its Jacobian there."""
 
     dimension: int
@@ -136,14 +153,6 @@ class Stability:
     step: float
     notes: list = field(default_factory=list)
     chart: GuardChart | None = None  # the section's coordinates ξ (what an event-based law measures)
-
-    @property
-    def max_eigenvalue(self) -> float:
-        return float(np.abs(self.eigenvalues).max()) if len(self.eigenvalues) else 0.0
-
-    @property
-    def stable(self) -> bool:
-        return self.max_eigenvalue < 1.0
 
     def to_dict(self) -> dict:
         ev = self.eigenvalues
@@ -208,8 +217,7 @@ def analyse(flow, guard, x0, free=(), names=None, *, step: float = 1e-5, tol: fl
     if newton:
         jac = jacobian(P, xi, step)
         count[0] += 2 * k
-    ev = np.linalg.eigvals(jac)
-    ev = ev[np.argsort(-np.abs(ev), kind="stable")]
+    ev = by_magnitude(np.linalg.eigvals(jac))
     return Stability(dimension=chart.dimension, coordinates=[names[i] for i in chart.keep],
                      solved=names[chart.solved], free=[names[i] for i in free], fixed_point=chart.state(xi),
                      residual=float(np.abs(f).max()), start_residual=start_residual,
