@@ -60,7 +60,7 @@ def build_spec(request, tmp_path_factory):
 @pytest.fixture(scope="session")
 def durus(build_spec):
     """specs/durus_flat.yaml with 3 cardinal nodes per domain, its exact Hessian, one held coordinate more, one
-    output fewer and a step length (below)."""
+    output fewer, a step length and point positions (below)."""
     text = open(os.path.join(ROOT, "specs", "durus_flat.yaml")).read()
     text = text.replace("urdf: robots/durus.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'durus.urdf')}")
     text, n = re.subn(r"cardinal_nodes: \d+", "cardinal_nodes: 3", text)
@@ -79,6 +79,13 @@ def durus(build_spec):
     text, n = re.subn(r"(  points:\n)", r"\1    pelvis: {link: BaseRotZLink, offset: [0, 0, 0]}\n", text)
     assert n == 1
     text, n = re.subn(r"(constraints:.*\n)", r"\1  - {type: step_length, point: pelvis, axis: x, value: 0.13}\n", text)
+    assert n == 1
+    # foot placement relative to the stance foot at the strike (a step width and a longest step), and the swing
+    # toe's clearance half-way through single support, in the world
+    text, n = re.subn(r"(constraints:.*\n)", r"\1  - {type: point_position, point: left_foot, relative_to: right_foot, "
+                      r"domains: [single_support], nodes: last, min: {y: 0.1}, max: {x: 0.5}}\n"
+                      r"  - {type: point_position, point: left_toe, domains: [single_support], nodes: middle, "
+                      r"min: {z: 0.02}}\n", text)
     assert n == 1
     return build_spec("durus", text)
 

@@ -77,6 +77,8 @@ def system(request):
     _, derived, model, _ = Pipeline(durus.spec_path, quiet=True).problem()
     assert all(dk.kernel.tape is not None for name, dk in derived.items() if name.startswith("dynamics_"))
     assert "step_length_pelvis_x" in derived  # the fixture's step length: every constraint type is differentiated
+    if request.param == "durus":  # point positions, relative to another point and in the world
+        assert {"point_position_left_foot_from_right_foot_xy", "point_position_left_toe_z"} <= set(derived)
     if request.param == "durus_heeltoe":  # the boom's hold, line contacts and the edge guard are differentiated
         assert {"terminal_toe_lift", "dynamics_heel_lift", "reset_heel_strike"} <= set(derived)
     return KernelLibrary(durus.library, durus.kernel_info), derived, model

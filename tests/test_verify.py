@@ -249,6 +249,8 @@ DURUS_ROWS = [  # (kernel, label, output) patterns that the DURUS fixture must h
     ("output_single_support_swing_leg_roll", r"single_support\[\d\]", r"swing_leg_roll"),
     ("distance", r"cycle", r"distance"),
     ("step_length_pelvis_x", r"cycle", r"step_length"),
+    ("point_position_left_foot_from_right_foot_xy", r"single_support\[4\]", r"[xy]"),
+    ("point_position_left_toe_z", r"single_support\[2\]", r"z"),
 ]
 
 

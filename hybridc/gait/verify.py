@@ -31,6 +31,7 @@ from ..model.mechanics import (
 from ..spec.polygon import half_planes
 from ..spec.types import AverageVelocity, StepLength
 from ..symbolic.families import FAMILIES
+from ..symbolic.info import point_position_kernel_name
 
 INF = float("inf")
 N_WORST = 10
@@ -590,6 +591,18 @@ def point_velocity(system, st: State, constraint, label) -> list:
                         constraint)]
 
 
+def point_position(system, st: State, constraint, label) -> list:
+    """No equation in the paper: p^min <= p(q) <= p^max, a point's world position, or p(q) - p_ref(q) for a
+    constraint relative to the point ref (world axes)."""
+    pt = system.points[constraint.target]
+    p = st.kin.point(pt.link, pt.offset)[0]
+    if constraint.relative_to is not None:
+        ref = system.points[constraint.relative_to]
+        p = p - st.kin.point(ref.link, ref.offset)[0]
+    return [_path_block("point_position", point_position_kernel_name(constraint), label, ["x", "y", "z"], p,
+                        constraint)]
+
+
 def output_value(dom, st: State, constraint, label) -> list:
     """Eq. 52: φ^min <= y2^a(q) <= φ^max, the actual value of a position output."""
     o = next(o for o in dom.outputs if o.name == constraint.target)
@@ -598,11 +611,14 @@ def output_value(dom, st: State, constraint, label) -> list:
 
 
 def path_constraints(system, dom, st: State, constraint, label) -> list:
-    """Eqs. 50-52: one path constraint at one node, `orientation`, `point_velocity` or `output_value`."""
+    """Eqs. 50-52: one path constraint at one node, `orientation`, `point_velocity`, `output_value`, or
+    `point_position` (no equation)."""
     if constraint.type == "orientation":
         return orientation(st, constraint, label)
     if constraint.type == "point_velocity":
         return point_velocity(system, st, constraint, label)
+    if constraint.type == "point_position":
+        return point_position(system, st, constraint, label)
     return output_value(dom, st, constraint, label)
 
 

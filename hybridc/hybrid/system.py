@@ -379,13 +379,27 @@ def _path_constraints(system: HybridSystem, spec) -> None:
     for c in spec.constraints:
         if not isinstance(c, PathConstraint):
             continue
+        if c.type == "point_position" and c.relative_to is not None:
+            _check_relative_points(system, c)
         for dom in system.domains:
             if c.domains and dom.name not in c.domains:
                 continue
             if c.type == "output" and c.target not in [o.name for o in dom.outputs]:
                 continue
-            nodes = {"all": list(range(dom.nodes)), "first": [0], "last": [dom.intervals]}[c.nodes]
+            nodes = {"all": list(range(dom.nodes)), "first": [0], "middle": [dom.intervals // 2],
+                     "last": [dom.intervals]}[c.nodes]
             dom.constraints.append((c, nodes))
+
+
+def _check_relative_points(system: HybridSystem, c) -> None:
+    """Two points of one rigid body keep their offset: p - p_ref would be a constant row of the NLP."""
+    mb = system.model
+    a, b = system.points[c.target], system.points[c.relative_to]
+    if mb.links[a.link].joint == mb.links[b.link].joint:
+        same = f"link '{a.link}'" if a.link == b.link else f"links '{a.link}' and '{b.link}', one rigid body,"
+        raise SpecError(getattr(c.relative_to, "loc", None) or c.loc,
+                        f"points '{a.name}' and '{b.name}' are both on {same} so their offset never changes: "
+                        "the constraint would bound a constant", "relate the point to a point of another body")
 
 
 def nominal_configuration(mb: Multibody, spec) -> np.ndarray:

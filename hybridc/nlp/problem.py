@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import SpecError
 from ..spec.types import AverageVelocity, StepLength
 from ..symbolic.build import cross_domain_ties
-from ..symbolic.info import KernelInfo
+from ..symbolic.info import KernelInfo, point_position_kernel_name
 
 INF = float("inf")
 
@@ -396,6 +396,8 @@ def _path_kernel_name(dom, constraint) -> str:
         return f"orientation_{constraint.target}"
     if constraint.type == "point_velocity":
         return f"point_velocity_{constraint.target}"
+    if constraint.type == "point_position":
+        return point_position_kernel_name(constraint)
     return f"output_{dom.name}_{constraint.target}"
 
 

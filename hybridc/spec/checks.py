@@ -135,6 +135,21 @@ def _no_repeats(names, parent_loc, what: str) -> None:
         first[name] = name
 
 
+def _check_point_position(spec: Spec, point: _Names, c) -> None:
+    """A point_position constraint names defined points, a reference other than the point itself, and on a
+    planar base no y limit: y is not a direction of motion there, so the row would be constant."""
+    point.check(c.target, c.loc)
+    if c.relative_to is not None:
+        point.check(c.relative_to, c.loc)
+        if c.relative_to == c.target:
+            raise SpecError(loc_of(c.relative_to, c.loc), f"point '{c.target}' relative to itself is always 0",
+                            "name another point of robot.points, or leave out relative_to for world coordinates")
+    if spec.robot.base == "planar" and 1 in c.bounded:
+        raise SpecError(c.limits_loc or c.loc, f"a planar base moves in x and z only: y of point '{c.target}' is "
+                                               "constant, so a limit on it bounds nothing the gait can change",
+                        "limit x and z only")
+
+
 def check_names(spec: Spec, coordinates, joints, links) -> None:
     """coordinates: generalized coordinate names (BasePosX ... and the joints); joints: actuable joints; links."""
     coordinate = _Names("coordinate", coordinates)
@@ -248,6 +263,8 @@ def check_names(spec: Spec, coordinates, joints, links) -> None:
             link.check(c.target, c.loc)
         elif c.type == "point_velocity":
             point.check(c.target, c.loc)
+        elif c.type == "point_position":
+            _check_point_position(spec, point, c)
         else:
             doms = c.domains or list(spec.domains)
             names = {o.name for dn in doms for o in spec.domains[dn].outputs.position}

@@ -51,8 +51,10 @@ SOLE_EDGES = ("heel", "toe", "left", "right")
 PHASE_DIRECTIONS = ("increasing", "decreasing")
 IMPACTS = ("plastic", "none")
 COST_TYPES = ("torque_squared", "cost_of_transport")
-CONSTRAINT_TYPES = ("average_velocity", "step_length", "orientation", "point_velocity", "output")
-NODE_SELECTIONS = ("all", "first", "last")
+CONSTRAINT_TYPES = ("average_velocity", "step_length", "orientation", "point_velocity", "point_position", "output")
+# the components of a path constraint's min and max, by type ('output' has one, unnamed)
+PATH_COMPONENTS = {"orientation": ("roll", "pitch", "yaw"), "point_velocity": AXES, "point_position": AXES}
+NODE_SELECTIONS = ("all", "first", "middle", "last")
 INITIAL_GUESS_TYPES = ("nominal", "random", "file")
 HESSIANS = ("exact", "limited-memory")
 LINEAR_SOLVERS = ("mumps", "spral")
@@ -763,8 +765,22 @@ def _vector_or_number(n: _Node, size: int) -> list:
     return [get_float(item, finite=False) for item in get_list(n)]
 
 
+def _limits(n: _Node, components, unbounded: float, what: str) -> list:
+    """A path constraint's min or max: a list with one number per component, or a mapping {component: number}
+    in which a component left out is unbounded (`unbounded`, -inf for min and +inf for max)."""
+    if not isinstance(n.node, MappingNode):
+        return _vector_or_number(n, len(components))
+    entries = get_map(n)
+    if not entries:
+        raise n.error(f"expected at least one entry {{{what}: number}}, the {what} one of {', '.join(components)}")
+    for key, child in entries.items():
+        if key not in components:
+            raise child.error(f"unknown {what} '{key}'; expected {_one_of(components)}", did_you_mean(key, components))
+    return [get_float(entries[c], finite=False) if c in entries else unbounded for c in components]
+
+
 def _constraint(n: _Node):
-    kind_n = _Fields(n, "type", "point axis value link output domains nodes min max").entries.get("type")
+    kind_n = _Fields(n, "type", "point axis value link output relative_to domains nodes min max").entries.get("type")
     if kind_n is None:
         raise n.error("missing required key 'type'")
     kind = get_enum(kind_n, CONSTRAINT_TYPES)
@@ -773,18 +789,31 @@ def _constraint(n: _Node):
         cls = AverageVelocity if kind == "average_velocity" else StepLength
         return cls(point=get_str(f["point"]), axis=get_enum(f["axis"], AXES), value=get_float(f["value"]),
                    loc=n.loc)
-    target_key = {"orientation": "link", "point_velocity": "point", "output": "output"}[kind]
-    f = _Fields(n, f"type {target_key} min max", "domains nodes")
-    size = 1 if kind == "output" else 3
-    lower, upper = _vector_or_number(f["min"], size), _vector_or_number(f["max"], size)
+    target_key = {"orientation": "link", "point_velocity": "point", "point_position": "point", "output": "output"}[kind]
+    f = _Fields(n, f"type {target_key}", "min max domains nodes" + (" relative_to" if kind == "point_position" else ""))
+    if "min" not in f and "max" not in f:
+        raise n.error("missing required key 'min' or 'max'", "give the lower limits, the upper limits or both")
+    components = PATH_COMPONENTS.get(kind, ("value",))
+    what = {"orientation": "component", "output": "value"}.get(kind, "axis")
+
+    def limits(key, unbounded):
+        if key not in f:  # only the other side is limited
+            return [unbounded] * len(components)
+        if kind == "output":
+            return _vector_or_number(f.entries[key], 1)
+        return _limits(f.entries[key], components, unbounded, what)
+
+    lower, upper = limits("min", -math.inf), limits("max", math.inf)
+    where = f.entries["min"] if "min" in f else f.entries["max"]
     for k, (lo, hi) in enumerate(zip(lower, upper)):
         if lo > hi:
-            raise f["min"].error(f"min {lo:g} is greater than max {hi:g}" + (f" (component {k})" if size > 1 else ""))
+            which = f" ({components[k]})" if kind == "point_position" else f" (component {k})" if kind != "output" else ""
+            raise where.error(f"min {lo:g} is greater than max {hi:g}{which}")
     if all(lo == -math.inf and hi == math.inf for lo, hi in zip(lower, upper)):
-        raise f["min"].error("min and max are all infinite: the constraint would bound nothing")
+        raise where.error("min and max are all infinite: the constraint would bound nothing")
     return PathConstraint(type=kind, target=get_str(f[target_key]), domains=[get_str(d) for d in f.items("domains")],
                           nodes=f.get("nodes", get_enum, "all", choices=NODE_SELECTIONS), lower=lower, upper=upper,
-                          loc=n.loc)
+                          loc=n.loc, relative_to=f.get("relative_to", get_str), limits_loc=where.loc)
 
 
 def _bound_map(n: _Node) -> dict:

@@ -286,15 +286,18 @@ class StepLength:
 class PathConstraint:
     """A physical constraint evaluated at chosen nodes of chosen domains (eqs. 50–52):
     'orientation' of a link (Z-Y-X Euler angles roll, pitch, yaw), 'point_velocity' of a point (x, y, z),
+    'point_position' of a point (x, y, z in the world, or of p - p_ref for `relative_to` a point ref),
     'output' value of a named output of the domain."""
 
-    type: str  # 'orientation' | 'point_velocity' | 'output'
+    type: str  # 'orientation' | 'point_velocity' | 'point_position' | 'output'
     target: str  # link, point or output name
     domains: list  # domain names; empty = every domain (that has the output, for 'output')
-    nodes: str  # 'all' | 'first' | 'last'
+    nodes: str  # 'all' | 'first' | 'middle' | 'last'
     lower: list = field(metadata=FINITENESS)
     upper: list = field(metadata=FINITENESS)
     loc: Loc = None
+    relative_to: Optional[str] = None  # point_position: the reference point
+    limits_loc: Loc = field(default=None, metadata=RUNTIME)  # where `min` is written (a position, not code)
 
     @property
     def bounded(self) -> list:

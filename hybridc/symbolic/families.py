@@ -43,6 +43,8 @@ FAMILIES = {f.key: f for f in (
            "49"),
     Family("orientation", "a link's orientation (roll, pitch, yaw) within bounds", "50"),
     Family("point_velocity", "a point's velocity within bounds", "51"),
+    Family("point_position", "a point's position, in the world or relative to another point, within bounds "
+                             "(no equation in the paper)", ""),
     Family("output_value", "a position output's actual value within bounds", "52"),
     Family("average_velocity", "average velocity over the cycle, (p(q_end) - p(q_start)) - v sum_v T_v = 0 "
                                "(no equation in the paper)", ""),

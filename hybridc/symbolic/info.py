@@ -69,3 +69,10 @@ class KernelInfo:
         d["hess"] = [(int(a), int(b)) for a, b in d["hess"]]
         d["input_labels"] = tuple(d["input_labels"])
         return cls(**d)
+
+
+def point_position_kernel_name(constraint) -> str:
+    """One kernel per point, reference and set of limited axes: constraints that differ only in their limits'
+    values share it, and a clearance (z) and a placement (x, y) of one point do not collide."""
+    ref = f"_from_{constraint.relative_to}" if constraint.relative_to is not None else ""
+    return f"point_position_{constraint.target}{ref}_{''.join('xyz'[k] for k in constraint.bounded)}"

@@ -23,6 +23,7 @@ from ..model.numeric import PinocchioModel
 from ..spec.polygon import half_planes
 from . import mechanics as M
 from .families import FAMILIES
+from .info import point_position_kernel_name
 from .tape import Tape
 
 INF = float("inf")
@@ -725,7 +726,8 @@ def cot_cost_kernel(system, dom, cost) -> Kernel:
 
 
 def path_constraint_kernel(system, dom, ds: DomainSymbols, constraint) -> Kernel:
-    """Physical constraints (eqs. 50–52): a link's orientation, a point's velocity, an output's value."""
+    """Physical constraints (eqs. 50–52): a link's orientation, a point's velocity, an output's value; and a
+    point's position (no equation in the paper), in the world or relative to another point."""
     mb = system.model
     if constraint.type == "orientation":
         R = ds.motion.rotation(constraint.target)[0]
@@ -739,6 +741,18 @@ def path_constraint_kernel(system, dom, ds: DomainSymbols, constraint) -> Kernel
         blocks = [("q", ds.q), ("dq", ds.dq)]
         name = f"point_velocity_{constraint.target}"
         family, detail = "point_velocity", f"point {constraint.target}"
+    elif constraint.type == "point_position":
+        pt = system.points[constraint.target]
+        outs = ds.motion.point(pt.link, pt.offset)[0]
+        if constraint.relative_to is not None:
+            ref = system.points[constraint.relative_to]
+            outs = [a - b for a, b in zip(outs, ds.motion.point(ref.link, ref.offset)[0])]
+        names = ["x", "y", "z"]
+        blocks = [("q", ds.q)]
+        name = point_position_kernel_name(constraint)
+        family = "point_position"
+        detail = f"point {constraint.target}" + (f" relative to {constraint.relative_to}" if constraint.relative_to
+                                                 else " in the world")
     else:
         o = next(o for o in dom.outputs if o.name == constraint.target)
         outs, names = [linear_value(system, o.expr, ds.q, ds.poses)], [o.name]

@@ -1,4 +1,4 @@
-# expect: step_length_typo.yaml:49: constraints[0].type: expected 'average_velocity', 'step_length', 'orientation', 'point_velocity' or 'output', got 'step_lenght'; did you mean 'step_length'?
+# expect: step_length_typo.yaml:49: constraints[0].type: expected 'average_velocity', 'step_length', 'orientation', 'point_velocity', 'point_position' or 'output', got 'step_lenght'; did you mean 'step_length'?
 # a misspelt constraint type
 hybridc: 1
 name: bad_rabbit
