@@ -224,6 +224,7 @@ def cmd_build(args) -> int:
     finish(p, result, out, t0, report=not args.no_report)
     gait = result.gait
     width = f", width {gait['step_width_m']:.3f} m" if gait["step_width_m"] is not None else ""
+    width += " (the feet cross)" if gait["feet_crossed"] else ""
     cot = f", mechanical CoT {gait['mechanical_cot']:.3f}" if gait["mechanical_cot"] is not None else ""
     print(f"gait: period {gait['period_s']:.3f} s, step {gait['step_length_m']:.3f} m{width}, "
           f"speed {gait['speed_mps']:.3f} m/s{cot}, cost {result.solution.objective:.4g}; "

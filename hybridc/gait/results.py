@@ -5,6 +5,7 @@ import numpy as np
 
 from ..model.numeric import PinocchioModel
 from ..nlp.problem import simpson_weight
+from .footsteps import figures as footstep_figures, footsteps
 
 
 def trajectories(system, problem, x) -> dict:
@@ -85,13 +86,16 @@ def gait_description(system, problem, x) -> dict:
     last = x[problem.node_slices[(last_dom.index, last_dom.intervals)]["q"]]
     free = sorted({i for e in system.edges for i in e.free})
     displacement = {mb.coordinates[i]: float(last[i] - first[i]) for i in free}
-    step = float(np.linalg.norm(list(displacement.values()))) if displacement else 0.0
+    travel = float(np.linalg.norm(list(displacement.values()))) if displacement else 0.0
     velocity = next((d["outputs"]["velocity"]["desired"] for d in doms.values() if "velocity" in d["outputs"]), None)
-    return {"domains": doms, "period_s": period, "displacement_m": displacement, "step_length_m": step,
-            "speed_mps": step / period if period > 0 else 0.0,
-            "step_width_m": _step_width(system, problem, x),
+    steps = footstep_figures(footsteps(system, problem, x))
+    if steps["step_length_m"] is None:  # no foot lands (no contacts change): the travel over the cycle
+        steps["step_length_m"] = travel
+    return {"domains": doms, "period_s": period, "displacement_m": displacement,
+            "speed_mps": travel / period if period > 0 else 0.0,
+            **steps,  # step_length_m, step_width_m, feet_crossed, footsteps: from where the feet land
             "desired_velocity_mps": velocity,  # v_d of the velocity output (eq. 48: the hip's, linearised)
-            "mechanical_cot": _mechanical_cot(system, problem, x, step),
+            "mechanical_cot": _mechanical_cot(system, problem, x, travel),
             "cycle": [d.name for d in system.domains],
             "edges": [edge_description(system, e) for e in system.edges],
             "controller": {
@@ -100,20 +104,6 @@ def gait_description(system, problem, x) -> dict:
                        "2018, eq. 19): per domain, outputs[].linear is y^a by joint name, alpha its Bezier "
                        "coefficients, phase_variable.linear theta(q); switch domains at the edges' guards",
             }}
-
-
-def _step_width(system, problem, x):
-    """Lateral (y) distance between the first two contact points at the start of the first domain that has two
-    contacts; None for planar models or without such a domain."""
-    if system.model.base != "floating":
-        return None
-    num = PinocchioModel(system.model, system.gravity)
-    for dom in system.domains:
-        if len(dom.contacts) >= 2:
-            q = x[problem.node_slices[(dom.index, 0)]["q"]]
-            a, b = (num.point(q, c.point.link, c.point.offset) for c in dom.contacts[:2])
-            return float(abs(a[1] - b[1]))
-    return None
 
 
 def _mechanical_cot(system, problem, x, distance: float):

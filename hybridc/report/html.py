@@ -11,6 +11,7 @@ import numpy as np
 from markupsafe import Markup
 
 from ..codegen.emit import TEMPLATES
+from ..gait.footsteps import figures as footstep_figures, footsteps
 from ..gait.results import edge_description
 from ..simulate.run import friction_demand, violations_table
 
@@ -91,6 +92,11 @@ CAPTIONS = {
                         "times on the time axis. Names are the model's: over one cycle 'right' is the stance leg, "
                         "and the relabelling at the end of the cycle swaps the legs, so physically the next cycle "
                         "repeats with left and right exchanged.",
+    "footprints": "Top view of where the feet land over several steps of the optimised gait, cycle after cycle "
+                  "through each reset's relabelling (its mirror) and free coordinates: landings numbered in order "
+                  "and coloured by physical side (square: a sole, diamond: an edge, circle: a point), the contact "
+                  "points held in between hollow, the base's path dashed. A step goes from one landing to the next "
+                  "of the other foot; its width is positive when each foot is on its own side.",
     "animation": "Stick figure from the URDF's link frames, walking the perturbed simulation (legs coloured by "
                  "physical side).",
 }
@@ -149,9 +155,12 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
 
     g = summary.get("gait", {}) or {}
     peak, peak_sim = _peak_torques(a), _sim_peak_torques(a)
+    steps = footsteps(a.loop.system, a.loop.problem, a.loop.x)
+    feet = footstep_figures(steps)
     gait_rows = [
         ("speed", f"{gait.get('speed_mps', g.get('speed_mps', 0)):.4g} m/s"),
         ("step length", f"{gait.get('step_length_m', g.get('step_length_m', 0)):.4g} m"),
+        ("step width", _num(feet["step_width_m"], "{:.4g} m") + (" (the feet cross)" if feet["feet_crossed"] else "")),
         ("period", f"{gait.get('period_s', g.get('period_s', 0)):.4g} s "
                    f"({', '.join(f'{d.dom.name} {d.T:.4g} s' for d in domains)})"),
         ("cost", _num(summary.get("objective"))),
@@ -201,6 +210,8 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
                             ", ".join(nm for nm, _ in d.outputs),
                             ", ".join(a.loop.mb.coordinates[j] for j in d.dom.actuated)))
 
+    warnings = [f"The feet cross at {s.edge}: the landing foot is {-s.width:.3g} m on the stance foot's other side "
+                f"(step width {s.width:.3g} m)." for s in steps if s.crossed]
     plot_names = ("phase_portraits", "outputs", "torques", "contact_forces", "gait_trajectories")
     return _ENV.get_template("report.html.j2").render(
         title=title, spec=summary.get("spec", ""), generated=time.strftime("%Y-%m-%d %H:%M"),
@@ -216,7 +227,8 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
                      "steps": len(r["steps"]), "ms": f"{1e3 * r['duration_s']:.2f}"} for r in violations],
         violation_rows=[(r["kind"], r["row"], r["domain"], f"{r['steps'][0]}..{r['steps'][-1]} ({len(r['steps'])})",
                          f"{r['worst']:.4g}", f"{r['bound']:g}", f"{1e3 * r['duration_s']:.3f}") for r in violations],
-        gait_rows=gait_rows, first_step_rows=first_step_rows, perturbed_rows=perturbed_rows,
+        gait_rows=gait_rows, gait_warnings=warnings, footprints=_plot(figures, "footprints"),
+        first_step_rows=first_step_rows, perturbed_rows=perturbed_rows,
         stability={"dimension": st.dimension, "solved": st.solved, "free": st.free, "step": f"{st.step:g}",
                    "newton_iterations": st.newton_iterations, "residual": f"{st.residual:.1e}",
                    "start_residual": f"{st.start_residual:.1e}", "distance_from_gait": f"{st.distance_from_gait:.1e}",

@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.ticker import MaxNLocator, NullLocator
 
+from ..gait import footsteps
 from ..simulate.closed_loop import contact_blocks
 from .html import contact_label
 
@@ -327,6 +328,59 @@ def contact_timeline(a) -> Figure:
     return fig
 
 
+SIDE_COLORS = {1: "tab:blue", -1: "tab:red", 0: "0.35"}  # left, right, on the mid-plane
+SIDE_NAMES = {1: "left foot", -1: "right foot", 0: "foot on the mid-plane"}
+CONTACT_MARKERS = {"planar": "s", "line": "D", "point": "o"}
+
+
+def footprint_cycles(loop, steps: int = 6) -> int:
+    """Cycles enough to show about `steps` landings (two at least, so that every step of a cycle is drawn)."""
+    per_cycle = max(1, len(footsteps.landings(footsteps.footprints(loop.system, loop.problem, loop.x, 1))))
+    return max(2, -(-steps // per_cycle) + 1)
+
+
+def footprint_view(a, steps: int = 6) -> Figure:
+    """Top view (x-y) of where the feet land over several steps of the optimised periodic gait: the cycles laid
+    end to end through each edge's relabelling (its mirror) and free coordinates; landings numbered and joined
+    in order, coloured by physical side, the contact points held in between lighter; the base's path."""
+    loop = a.loop
+    system, problem, x = loop.system, loop.problem, loop.x
+    cycles = footprint_cycles(loop, steps)
+    prints = footsteps.footprints(system, problem, x, cycles)
+    events = footsteps.landings(prints)
+    steps_of_cycle = footsteps.footsteps(system, problem, x)
+    fig = Figure(figsize=(11, 4.2))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.86)
+    ax = fig.add_subplot(1, 1, 1)
+    _ticks(ax)
+    base = footsteps.base_path(system, problem, x, cycles)
+    ax.plot(base[:, 0], base[:, 1], color="0.6", lw=1, ls="--", label="base (its origin)")
+    for p in prints:
+        ax.plot(p.position[0], p.position[1], CONTACT_MARKERS.get(p.type, "o"), ms=5, mfc="none",
+                mec=SIDE_COLORS[p.side], alpha=0.5)
+    if events:
+        path = np.array([pos for _, pos in events])
+        ax.plot(path[:, 0], path[:, 1], color="0.3", lw=0.8)
+    for k, (p, pos) in enumerate(events):
+        ax.plot(pos[0], pos[1], CONTACT_MARKERS.get(p.type, "o"), ms=9, color=SIDE_COLORS[p.side])
+        ax.annotate(str(k + 1), pos[:2], textcoords="offset points", xytext=(6, 6), fontsize=8)
+    for side in sorted({p.side for p in prints}, reverse=True):
+        ax.plot([], [], "o", color=SIDE_COLORS[side], label=SIDE_NAMES[side])
+    ax.legend(fontsize=8, loc="best")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.set_xlabel("x (m), the direction of walking")
+    ax.set_ylabel("y (m), left")
+    figs = footsteps.figures(steps_of_cycle)
+    width = f", width {figs['step_width_m']:.3f} m" if figs["step_width_m"] is not None else ""
+    length = f"step length {figs['step_length_m']:.3f} m{width}" if steps_of_cycle else "no foot lands"
+    title = f"Footprints over {len(events)} landings (top view, numbered in order): {length}"
+    if figs["feet_crossed"]:
+        title += ". The feet cross: a landing foot is on the stance foot's other side"
+    ax.set_title(title, fontsize=10, color="tab:red" if figs["feet_crossed"] else "black")
+    return fig
+
+
 def stability(a) -> Figure:
     """Eigenvalues of the Poincaré map's Jacobian with the unit circle; distance to the fixed point per step."""
     fig = Figure(figsize=(11, 4))
@@ -363,6 +417,7 @@ def stability(a) -> Figure:
 
 ALL = {
     "contact_timeline": contact_timeline,
+    "footprints": footprint_view,
     "phase_portraits": phase_portraits,
     "outputs": outputs,
     "torques": torques,
