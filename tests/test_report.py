@@ -144,7 +144,7 @@ def test_build_simulate_report_commands(rabbit, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "MuJoCo: 2/2 steps, completed" in text and "wrote" in text
     html = (out / "report.html").read_text()
-    assert len(_images(html)) == html.count("<img ") == 7
+    assert len(_images(html)) == html.count("<img ") == 8  # the figures, without the animation
     assert "<h2>MuJoCo</h2>" in html and "Walks 2 of 2 steps without falling." in html
     mj = json.loads((out / "summary.json").read_text())["mujoco"]
     assert mj["steps_completed"] == 2 and len(mj["records"]) == 2 and mj["settings"]["timestep_s"] == 0.0005
