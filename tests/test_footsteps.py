@@ -1,14 +1,13 @@
 """Footsteps (hybridc/gait/footsteps.py): where the feet land, found from the hybrid system's contacts and
 relabellings, and the step length and signed width between consecutive landings, for a one-domain planar gait
 (RABBIT, solved) and a two-domain 3-D one (DURUS flat-footed, its layout with configurations put in by hand, so
-that the feet stand apart or cross); the report's top view of the footprints and its warning when the feet
-cross."""
+that the feet stand apart or cross). The report's top view of them is in tests/test_report.py."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from hybridc.gait.footsteps import Footstep, figures, footprints, footsteps, landings
+from hybridc.gait.footsteps import figures, footprints, footsteps, landings
 from hybridc.model.numeric import PinocchioModel
 
 
@@ -89,23 +88,3 @@ def test_durus_step_width_is_signed_by_the_stance_side(durus, lateral):
     assert sides == [(-1) ** (k + 1) for k in range(len(sides))]  # right (-1), left (+1), right ...
     ys = [pos[1] for _, pos in events]
     assert np.allclose(ys, [lateral * (-1) ** k for k in range(len(ys))], atol=1e-9)
-
-
-def test_report_draws_the_footprints_and_warns_of_crossed_feet(rabbit, rabbit_solution, monkeypatch):
-    """The top view is a figure of the report; a footstep with a negative width puts a warning line above the
-    gait's table and marks the width."""
-    from hybridc.report import html
-    from hybridc.report.plots import ALL, footprint_view, png
-    from hybridc.simulate.run import GaitResult, analyse
-
-    assert "footprints" in ALL
-    result = GaitResult(rabbit.system, rabbit.problem, rabbit.kernels, rabbit_solution.x, None, {})
-    a = analyse(result, steps=1, samples=10)
-    assert len(png(footprint_view(a))) > 5000
-    crossed = [Footstep("left_strike", "right_stance", np.zeros(3), np.array([0.3, -0.04, 0.0]), 0.3, -0.04)]
-    monkeypatch.setattr(html, "footsteps", lambda *args: crossed)
-    text = html.render(a, {}, {}, {"footprints": b"png"}, None, "t")
-    assert "alt='footprints'" in text
-    gait = text.split("<h2>The gait</h2>", 1)[1].split("<table>", 1)[0]
-    assert "The feet cross at left_strike: the landing foot is 0.04 m on the stance foot&#39;s other side" in gait
-    assert "-0.04 m (the feet cross)" in text

@@ -154,3 +154,22 @@ def test_build_simulate_report_commands(rabbit, tmp_path, capsys):
 def test_simulate_a_directory_that_is_not_a_result(tmp_path, capsys):
     assert main(["simulate", str(tmp_path)]) == 1
     assert "is not a result directory" in capsys.readouterr().err
+
+
+def test_report_draws_the_footprints_and_warns_of_crossed_feet(analysis, monkeypatch):
+    """The top view of the footprints is a figure of the report; a footstep with a negative width puts a warning
+    line above the gait's table and marks the width."""
+    from hybridc.gait.footsteps import Footstep
+    from hybridc.report import html
+    from hybridc.report.plots import ALL, footprint_view, png
+
+    assert "footprints" in ALL
+    _, a = analysis
+    assert len(png(footprint_view(a))) > 5000
+    crossed = [Footstep("left_strike", "right_stance", np.zeros(3), np.array([0.3, -0.04, 0.0]), 0.3, -0.04)]
+    monkeypatch.setattr(html, "footsteps", lambda *args: crossed)
+    text = html.render(a, {}, {}, {"footprints": b"png"}, None, "t")
+    assert "alt='footprints'" in text
+    gait = text.split("<h2>The gait</h2>", 1)[1].split("<table>", 1)[0]
+    assert "The feet cross at left_strike: the landing foot is 0.04 m on the stance foot&#39;s other side" in gait
+    assert "-0.04 m (the feet cross)" in text
