@@ -75,7 +75,8 @@ def gait_description(system, problem, x) -> dict:
                 "tau_range": [float(v) for v in tau_range],  # τ at this domain's first and last node
             },
             "outputs": outputs,
-            "eta_bar": {e: float(v) for e, v in zip(dom.eta_names, eta)},
+            # every held value, the contacts' in ground coordinates: their heights (z) are the ground's 0
+            "eta_bar": {e: float(v) for e, v in zip(dom.eta_names, dom.full_eta_bar(eta))},
             # a held coordinate (e.g. the pelvis yaw) is held by a generalised force no actuator provides:
             # its largest size over the domain says how much the gait leans on it
             "holonomic_coordinate_force_max": _coordinate_forces(problem, x, dom),
@@ -93,6 +94,8 @@ def gait_description(system, problem, x) -> dict:
             "desired_velocity_mps": velocity,  # v_d of the velocity output (eq. 48: the hip's, linearised)
             "mechanical_cot": _mechanical_cot(system, problem, x, step),
             "cycle": [d.name for d in system.domains],
+            # the plane the contacts stand on and the guards' heights are measured from (hybrid/ground.py)
+            "ground": {"height": system.ground.height, "slope": system.ground.slope},
             "edges": [edge_description(system, e) for e in system.edges],
             "controller": {
                 "coordinates": list(mb.coordinates), "base": mb.base,

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..hybrid.checks import landed_rows
 from ..hybrid.numeric import in_row_space
 from ..hybrid.system import posed_configuration
 from ..model.mechanics import (
@@ -325,7 +326,8 @@ def admissibility(mech, dom, st: State, label, interior: bool = True, leaving=No
     rows, names = _contact_wrenches(dom, st.nd.lam)
     lower = [-INF if leaving and (n == leaving or n.startswith(leaving + ".")) else 0.0 for n in names]
     for name, point, axis, minimum in dom.unilateral:
-        rows.append(st.kin.point(point.link, point.offset)[0][axis])
+        p = st.kin.point(point.link, point.offset)[0]
+        rows.append(mech.system.ground.height_of(p) if axis == 2 else p[axis])  # z: the height above the ground
         names.append(f"unilateral[{name}]")
         lower.append(float(minimum) if interior else -INF)
     rows.append(dom.phase_direction * st.theta[1])
@@ -406,29 +408,35 @@ def continued_from(mech, dom) -> tuple:
     collocation error. Across an identity edge: holonomic constraints of both domains, outputs of both under one
     phase variable, the velocity of new constraints that the predecessor's constraints imply, and outputs that
     they fix. Across an impact that keeps the positions: the positions of the shared constraints and outputs.
-    Across any edge: the positions of fixed outputs that prev's fixed outputs give through the reset."""
+    Across any edge: the positions of fixed outputs that prev's fixed outputs give through the reset, and the
+    ground row of the contact that a height guard's point lands as (`landed_rows`, checked apart:
+    `landed_contacts`)."""
     system = mech.system
     doms = system.domains
     prev = doms[(dom.index - 1) % len(doms)]
     edge = system.edge_from(prev.index)
     if edge.target != dom.index:
         return set(), set(), set(), set()
+    landed = landed_rows(system, dom)
     if len(doms) == 1 or not edge.keeps_positions:
-        return (set(), set(), *implied_outputs(mech, prev, dom, edge))
-    etas = {i for i, e in enumerate(dom.eta_names) if e in set(prev.eta_names) and _same_held(prev, dom, e)}
+        return (landed, set(), *implied_outputs(mech, prev, dom, edge))
+    shared = {i for i, e in enumerate(dom.eta_names) if e in set(prev.eta_names) and _same_held(prev, dom, e)}
+    etas = shared | landed
     outs = set()
     if prev.phase_group == dom.phase_group and prev.bezier_order == dom.bezier_order:
         outs = {i for i, o in enumerate(dom.outputs) if o.name in {p.name for p in prev.outputs}}
     positions, velocities = implied_outputs(mech, prev, dom, edge, exclude=outs)
     if not edge.identity:
         return etas, set(), outs | positions, velocities
-    return etas, etas | implied_constraints(mech, prev, dom, exclude=etas), outs | positions, outs | velocities
+    return etas, shared | implied_constraints(mech, prev, dom, exclude=etas), outs | positions, outs | velocities
 
 
 def initial_conditions(mech, problem, x, dom, st: State, label) -> list:
     """Eqs. 34h-k (27-28): η(q0) = η̄ and J q̇0 = 0 (27), y2 = 0 and ẏ2 = 0 (28), and τ(q0) = 0 where the phase
-    variable starts; rows continued across an identity edge are left out."""
-    eta_bar = x[problem.domain_slices[dom.index]["eta_bar"]]
+    variable starts; rows continued across an identity edge are left out. A contact's height is held at the
+    ground's 0, not at a free η̄; where the NLP leaves that row to the guard it came from, it is checked here all
+    the same (a block of its own, which no NLP row mirrors)."""
+    eta_bar = dom.full_eta_bar(x[problem.domain_slices[dom.index]["eta_bar"]])
     skip_eta, skip_vel, skip_out, skip_out_vel = continued_from(mech, dom)
     ke, kv = ([i for i in range(dom.n_eta) if i not in skip] for skip in (skip_eta, skip_vel))
     ko, kw = ([i for i in range(len(dom.outputs)) if i not in skip] for skip in (skip_out, skip_out_vel))
@@ -441,7 +449,12 @@ def initial_conditions(mech, problem, x, dom, st: State, label) -> list:
     if dom.phase_starts:
         values = np.append(values, st.theta[0] - st.nd.theta_plus)
         names.append("phase_start")
-    return [_equal("initial_conditions", f"initial_{dom.name}", label, names, values)]
+    blocks = [_equal("initial_conditions", f"initial_{dom.name}", label, names, values)]
+    landed = sorted(set(dom.ground_rows) & skip_eta)
+    if landed:
+        blocks.append(_equal("initial_conditions", None, label, [f"landed[{dom.eta_names[i]}]" for i in landed],
+                             h.eta[landed]))
+    return blocks
 
 
 def force_guard(dom, edge, st: State) -> tuple:
@@ -463,15 +476,17 @@ def edge_guard(dom, edge, st: State) -> tuple:
     return [rows[names.index(row)] / width], [f"guard[{c.name}.{edge.guard_edge}_force]"], [0.0], [0.0]
 
 
-def position_guard(edge, st: State) -> tuple:
+def position_guard(edge, st: State, ground) -> tuple:
     """Eqs. 34e-f (12, 47): H_e = p^axis(q_N) = 0 (47), crossed in the given direction: direction · Ḣ_e >= min
-    speed (12, non-strict)."""
+    speed (12, non-strict). Along z, p is the height above the ground and ṗ its rate along the ground's normal."""
     p, pd, _ = st.kin.point(edge.guard_point.link, edge.guard_point.offset)
+    if edge.guard_axis == 2:
+        p, pd = ground.position(p), ground.direction(pd)
     return ([p[edge.guard_axis], edge.guard_direction * pd[edge.guard_axis]], ["guard", "guard_rate"],
             [0.0, float(edge.guard_min_speed)], [0.0, INF])
 
 
-def guard(dom, edge, st: State, label) -> list:
+def guard(dom, edge, st: State, label, ground) -> list:
     """Eqs. 34e-f: the guard at the last node, `force_guard` or `position_guard`, and τ(q_N) = 1 where the phase
     variable ends."""
     if edge.guard_edge is not None:
@@ -479,7 +494,7 @@ def guard(dom, edge, st: State, label) -> list:
     elif edge.guard_contact is not None:
         family, (values, names, lower, upper) = "force_guard", force_guard(dom, edge, st)
     else:
-        family, (values, names, lower, upper) = "position_guard", position_guard(edge, st)
+        family, (values, names, lower, upper) = "position_guard", position_guard(edge, st, ground)
     if dom.phase_ends:
         values.append(st.theta[0] - st.nd.theta_minus)
         names.append("phase_end")
@@ -530,7 +545,7 @@ def parameter_ties(dom, before: Node, node: Node, label) -> list:
 
 
 def shared_values(system) -> list:
-    """(v, v+, [(P index in v, P index in v+)], [(η index in v, η index in v+)]) for every edge but the last:
+    """(v, v+, [(P index in v, P index in v+)], [(η̄ index in v, η̄ index in v+)]) for every edge but the last:
     α of the outputs both domains have with one Bézier order (39), the shared desired velocity, θ± of a
     shared phase variable, the cycle's distance d, and η̄ of the holonomic constraints both have (40)."""
     out = []
@@ -550,8 +565,8 @@ def shared_values(system) -> list:
             pairs += [(dom.param_index(p), nxt.param_index(p)) for p in ("theta_plus", "theta_minus")]
         if dom.cot:
             pairs.append((dom.param_index("distance"), nxt.param_index("distance")))
-        etas = [(i, nxt.eta_names.index(e)) for i, e in enumerate(dom.eta_names)
-                if e in nxt.eta_names and _same_held(dom, nxt, e)]
+        etas = [(i, nxt.eta_bar_names.index(e)) for i, e in enumerate(dom.eta_bar_names)
+                if e in nxt.eta_bar_names and _same_held(dom, nxt, e)]
         if pairs or etas:
             out.append((dom, nxt, pairs, etas))
     return out
@@ -563,7 +578,8 @@ def cross_domain_ties(problem, x, dom, nxt, pairs, etas) -> list:
     pa, pb = x[problem.node_slices[(dom.index, dom.intervals)]["P"]], x[problem.node_slices[(nxt.index, 0)]["P"]]
     ea, eb = x[problem.domain_slices[dom.index]["eta_bar"]], x[problem.domain_slices[nxt.index]["eta_bar"]]
     values = [pa[i] - pb[j] for i, j in pairs] + [ea[i] - eb[j] for i, j in etas]
-    display = [f"tie.{dom.param_names[i]}" for i, _ in pairs] + [f"tie.eta_bar[{dom.eta_names[i]}]" for i, _ in etas]
+    display = [f"tie.{dom.param_names[i]}" for i, _ in pairs] + [f"tie.eta_bar[{dom.eta_bar_names[i]}]"
+                                                                  for i, _ in etas]
     return [_equal("cross_domain_ties", f"tie{len(values)}", f"{dom.name}->{nxt.name}",
                    [f"tie[{k}]" for k in range(len(values))], values, display)]
 
@@ -660,7 +676,7 @@ def invariant_drift(system, problem, x, states=None) -> dict:
     mech = Mechanics(system)
     eta_drift = output_error = 0.0
     for dom in system.domains:
-        eta_bar = x[problem.domain_slices[dom.index]["eta_bar"]]
+        eta_bar = dom.full_eta_bar(x[problem.domain_slices[dom.index]["eta_bar"]])
         for i in range(dom.nodes):
             st = states[(dom.index, i)] if states is not None else _state(mech, problem, x, dom, i)
             if dom.n_eta:
@@ -708,7 +724,7 @@ def evaluate(system, problem, x, states=None) -> list:
             if i > 0 and system.spec.parameter_copies:
                 blocks += parameter_ties(dom, states[(dom.index, i - 1)].nd, st.nd, label)
             if i == N:
-                blocks += guard(dom, edge, st, label)
+                blocks += guard(dom, edge, st, label, system.ground)
         minus, plus = states[(dom.index, N)].nd, states[(edge.target, 0)]
         blocks += reset(system, edge, minus, plus.nd)
         blocks += impact(mech, problem, x, edge, minus, plus)

@@ -2,26 +2,124 @@
 eq. (16), Def. 3 and the phase groups itself).
 
 `check_system(system)`: angle bounds that look like degrees, a relabelling that is not a mirror symmetry of the
-robot, and a phase variable that its domain's contacts and holonomic constraints hold constant. Each raises a
-one-line `SpecError` at the Loc of the offending entry.
+robot, a point that strikes the ground but is no contact of the domain it lands in, and a phase variable that its
+domain's contacts and holonomic constraints hold constant. Each raises a one-line `SpecError` at the Loc of the
+offending entry.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import SpecError
-from ..model.mirror import mirror_problem
+from ..model.mirror import mirror_problem, robot_size
 from ..model.numeric import PinocchioModel
 from .numeric import central_jacobian, holonomic_values, in_row_space, linear_value
-from .system import nominal_configuration
+from .system import nominal_configuration, posed_configuration
 
 
 def check_system(system) -> None:
     _check_angle_bounds(system.spec, system.model)
     _check_relabel_mirrors(system.spec, system.model)
+    _check_landings(system)
     _check_phase_moves(system)
+
+
+# How closely the point that strikes must land on a contact's link: the mirror check's 1 % of the robot's size
+# (model/mirror.py) for the spec check; to rounding for the landing to replace the contact's ground row.
+LANDING_TOL = 0.01
+EXACT_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Landing:
+    """Where the point of an edge's height guard lands in the target domain: the target contact whose link it
+    is on after the reset (index into target.contacts, or None), whether it is that contact's own point, and
+    whether the guard then gives that contact's ground row at the first node exactly (H_e(q-) = 0 with
+    q+ = R q-: the row η(q0) = 0 imposed again would be a dependent row)."""
+
+    contact: int | None
+    own_point: bool = False
+    exact: bool = False
+
+
+def landing(system, edge) -> Landing | None:
+    """The Landing of an edge whose guard is a point's height (None for other guards). The point that strikes, P
+    at q-, is on the target contact C's link after the reset when its position, mirrored (y -> -y) if the edge
+    relabels, has constant coordinates l in that link's frame at q+ = R q-; compared at the nominal
+    configuration with the posture and at a perturbed one. It is C's own point when l is C's offset."""
+    if edge.guard_point is None or edge.guard_axis != 2:
+        return None
+    mb = system.model
+    num = PinocchioModel(mb, system.gravity)
+    target = system.domains[edge.target]
+    R = edge.relabel
+    mirror = np.diag([1.0, -1.0, 1.0]) if not np.array_equal(R, np.eye(mb.n)) else np.eye(3)
+    q1 = posed_configuration(mb, system.spec)
+    configurations = [q1, q1 + 0.05 * np.sin(1.0 + np.arange(mb.n))]
+    size = max(1e-3, robot_size(mb))
+    point = edge.guard_point
+    best = None
+    for k, c in enumerate(target.contacts):
+        local = []
+        for q in configurations:
+            p = mirror @ num.point(q, point.link, point.offset)
+            qp = R @ q
+            rot, origin = num.link_rotation(qp, c.point.link), num.point(qp, c.point.link, (0.0, 0.0, 0.0))
+            local.append(rot.T @ (p - origin))
+        spread = float(np.linalg.norm(local[0] - local[1]))
+        if spread > LANDING_TOL * size:
+            continue
+        miss = float(np.linalg.norm(local[0] - np.asarray(c.point.offset)))
+        own = miss <= LANDING_TOL * size
+        exact = own and spread <= EXACT_TOL * size and miss <= EXACT_TOL * size and not _free_moves_height(
+            num, c, edge, configurations)
+        if own or c.type in ("line", "planar"):  # a point of a toe line, or of a flat foot's sole, is held too
+            found = Landing(k, own, exact)
+            if best is None or (found.own_point and not best.own_point):
+                best = found
+    return best or Landing(None)
+
+
+def _free_moves_height(num, contact, edge, configurations) -> bool:
+    """Whether a coordinate the reset leaves free moves the contact's height above the ground (BasePosX on a
+    slope): then the guard does not give the landed contact's ground row."""
+    if not edge.free:
+        return False
+    for q in configurations:
+        qp = edge.relabel @ q
+        grad = central_jacobian(lambda x: [contact.ground.height_of(
+            num.point(x, contact.point.link, contact.point.offset))], qp)[0]
+        if np.abs(grad[edge.free]).max() > EXACT_TOL * max(1.0, np.abs(grad).max()):
+            return True
+    return False
+
+
+def _check_landings(system) -> None:
+    """A guard on a point's height ends the source domain when that point meets the ground: after the reset the
+    point must stand on the ground in the target, as one of its contacts (its own point, or on the link of a line
+    or flat contact), directly or through the relabelling. An empty relabelling on the impact edge of a
+    one-domain cycle lands the swing foot as itself while the stance contact stays on the other foot: the gait
+    would walk with its stance foot below the ground."""
+    for edge in system.edges:
+        found = landing(system, edge)
+        if found is None or found.contact is not None:
+            continue
+        target = system.domains[edge.target]
+        spec_edge = next(e for e in system.spec.edges if e.name == edge.name)
+        point = edge.guard_point.name
+        contacts = ", ".join(f"'{c.name}' at point '{c.point.name}'" for c in target.contacts)
+        what = f"its contacts are {contacts}" if len(target.contacts) > 1 else \
+            f"its contact is {contacts}" if contacts else "it has no contacts"
+        relabelled = not np.array_equal(edge.relabel, np.eye(system.model.n))
+        hint = (f"swap the legs in reset.relabel.swap (the left and right joints) so that '{point}' lands as the "
+                "stance contact's point" if not relabelled and edge.source == edge.target else
+                f"make '{point}' a contact of domain '{target.name}', or relabel so that it becomes one")
+        raise SpecError(spec_edge.loc, f"the point that strikes the ground, '{point}' (the "
+                                       f"guard's), is no contact of domain '{target.name}' after the reset"
+                                       f"{' and its relabelling' if relabelled else ''}: {what}", hint)
 
 
 def _check_relabel_mirrors(spec, mb) -> None:
@@ -98,3 +196,13 @@ def _check_phase_moves(system) -> None:
             why = "it does not depend on q (the points it uses do not move)"
         raise SpecError(pv.loc, f"the phase variable cannot change in {where}: {why}, so θ̇ = 0 and τ(q) is "
                                 "undefined", "build θ(q) from coordinates the domain moves, e.g. the stance leg's angle")
+
+
+def landed_rows(system, dom) -> set:
+    """Indices into η of `dom` whose initial condition η(q0) = 0 the entering edge's guard gives already: the
+    ground row of the contact that the point that struck lands as, exactly (`Landing.exact`)."""
+    edge = system.edge_from((dom.index - 1) % len(system.domains))
+    found = landing(system, edge) if edge.target == dom.index else None
+    if found is None or not found.exact:
+        return set()
+    return {dom.ground_rows[found.contact]}

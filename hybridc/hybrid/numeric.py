@@ -24,14 +24,14 @@ def linear_gradient(num, expr, q) -> np.ndarray:
 
 def holonomic_values(num, dom, q) -> tuple:
     """(η_v(q), the name of the constraint of each row): contact positions along the held axes, orientation
-    components (R21, -R20, R10) of the contact link, then held coordinates."""
+    components (R21, -R20, R10) of the contact link (a contact's in ground coordinates), then held coordinates."""
     values, owners = [], []
     for c in dom.held_frames:
-        p = num.point(q, c.point.link, c.point.offset)
+        p = c.frame_position(num.point(q, c.point.link, c.point.offset))
         values += [p[a] for a in c.axes]
         if c.rotations:
-            R = num.link_rotation(q, c.point.link)
-            values += [(R[2, 1], -R[2, 0], R[1, 0])[r] for r in c.rotations]
+            R = c.frame_rotation(num.link_rotation(q, c.point.link))
+            values += [(R[2][1], -R[2][0], R[1][0])[r] for r in c.rotations]
         owners += [f"{'holonomic constraint' if c.type == 'hold' else 'contact'} '{c.name}'"] * c.size
     values += [q[i] for _, i in dom.holonomic_coordinates]
     owners += [f"holonomic constraint '{h}'" for h, _ in dom.holonomic_coordinates]

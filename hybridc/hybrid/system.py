@@ -16,6 +16,7 @@ from ..model.multibody import Multibody
 from ..model.numeric import PinocchioModel
 from ..spec.polygon import convex_hull, polygon_problem
 from ..spec.types import PathConstraint
+from .ground import GroundModel
 from .numeric import holonomic_jacobian, holonomic_values, linear_gradient
 
 AXES = {"x": 0, "y": 1, "z": 2}
@@ -58,6 +59,17 @@ class ContactModel:
     zmp: dict | None = None  # {'x': (lo, hi), 'y': (lo, hi)}; of a support polygon, its bounding box
     friction_margin: float = 0.0  # the NLP uses μ - margin; slipping is judged against μ
     sole: list | None = None  # corners of a convex support polygon [(x, y)], counter-clockwise, instead of the box
+    ground: GroundModel | None = None  # a contact's: its rows are ground coordinates (None: a held point, world)
+
+    def frame_position(self, p, num=float) -> list:
+        """The point's position in the frame its rows hold it in: the ground's for a contact, else the world."""
+        return self.ground.position(p, num) if self.ground else list(p)
+
+    def frame_direction(self, v, num=float) -> list:
+        return self.ground.direction(v, num) if self.ground else list(v)
+
+    def frame_rotation(self, R, num=float):
+        return self.ground.rotation(R, num) if self.ground else R
 
     @property
     def design_friction(self) -> float:
@@ -139,6 +151,28 @@ class DomainModel:
     @property
     def n_eta(self) -> int:
         return len(self.eta_names)
+
+    @property
+    def ground_rows(self) -> list:
+        """Indices into η of the contacts' normal rows: held on the ground (0 in ground coordinates), not by a
+        free constant."""
+        return [self.wrench_slice(k).start + c.normal for k, c in enumerate(self.contacts)]
+
+    @property
+    def eta_bar_rows(self) -> list:
+        """Indices into η of the rows held at a free constant η̄ (Remark 8): all but the ground rows."""
+        ground = set(self.ground_rows)
+        return [i for i in range(self.n_eta) if i not in ground]
+
+    @property
+    def eta_bar_names(self) -> list:
+        return [self.eta_names[i] for i in self.eta_bar_rows]
+
+    def full_eta_bar(self, eta_bar) -> np.ndarray:
+        """Every row's constant: the free η̄ with the ground rows' 0 in between."""
+        full = np.zeros(self.n_eta)
+        full[self.eta_bar_rows] = eta_bar
+        return full
 
     @property
     def lambda_names(self) -> list:
@@ -225,6 +259,7 @@ class HybridSystem:
     costs: list = field(default_factory=list)  # [CostModel]
     spec: object = field(repr=False, default=None)
     added_masses: list = field(default_factory=list)  # [AddedMassModel]
+    ground: GroundModel = field(default_factory=GroundModel)
 
     def edge_from(self, domain_index: int) -> EdgeModel:
         return self.edges[domain_index]
@@ -259,7 +294,7 @@ def _cycle_order(spec) -> list:
     return order
 
 
-def _contact_model(c, points, planar_base: bool) -> ContactModel:
+def _contact_model(c, points, planar_base: bool, ground: GroundModel) -> ContactModel:
     if planar_base:
         axes = [0, 2]
         rotations = [1] if c.type == "planar" else []
@@ -271,7 +306,7 @@ def _contact_model(c, points, planar_base: bool) -> ContactModel:
     if sole:  # a planar base holds no roll: its CoP row is the polygon's extent along x
         zmp = {a: (min(p[k] for p in sole), max(p[k] for p in sole)) for k, a in enumerate("xy")}
     return ContactModel(c.name, c.type, points[c.point], axes, rotations, len(axes) - 1, c.friction,
-                        c.friction_model, c.torsional_friction, zmp, c.friction_margin, sole)
+                        c.friction_model, c.torsional_friction, zmp, c.friction_margin, sole, ground)
 
 
 def _sole_corners(c, points) -> list:
@@ -302,6 +337,7 @@ def _hold_model(h, points) -> ContactModel:
 def build_hybrid_system(spec, mb: Multibody) -> HybridSystem:
     points = {name: PointRef(name, p.link, tuple(p.offset)) for name, p in spec.robot.points.items()}
     planar = spec.robot.base == "planar"
+    ground = GroundModel(spec.ground.height, spec.ground.slope)
     order = _cycle_order(spec)
     costs = [CostModel(c.type, c.weight, mb.index(c.distance) if c.distance else None, c.smoothing)
              for c in spec.cost]
@@ -313,7 +349,7 @@ def build_hybrid_system(spec, mb: Multibody) -> HybridSystem:
         vel = d.outputs.velocity
         dom = DomainModel(
             name=dname, index=k, cardinal_nodes=d.cardinal_nodes,
-            contacts=[_contact_model(c, points, planar) for c in d.contacts],
+            contacts=[_contact_model(c, points, planar, ground) for c in d.contacts],
             holonomic_coordinates=[(h.name, mb.index(h.coordinate)) for h in d.holonomic if h.coordinate],
             holds=[_hold_model(h, points) for h in d.holonomic if h.coordinate is None],
             actuated=[mb.index(a) for a in d.actuated],
@@ -352,7 +388,7 @@ def build_hybrid_system(spec, mb: Multibody) -> HybridSystem:
     added = [AddedMassModel(a.name, points[a.point], a.mass, [AXES[x] for x in a.axes], a.weight)
              for a in spec.robot.added_masses]
     system = HybridSystem(spec.name, mb, domains, edges, spec.robot.gravity, list(spec.robot.springs), points,
-                          costs, spec, added)
+                          costs, spec, added, ground)
     _path_constraints(system, spec)
     return system
 

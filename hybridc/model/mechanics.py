@@ -110,16 +110,18 @@ class Holonomic:
 
 
 def contact_constraints_9(kin: Kinematics, contact) -> tuple:
-    """η of one contact: point position along `axes`, then orientation components of its link; η̇, η̈ and J.
+    """η of one contact: point position along `axes`, then orientation components of its link (a contact's in
+    ground coordinates, hybrid/ground.py); η̇, η̈ and J.
     The orientation rows of J are d/dq̇ of the components of Ṙ = R [J_ω q̇]x, one column of J_ω at a time."""
     link, offset = contact.point.link, contact.point.offset
     p, pd, pdd = kin.point(link, offset)
-    Jp = kin.point_jacobian(link, offset)
+    p, pd, pdd = contact.frame_position(p), contact.frame_direction(pd), contact.frame_direction(pdd)
+    Jp = contact.frame_direction(kin.point_jacobian(link, offset))
     axes = contact.axes
     eta, eta_dot, eta_ddot = [p[a] for a in axes], [pd[a] for a in axes], [pdd[a] for a in axes]
     jac = [Jp[a] for a in axes]
     if contact.rotations:
-        R, Rd, Rdd = kin.rotation(link)
+        R, Rd, Rdd = (np.array(contact.frame_rotation(x)) for x in kin.rotation(link))
         eta += orientation_components(R, contact.rotations)
         eta_dot += orientation_components(Rd, contact.rotations)
         eta_ddot += orientation_components(Rdd, contact.rotations)

@@ -47,6 +47,12 @@ def _frames(mb) -> list:
     return out
 
 
+def robot_size(mb) -> float:
+    """The farthest joint origin from the base's at q = 0: the length the mirror's tolerances scale with."""
+    frames = _frames(mb)
+    return max(float(np.linalg.norm(pos - frames[0][1])) for _, pos in frames)
+
+
 def _mirrored_axis(kind: str, axis: np.ndarray) -> np.ndarray:
     return MIRROR @ axis if kind == "prismatic" else -MIRROR @ axis
 
@@ -121,8 +127,7 @@ def mirror_problem(mb, swap, negate, mass_tol: float = 0.02, inertia_tol: float 
     sign = {i: (-1.0 if names[sigma[i]] in negate else 1.0) for i in range(mb.n)}
     planar = mb.base == "planar"
     seen = [0, 2] if planar else [0, 1, 2]
-    size = max(float(np.linalg.norm(pos - frames[0][1])) for _, pos in frames)
-    length_tol *= size
+    length_tol *= robot_size(mb)
 
     def length(u, v) -> float:
         return float(np.linalg.norm((u - v)[seen]))

@@ -98,7 +98,7 @@ def nominal_guess(system, problem) -> np.ndarray:
     _balance(system, problem, x, weight)
     for dom in system.domains:
         q0 = x[problem.node_slices[(dom.index, 0)]["q"]]
-        x[problem.domain_slices[dom.index]["eta_bar"]] = holonomic_values(num, dom, q0)[0]
+        x[problem.domain_slices[dom.index]["eta_bar"]] = np.asarray(holonomic_values(num, dom, q0)[0])[dom.eta_bar_rows]
     return x
 
 

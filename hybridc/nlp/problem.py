@@ -2,7 +2,8 @@
 
 Per domain v and node i the variables are (q, dq, ddq, u, λ, P) with P = (T, α, θ+, θ-) copied at every node
 (defect variables, Sec. IV-C) or, with `domain_parameters: per_domain`, one P per domain that every node refers
-to; then η̄_v (Remark 8) and, for an impact edge out of v, the impulse δF. Each
+to; then η̄_v (Remark 8: the held values but the contacts' heights, which are the ground's) and, for an impact
+edge out of v, the impulse δF. Each
 constraint is a kernel instance: the global indices of its inputs, its per-instance parameters and its rows.
 Kernels are instanced in node order, so the constraint Jacobian is banded.
 
@@ -245,7 +246,8 @@ def build_problem(system, kernels: dict) -> Problem:
                                  p_hi if i == 0 else p_hi_rest)
             else:  # one block per domain: every node refers to the first node's
                 s["P"] = node_slices[(dom.index, 0)]["P"]
-        eta = bld.add([f"{dom.name}.eta_bar[{e}]" for e in dom.eta_names], [-INF] * dom.n_eta, [INF] * dom.n_eta)
+        n_bar = len(dom.eta_bar_names)  # the contacts' normal rows are held on the ground, not by an η̄
+        eta = bld.add([f"{dom.name}.eta_bar[{e}]" for e in dom.eta_bar_names], [-INF] * n_bar, [INF] * n_bar)
         edge = system.edge_from(dom.index)
         target = system.domains[edge.target]
         imp = None

@@ -9,7 +9,8 @@
   coordinate has a motor whose control range is the spec's torque bound (a motor saturates).
 * Contact: a sphere of radius `CONTACT_RADIUS` at every contact point of the spec (the domains' contacts and
   the touchdown guards' points); a flat contact with a `zmp` sole gets one at each corner of its sole instead.
-  The floor is lowered by the radius, so a sphere touches it exactly when its point reaches height 0. Only these
+  The floor is the spec's ground, lowered by the radius along its normal, so a sphere touches it exactly when its
+  point reaches the ground. Only these
   spheres collide, and only with the floor. Friction μ is the spec's (the physical one, without the design
   margin); MuJoCo's elliptic cone where the spec uses a cone, its pyramid otherwise.
 * Soft contact (MuJoCo's solver): `SOLREF` = (time constant 5 ms, damping ratio 1), `SOLIMP` = (0.95, 0.99,
@@ -190,13 +191,15 @@ def build_model(system, problem=None) -> MujocoModel:
         + (f' ctrllimited="true" ctrlrange="{lo!r} {hi!r}"' if np.isfinite(lo) and np.isfinite(hi) else "")
         + "/>\n" for j, (lo, hi) in sorted(bounds.items()))
     mu_floor = min(s.friction for s in sets.values())
+    ground = np.array(system.ground.frame)
+    floor_pos = np.array([0.0, 0.0, system.ground.height]) - CONTACT_RADIUS * ground[:, 2]
     xml = f"""<mujoco model={quoteattr(system.name)}>
   <compiler angle="radian" inertiafromgeom="false" autolimits="false"/>
   <option timestep="{TIMESTEP!r}" gravity="0 0 {-system.gravity!r}" integrator="implicitfast" cone="{cone}"/>
   <default><geom solref="{_vec(SOLREF)}" solimp="{_vec(SOLIMP)}"/></default>
   <worldbody>
-    <geom name="floor" type="plane" size="0 0 1" pos="0 0 {-CONTACT_RADIUS!r}" contype="0" conaffinity="1"
-          condim="3" friction="{mu_floor!r} 0 0"/>
+    <geom name="floor" type="plane" size="0 0 1" pos="{_vec(floor_pos)}" quat="{_quat(ground)}" contype="0"
+          conaffinity="1" condim="3" friction="{mu_floor!r} 0 0"/>
 {tree}  </worldbody>
   <actuator>
 {motors}  </actuator>

@@ -22,7 +22,7 @@ from hybridc.spec.checks import check_cycle
 from hybridc.spec.paths import key_parts
 from hybridc.spec.polygon import convex_hull, polygon_problem
 from hybridc.spec.types import (
-    AddedMass, AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Guard, Holonomic, InitialGuess, Loc,
+    AddedMass, AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Ground, Guard, Holonomic, InitialGuess, Loc,
     Name, Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, SpecPath,
     Spring, StepLength, Unilateral,
 )
@@ -815,6 +815,19 @@ def _solver_option(n: _Node):
     raise n.error(f"expected a string or a number, got {_describe(n)}", hint)
 
 
+# the steepest incline accepted: beyond it a slope is almost certainly degrees (and no biped walks up 45°)
+MAX_SLOPE = math.pi / 4
+
+
+def _ground(n: _Node) -> Ground:
+    f = _Fields(n, "", "height slope")
+    slope = f.get("slope", get_float, 0.0)
+    if abs(slope) >= MAX_SLOPE:
+        raise f.entries["slope"].error(f"slope {slope:g} is steeper than ±π/4 (45°)",
+                                       f"the slope is an angle in radians: {slope:g} deg is {math.radians(slope):.4g}")
+    return Ground(height=f.get("height", get_float, 0.0), slope=slope, loc=n.loc)
+
+
 def _solver(n: _Node) -> Solver:
     f = _Fields(n, "", "max_iter tol constr_viol_tol linear_solver hessian print_level options")
     options = {}
@@ -897,7 +910,7 @@ def _spec(root: _Node, overrides=()) -> Spec:
     entries = {k: v for k, v in entries.items() if not k.startswith("x-")}
     f = _Fields(root, "hybridc name robot domains edges",
                 "include phase_variables outputs cost constraints bounds solver initial_guess verify_tolerance "
-                "domain_parameters",
+                "domain_parameters ground",
                 entries=entries)
     name = get_name(f["name"])
     robot = _robot(f["robot"])
@@ -933,6 +946,7 @@ def _spec(root: _Node, overrides=()) -> Spec:
         loc=root.loc,
         phase_variables=shared,
         domain_parameters=f.get("domain_parameters", lambda n: get_enum(n, DOMAIN_PARAMETERS), "per_node"),
+        ground=_ground(f.section("ground")),
     )
 
 

@@ -323,6 +323,17 @@ class Bounds:
 
 
 @dataclass
+class Ground:
+    """The ground every contact stands on: a plane through (0, 0, height) that climbs along +x at the angle
+    `slope` (rad; positive uphill, a rotation of -slope about y). Contacts hold their normal coordinate on it, and
+    a height (a guard's or a unilateral constraint's axis z) is measured above it, along its normal."""
+
+    height: float = 0.0
+    slope: float = 0.0
+    loc: Loc = None
+
+
+@dataclass
 class Solver:
     max_iter: int = field(metadata=RUNTIME)
     tol: float = field(metadata=RUNTIME)
@@ -363,6 +374,7 @@ class Spec:
     # P = (T, α, ...) at every node, tied node to node (eqs. 44-45), or one block per domain
     domain_parameters: str = "per_node"
     overrides: list = field(default_factory=list, metadata=RUNTIME)  # 'KEY=VALUE' entries applied to the file
+    ground: Ground = field(default_factory=Ground)
 
     @property
     def parameter_copies(self) -> bool:

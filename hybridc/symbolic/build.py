@@ -7,7 +7,7 @@ from .derivatives import derive
 
 
 def cross_domain_ties(system) -> list:
-    """(v, v+, [(P index in v, P index in v+)], [(η index in v, η index in v+)]) for every edge but the last
+    """(v, v+, [(P index in v, P index in v+)], [(η̄ index in v, η̄ index in v+)]) for every edge but the last
     (eqs. 39–40): shared outputs' α, the shared desired velocity, a shared phase variable's θ±, the distance d
     of the cost of transport, and holonomic constants of contacts present in both domains."""
     out = []
@@ -26,8 +26,8 @@ def cross_domain_ties(system) -> list:
             pairs += [(dom.param_index(x), nxt.param_index(x)) for x in ("theta_plus", "theta_minus")]
         if dom.cot:
             pairs.append((dom.param_index("distance"), nxt.param_index("distance")))
-        etas = [(i, nxt.eta_names.index(e)) for i, e in enumerate(dom.eta_names)
-                if e in nxt.eta_names and K.same_constraint(dom, nxt, e)]
+        etas = [(i, nxt.eta_bar_names.index(e)) for i, e in enumerate(dom.eta_bar_names)
+                if e in nxt.eta_bar_names and K.same_constraint(dom, nxt, e)]
         if pairs or etas:
             out.append((dom, nxt, pairs, etas))
     return out

@@ -17,6 +17,7 @@ import symengine as se
 
 from ..errors import SpecError
 from ..hybrid import numeric as hn
+from ..hybrid.checks import landed_rows
 from ..hybrid.system import posed_configuration
 from ..model.mechanics import Mechanics
 from ..model.numeric import PinocchioModel
@@ -176,13 +177,14 @@ def euler_zyx(R) -> list:
 def holonomic_motion(system, dom, motion, q, dq, ddq) -> tuple:
     """η_v, η̇_v = J dq and η̈_v = J ddq + J̇ dq, all from the forward recursion (no differentiation)."""
     eta, eta_dot, eta_ddot = [], [], []
-    for c in dom.held_frames:
+    for c in dom.held_frames:  # a contact's rows in ground coordinates (hybrid/ground.py)
         p, pd, pdd = motion.point(c.point.link, c.point.offset)
+        p, pd, pdd = c.frame_position(p, M._num), c.frame_direction(pd, M._num), c.frame_direction(pdd, M._num)
         eta += [p[a] for a in c.axes]
         eta_dot += [pd[a] for a in c.axes]
         eta_ddot += [pdd[a] for a in c.axes]
         if c.rotations:
-            R, Rd, Rdd = motion.rotation(c.point.link)
+            R, Rd, Rdd = (c.frame_rotation(x, M._num) for x in motion.rotation(c.point.link))
             eta += orientation_components(R, c.rotations)
             eta_dot += orientation_components(Rd, c.rotations)
             eta_ddot += orientation_components(Rdd, c.rotations)
@@ -195,16 +197,19 @@ def holonomic_motion(system, dom, motion, q, dq, ddq) -> tuple:
 
 def contact_wrenches(system, dom, motion, lam) -> list:
     """(link, offset, force in the world frame, moment in the link frame) of every contact for λ, such that
-    applying them in the recursive Newton–Euler pass gives J_vᵀ λ (eq. 9)."""
+    applying them in the recursive Newton–Euler pass gives J_vᵀ λ (eq. 9); a contact's force is given along the
+    ground's axes."""
     out, off = [], 0
     zero = se.Integer(0)
     for c in dom.held_frames:
         f = [zero] * 3
         for k, a in enumerate(c.axes):
             f[a] = lam[off + k]
+        if c.ground:
+            f = c.ground.world_force(f, M._num)
         m = [zero] * 3
         if c.rotations:
-            R = motion.rotation(c.point.link)[0]
+            R = c.frame_rotation(motion.rotation(c.point.link)[0], M._num)
             A = M.orientation_rate_map(R)
             for k, r in enumerate(c.rotations):
                 lk = lam[off + len(c.axes) + k]
@@ -244,7 +249,7 @@ def domain_labels(system, dom) -> dict:
     """Element names of a domain's input blocks, for the generated C."""
     coords = system.model.coordinates
     return {"q": coords, "dq": coords, "ddq": coords, "u": [coords[j] for j in dom.actuated],
-            "lambda": dom.eta_names, "P": dom.param_names, "eta_bar": dom.eta_names}
+            "lambda": dom.eta_names, "P": dom.param_names, "eta_bar": dom.eta_bar_names}
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -359,7 +364,7 @@ def admissibility_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     lower += [0.0] * len(rows)
     for name, point, axis, minimum in dom.unilateral:
         p = M.point_position(system.model, ds.poses, point.link, point.offset)
-        rows.append(p[axis])
+        rows.append(system.ground.height_of(p, M._num) if axis == 2 else p[axis])  # z: above the ground
         names.append(f"unilateral[{name}]")
         lower.append(RUNTIME_BOUND)
     rows.append(dom.phase_direction * ds.theta_dot)
@@ -405,17 +410,20 @@ def continued_from(system, dom) -> Continued:
     positions of the shared constraints and outputs only; the velocities jump, and J q̇+ = 0, ẏ2+ = 0 are the
     conditions of the impact (hybrid invariance). Across any edge: the positions of outputs with fixed
     coefficients that the predecessor's fixed outputs give through the position reset. The shared values stay
-    tied by eqs. (39)-(40)."""
+    tied by eqs. (39)-(40). Across an edge whose guard is a point's height: the ground row of the contact that
+    point lands as (hybrid/checks.py, `landed_rows`), which the guard and the position reset give."""
     k = dom.index
     prev = system.domains[(k - 1) % len(system.domains)]
     edge = system.edge_from(prev.index)
     if edge.target != k:
         return Continued()
+    landed = landed_rows(system, dom)
     if len(system.domains) == 1 or not edge.keeps_positions:
         positions, velocities = implied_outputs(system, prev, dom, edge)
-        return Continued(outputs=frozenset(positions), output_velocity=frozenset(velocities))
+        return Continued(eta=frozenset(landed), outputs=frozenset(positions), output_velocity=frozenset(velocities))
     prev_eta = set(prev.eta_names)
-    etas = {i for i, e in enumerate(dom.eta_names) if e in prev_eta and same_constraint(prev, dom, e)}
+    shared = {i for i, e in enumerate(dom.eta_names) if e in prev_eta and same_constraint(prev, dom, e)}
+    etas = landed | shared
     outs = set()
     if prev.phase_group == dom.phase_group and prev.bezier_order == dom.bezier_order:  # one polynomial (eq. 39)
         prev_outs = {o.name for o in prev.outputs}
@@ -423,7 +431,7 @@ def continued_from(system, dom) -> Continued:
     positions, velocities = implied_outputs(system, prev, dom, edge, exclude=outs)
     if not edge.identity:
         return Continued(frozenset(etas), frozenset(), frozenset(outs | positions), frozenset(velocities))
-    return Continued(frozenset(etas), frozenset(etas | implied_constraints(system, prev, dom, exclude=etas)),
+    return Continued(frozenset(etas), frozenset(shared | implied_constraints(system, prev, dom, exclude=etas)),
                      frozenset(outs | positions), frozenset(outs | velocities))
 
 
@@ -502,11 +510,13 @@ def implied_outputs(system, prev, dom, edge, exclude=()) -> tuple:
 
 def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
     """Initial conditions at the first node (eqs. 34h–k (27–28)) and τ(q0) = 0 where the phase variable starts."""
-    eta_bar = symbols("eta_bar", dom.n_eta)
+    eta_bar = symbols("eta_bar", len(dom.eta_bar_rows))
+    held = dict(zip(dom.eta_bar_rows, eta_bar))  # a ground row is held at 0, its height above the ground
     cont = continued_from(system, dom)
     ke, kv = ([i for i in range(dom.n_eta) if i not in skip] for skip in (cont.eta, cont.eta_velocity))
     ko, kw = ([i for i in range(len(dom.outputs)) if i not in skip] for skip in (cont.outputs, cont.output_velocity))
-    outs = ([ds.eta[i] - eta_bar[i] for i in ke] + [ds.eta_dot[i] for i in kv] + [ds.y2[i] for i in ko]
+    outs = ([ds.eta[i] - held[i] if i in held else ds.eta[i] for i in ke] + [ds.eta_dot[i] for i in kv]
+            + [ds.y2[i] for i in ko]
             + [ds.y2_dot[i] for i in kw])
     names = ([f"holonomic[{dom.eta_names[i]}]" for i in ke] + [f"holonomic_velocity[{dom.eta_names[i]}]" for i in kv]
              + [f"output[{dom.outputs[i].name}]" for i in ko]
@@ -555,6 +565,8 @@ def terminal_kernel(system, dom, ds: DomainSymbols, edge) -> Kernel:
         family, detail = "force_guard", [f"contact {c.name}"]
     else:  # a point's position (eq. 47), crossed in the given direction
         p, pd, _ = ds.motion.point(edge.guard_point.link, edge.guard_point.offset)
+        if edge.guard_axis == 2:  # the height above the ground, and its rate along the ground's normal
+            p, pd = system.ground.position(p, M._num), system.ground.direction(pd, M._num)
         outs += [p[edge.guard_axis], edge.guard_direction * pd[edge.guard_axis]]
         names += ["guard", "guard_rate"]
         lower += [0.0, RUNTIME_BOUND]  # the guard's min_speed
