@@ -41,7 +41,7 @@ def test_rabbit_builds_to_a_verified_gait(tmp_path, capsys, monkeypatch):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "Solve_Succeeded"
     assert summary["verification"]["max_constraint_violation"] <= 1e-6
-    assert summary["nlp"]["variables"] == 1354 and summary["nlp"]["constraints"] == 1467
+    assert summary["nlp"]["variables"] == 1353 and summary["nlp"]["constraints"] == 1466
     assert set(summary["stage_times_s"]) >= {"parse", "model", "symbolic", "generate", "compile", "solve", "verify"}
     assert abs(summary["gait"]["speed_mps"] - 0.75) < 1e-6
     for name in ("gait.yaml", "trajectories.npz", "solution.npz"):
@@ -134,7 +134,7 @@ def test_spec_error_exits_2_with_one_line_and_writes_nothing(tmp_path):
 def test_check_prints_the_nlp_size(capsys):
     assert main(["check", RABBIT]) == 0
     text = capsys.readouterr().out
-    assert "NLP 1354 variables, 1467 constraints" in text
+    assert "NLP 1353 variables, 1466 constraints" in text
     assert "; about 1 MB to lay out, 8 MB to build" in text
 
 

@@ -3,8 +3,8 @@ tests/specs/springfoot.yaml (planar, 11 coordinates, passive foot springs; doubl
 plastic impact with relabelling). Built with the exact Hessian, solved from its seeded random start, checked by
 the independent verification (pinocchio + numpy) and simulated in closed loop.
 
-Measured on this spec (988 variables, 1120 constraints), seeds 1-10: all ten reach Solve_Succeeded in 302-448
-iterations (7-16 s beside other work), with violations 5e-11 ... 7e-9; six of them at one optimum (objective
+Measured on this spec with 988 variables and 1120 constraints (985 and 1118 since the ground holds the feet's
+heights), seeds 1-10: all ten reach Solve_Succeeded in 302-448 iterations (7-16 s beside other work), with violations 5e-11 ... 7e-9; six of them at one optimum (objective
 0.08647), the others at three neighbouring ones (0.0819, 0.0823, 0.0926).
 """
 from __future__ import annotations

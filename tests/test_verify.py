@@ -118,7 +118,9 @@ def _impulse(rabbit, k=0):
 
 
 def _eta_bar(rabbit, k=0):
-    return rabbit.problem.domain_slices[0]["eta_bar"].start + k
+    eta_bar = rabbit.problem.domain_slices[0]["eta_bar"]
+    assert eta_bar.start + k < eta_bar.stop  # RABBIT's one η̄: the stance foot's x (its z is the ground's)
+    return eta_bar.start + k
 
 
 NODE_FAMILIES = {"collocation", "dynamics.inverse_dynamics", "dynamics.holonomic_acceleration",
@@ -133,7 +135,7 @@ NODE_FAMILIES = {"collocation", "dynamics.inverse_dynamics", "dynamics.holonomic
      {"parameter_ties", "dynamics.output_dynamics"}),
     ("T", lambda r: _slot(r, 7, "P", 0), 1e-2, {"parameter_ties", "collocation"}, {"parameter_ties", "collocation"}),
     ("impulse", lambda r: _impulse(r, 1), 1e-1, {"reset_plastic_impact.impact"}, {"reset_plastic_impact.impact"}),
-    ("eta_bar", lambda r: _eta_bar(r, 1), 1e-2, {"initial_conditions"}, {"initial_conditions"}),
+    ("eta_bar", lambda r: _eta_bar(r, 0), 1e-2, {"initial_conditions"}, {"initial_conditions"}),
     ("u beyond its limit", lambda r: _slot(r, 4, "u", 0), 250.0, {"variable_bounds", "dynamics.inverse_dynamics"},
      {"variable_bounds", "dynamics.inverse_dynamics"}),
 ])

@@ -152,29 +152,34 @@ def write_gif(loop, sim, path: str, fps: float = 20.0, max_time: float | None = 
     height = max(max(zs) - min(min(zs), 0.0), 0.5)
     half = 1.25 * height
     coord_side = {i: _side(c) for i, c in enumerate(mb.coordinates)}
+    ground = loop.system.ground
+    rise = np.tan(ground.slope)  # the ground's height at x is ground.height + x rise
     artists = []
     for ax, (title, axis) in zip(axes, views):
-        ax.set_ylim(-0.05 * height, 1.15 * height)
         ax.set_aspect("equal")
         ax.tick_params(labelsize=7)
-        ax.axhline(0.0, color="0.3", lw=1)
+        floor, = ax.plot([], [], color="0.3", lw=1)
         ticks, = ax.plot([], [], "|", color="0.5", ms=6)
         lines = [ax.plot([], [], lw=3, solid_capstyle="round")[0] for _ in segs0]
         dots, = ax.plot([], [], "o", color="0.2", ms=3)
         label = ax.set_title(title, fontsize=9)
-        artists.append((ax, axis, title, ticks, lines, dots, label))
+        artists.append((ax, axis, title, floor, ticks, lines, dots, label))
     writer = PillowWriter(fps=fps)
     os.makedirs(os.path.dirname(os.path.abspath(path)) or ".", exist_ok=True)
     with writer.saving(fig, path, dpi):
         for t, q, phys, mirror in frames:
             segs, pts = fig_data.drawing(q)
             base = np.mean([p for s in segs for p in s[:2]], axis=0) * mirror
-            for ax, axis, title, ticks, lines, dots, label in artists:
+            under = ground.height + base[0] * rise  # the ground below the robot
+            for ax, axis, title, floor, ticks, lines, dots, label in artists:
                 centre = base[axis]
                 ax.set_xlim(centre - half, centre + half)
+                ax.set_ylim(under - 0.05 * height, under + 1.15 * height)
                 label.set_text(f"{title}   t = {t:5.2f} s")
+                xs = np.array([centre - half, centre + half])
+                floor.set_data(xs, ground.height + xs * rise if axis == 0 else [under, under])
                 tk = np.arange(np.floor((centre - half) * 10) / 10, centre + half, 0.1)
-                ticks.set_data(tk, np.zeros_like(tk))
+                ticks.set_data(tk, ground.height + tk * rise if axis == 0 else np.full_like(tk, under))
                 for line, (a, b, c) in zip(lines, segs):
                     a, b = a * mirror, b * mirror
                     side = coord_side.get(int(phys[c]) if c is not None and c >= 0 else -1)
