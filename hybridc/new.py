@@ -21,6 +21,7 @@ from .codegen.emit import TEMPLATES
 from .errors import SpecError
 from .fileio import file_problem
 from .model.mirror import is_right as _is_right, mirror_name as _mirror, propose_relabel
+from .model.limits import effort_bound, effort_rule, robot_length
 from .model.multibody import load_multibody, root_joint_mismatch
 from .model.numeric import PinocchioModel
 from .model.urdf import parse_xml, root_joint
@@ -128,19 +129,24 @@ def _body_head(mb, body: int) -> str:
     return next(name for name, link in mb.links.items() if link.joint == body)
 
 
-def _torque_bounds(mb, actuated) -> tuple:
-    """(the `all` effort, {joint: effort} where it differs, joints without an effort) from the URDF's limits."""
-    efforts = {}
+def _torque_bounds(mb, actuated, bound: float) -> tuple:
+    """(the `all` effort, {joint: effort} where it differs, joints without an effort, {joint: URDF effort} of the
+    placeholders) from the URDF's limits. An effort above `bound` (model/limits.py) is a placeholder: the bound
+    takes its place, rounded to two digits."""
+    efforts, placeholders = {}, {}
+    rounded = float(f"{bound:.2g}")
     for j in mb.joints:
         if j.name in actuated:
             e = float(mb.pin_model.effortLimit[mb.pin_model.joints[j.pin_joint].idx_v])
             efforts[j.name] = e if math.isfinite(e) and e > 0 else None
+            if efforts[j.name] is not None and e > bound:
+                placeholders[j.name], efforts[j.name] = e, rounded
     known = [e for e in efforts.values() if e is not None]
     if not known:
-        return 100.0, {}, [name for name in efforts]
+        return 100.0, {}, [name for name in efforts], {}
     common = max(sorted(set(known)), key=known.count)  # the most common effort; the smallest among equals
     return common, {name: e for name, e in efforts.items() if e is not None and e != common}, \
-        [name for name, e in efforts.items() if e is None]
+        [name for name, e in efforts.items() if e is None], placeholders
 
 
 def _flow(items: list, indent: int, width: int = 114) -> str:
@@ -238,7 +244,14 @@ def new_spec(urdf: str, base: str | None = None, spec_file: str | None = None) -
         coordinate_bounds.append(("BaseRotY", "-0.6", "0.6", "the base link's pitch"))
     if base == "floating":
         coordinate_bounds.append(("BaseRotX", "-0.3", "0.3", "the base link's roll"))
-    common, torques, no_effort = _torque_bounds(mb, actuated)
+    length = robot_length(mb, [num.point(np.zeros(mb.n), link, offset) for link, offset, _ in feet])
+    common, torques, no_effort, placeholders = _torque_bounds(mb, actuated, effort_bound(mb.total_mass, 9.81, length))
+    placeholder_note = ""
+    if placeholders:
+        shown = sorted(set(placeholders.values()))
+        placeholder_note = (f"TODO: the URDF's effort of {', '.join(placeholders)}, "
+                            f"{' or '.join(f'{e:g}' for e in shown)} N m, looks like a placeholder; instead, "
+                            f"{effort_rule(mb.total_mass, 9.81, length)} (rounded): give the motors' limits")
 
     leg_angle = _leg_angle(up, stance["link"], mb.coordinates) if stance else None
     if leg_angle is not None:
@@ -269,4 +282,5 @@ def new_spec(urdf: str, base: str | None = None, spec_file: str | None = None) -
         impact_comment="            # a plastic impact of the swing foot (eqs. 37-38)" if contact else "",
         swap=_flow([f"[{a}, {b}]" for a, b in swaps], 14), negate=_flow(negate, 16), free=["BasePosX"] if base != "fixed" else [],
         torque=f"{common:g}", torques=[(name, f"{e:g}") for name, e in torques.items()], no_effort=no_effort,
+        placeholder_note=placeholder_note,
         coordinate_bounds=coordinate_bounds)
