@@ -18,6 +18,7 @@ from .spec.loader import load_spec
 from .spec.checks import check_contact_links, check_names
 from .hybrid.checks import check_system
 from .solve.options import check_solver_options
+from .model.limits import placeholder_limits, robot_length
 from .model.multibody import load_multibody
 from .hybrid.system import build_hybrid_system
 from .symbolic.build import build_kernels, derive_kernels
@@ -27,7 +28,7 @@ from .symbolic.model_kernels import model_kernels
 from .nlp.problem import build_problem, check_size
 from .codegen.emit import generate
 from .compiler.build import build_library
-from .errors import BuildError
+from .errors import BuildError, loc_str
 from .fileio import atomic_write
 from .gait import directory as result_directory
 from .provenance import source_digest
@@ -66,6 +67,22 @@ def generation_key(system, hessian: bool) -> str:
         h.update(repr((dom.name, sorted(c.eta), sorted(c.eta_velocity), sorted(c.outputs),
                        sorted(c.output_velocity))).encode())
     return h.hexdigest()[:20]
+
+
+def placeholder_warnings(spec, mb) -> list:
+    """'spec:line: robot.urdf: URDF 'x.urdf' line N: joint ...' for every URDF limit that looks like a placeholder (model/limits.py) and that the
+    spec does not replace: a revolute range without a bound in bounds.coordinates, an effort without one in
+    bounds.torque. The robot's length counts the spec's points."""
+    from .model.numeric import PinocchioModel
+    num = PinocchioModel(mb, spec.robot.gravity)
+    q0 = [0.0] * mb.n
+    length = robot_length(mb, [num.point(q0, p.link, p.offset) for p in spec.robot.points.values()])
+    bounds = spec.bounds
+    skip_range = list(mb.coordinates) if "all" in bounds.coordinates else list(bounds.coordinates)
+    skip_effort = list(mb.coordinates) if "all" in bounds.torque else list(bounds.torque)
+    found = placeholder_limits(spec.robot.urdf, mb.total_mass, spec.robot.gravity, length, skip_range, skip_effort)
+    urdf = spec.robot.urdf
+    return [f"{loc_str(urdf.loc)}: URDF '{urdf.written}' line {line}: {message}" for line, message in found]
 
 
 CACHE_FORMAT = 1  # of the build cache's nlp-<key>.json
@@ -147,6 +164,8 @@ class Pipeline:
     def _model(self, spec):
         mb = load_multibody(spec.robot.urdf, spec.robot.base, spec.robot.loc)
         self.check_names(spec, mb)
+        for line in placeholder_warnings(spec, mb):
+            print(f"hybridc: warning: {line}", file=sys.stderr)
         return mb
 
     @staticmethod
@@ -185,7 +204,7 @@ class Pipeline:
         return system, derived, model, problem
 
     def generate(self, system, derived, model, problem):
-        return self.stage("generate", generate, problem, derived, system.name, model,
+        return self.stage("generate", generate, problem, derived, model,
                           note=lambda f: f"{len(f)} files, {sum(len(t) for t in f.values()) / 1e3:.0f} kB of C; "
                                          f"NLP {problem.n_x} variables, {problem.n_g} constraints, "
                                          f"{problem.jacobian_nnz} Jacobian non-zeros")
@@ -200,7 +219,7 @@ class Pipeline:
         if hessian is None:
             hessian = spec.solver.hessian == "exact"
         self.key = key = generation_key(system, hessian)
-        path = os.path.join(self.build_root, system.name, f"nlp-{key}.json")
+        path = os.path.join(self.build_root, f"nlp-{key}.json")  # by content: a renamed spec finds it
         entry = read_cache_entry(path)
         if entry is not None:
             for name in ("symbolic", "generate", "compile"):
@@ -222,8 +241,7 @@ class Pipeline:
         return build_problem(system, self.nlp_info)
 
     def compile(self, system, files):
-        build_dir = os.path.join(self.build_root, system.name)
-        return self.stage("compile", build_library, files, build_dir,
+        return self.stage("compile", build_library, files, self.build_root,
                           note=lambda r: f"{os.path.basename(r[0])} "
                                          f"({r[1]} of {r[2]} translation units compiled, the rest cached)")
 

@@ -115,7 +115,7 @@ def test_a_damaged_cache_entry_is_rebuilt(tmp_path, capsys):
 
     overrides = {"domains.right_stance.cardinal_nodes": 5}
     first = hybridc.compile(RABBIT, overrides, build_dir=str(tmp_path))
-    (entry,) = glob.glob(str(tmp_path / "rabbit" / "nlp-*.json"))
+    (entry,) = glob.glob(str(tmp_path / "nlp-*.json"))
     text = open(entry).read()
     open(entry, "w").write(text[: len(text) // 2])  # cut short, as a full disk or a killed copy would leave it
     again = hybridc.compile(RABBIT, overrides, build_dir=str(tmp_path))

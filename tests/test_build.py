@@ -50,3 +50,35 @@ def test_missing_compiler_is_named(tmp_path, monkeypatch):
 def test_compiler_error_is_reported_with_the_first_error(tmp_path):
     with pytest.raises(BuildError, match=r"gcc failed on bundle00.c: .*error"):
         build_library({"hybridc.h": "", "a.c": "int f(void) { return undefined_symbol; }\n"}, str(tmp_path))
+
+
+def test_a_renamed_spec_compiles_nothing(tmp_path):
+    """The spec's name is a label: renaming it finds the cached build, and with that entry gone, the same objects
+    (0 of N translation units compiled)."""
+    import glob
+    import io
+    import re
+
+    from hybridc.pipeline import Pipeline
+
+    text = open(os.path.join(ROOT, "specs", "rabbit.yaml")).read().replace(
+        "urdf: robots/rabbit.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'rabbit.urdf')}")
+    text = text.replace("hessian: exact", "hessian: limited-memory")  # no Hessians: a quicker compile
+    text = re.sub(r"cardinal_nodes: \d+", "cardinal_nodes: 3", text)
+
+    def build(name: str) -> str:
+        spec = tmp_path / f"{name}.yaml"
+        spec.write_text(re.sub(r"^name: \w+$", f"name: {name}", text, flags=re.M))
+        out = io.StringIO()
+        p = Pipeline(str(spec), build_root=str(tmp_path / "build"))
+        p.out = out
+        p.build()
+        return next(line for line in out.getvalue().splitlines() if line.startswith("[  compile]"))
+
+    first = build("walk")
+    compiled, units = map(int, re.search(r"\((\d+) of (\d+) translation units compiled", first).groups())
+    assert compiled == units > 0
+    assert "unchanged, cached" in build("walk_renamed")
+    for entry in glob.glob(str(tmp_path / "build" / "nlp-*.json")):
+        os.remove(entry)
+    assert re.search(rf"\(0 of {units} translation units compiled", build("walk_renamed_again"))

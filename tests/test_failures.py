@@ -138,7 +138,7 @@ def test_a_failing_compiler_names_itself_and_its_first_error(work, tmp_path):
     assert re.fullmatch(rf"C compiler {re.escape(str(cc))} failed on \S+\.c: .*fatal error: /nonexistent/config.h: "
                         r"No such file or directory", message), message
     assert not (tmp_path / "res").exists()
-    obj = tmp_path / "build" / "rabbit_broken_cc" / "obj"
+    obj = tmp_path / "build" / "obj"
     assert not [n for n in os.listdir(obj)]  # no object, not even a temporary one
 
 
@@ -207,7 +207,7 @@ def test_an_interrupted_build_leaves_results_and_the_next_build_picks_up(work):
     _interrupt_during_compile(proc, signal.SIGKILL)
     assert proc.returncode == -signal.SIGKILL
     assert _contents(out) == before
-    obj_dir = build / "rabbit_interrupted" / "obj"
+    obj_dir = build / "obj"
     for name in os.listdir(obj_dir):  # under its final name an object is complete; the rest are temporaries
         if name.endswith(".o"):
             assert (obj_dir / name).read_bytes()[:4] == b"\x7fELF", name

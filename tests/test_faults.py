@@ -200,7 +200,7 @@ def faults(tmp_path_factory):
                           **options)
 
     yield types.SimpleNamespace(root=root, forker=forker, spec=spec, warm=warm, times=_stage_times(first.stdout),
-                                build_dir=root / "build", name_dir=root / "build" / "rabbit_faults", build=build)
+                                build_dir=root / "build", build=build)
     forker.close()
 
 
@@ -227,7 +227,7 @@ def _complete(out) -> bool:
 
 
 def test_a_cut_short_cache_entry_is_rebuilt_with_one_note(faults):
-    (entry,) = glob.glob(str(faults.name_dir / "nlp-*.json"))
+    (entry,) = glob.glob(str(faults.build_dir / "nlp-*.json"))
     text = open(entry).read()
     with open(entry, "w") as fh:
         fh.write(text[: len(text) // 2])
@@ -241,7 +241,7 @@ def test_a_cut_short_cache_entry_is_rebuilt_with_one_note(faults):
 
 
 def test_an_emptied_library_is_linked_again_with_one_note(faults):
-    (library,) = glob.glob(str(faults.name_dir / "libhybridc-*.so"))
+    (library,) = glob.glob(str(faults.build_dir / "libhybridc-*.so"))
     open(library, "wb").close()
     proc = faults.build(faults.root / "after_empty")
     assert proc.returncode == 0, proc.stderr
@@ -338,12 +338,12 @@ def test_a_build_killed_anywhere_loses_nothing_and_the_next_one_succeeds(faults)
         assert len(hits) < 2 * len(ROUNDS), hits
         target = plan.pop(0)
         if target in ("symbolic", "generate", "compile"):
-            for path in glob.glob(str(faults.name_dir / "nlp-*.json")):
+            for path in glob.glob(str(faults.build_dir / "nlp-*.json")):
                 os.remove(path)
         if target == "compile":  # linked anew from the objects, one of which (a small one) is compiled again
-            for path in glob.glob(str(faults.name_dir / "libhybridc-*.so")):
+            for path in glob.glob(str(faults.build_dir / "libhybridc-*.so")):
                 os.remove(path)
-            objects = sorted(glob.glob(str(faults.name_dir / "obj" / "*.o")), key=os.path.getsize)
+            objects = sorted(glob.glob(str(faults.build_dir / "obj" / "*.o")), key=os.path.getsize)
             os.remove(rng.choice(objects[:4]))
         args = ["build", faults.spec, "--out", out, "--build-dir", faults.build_dir, "--no-report"]
         victim = faults.forker.start(*args, *faults.warm)

@@ -155,9 +155,9 @@ def build_durus(build_dir: str):
     files, n_w = {}, 0
     for kname, dk in sorted(derived.items()):
         if kname in DURUS_VALUE_ONLY and not full:
-            srcs, w = kernel_source(dataclasses.replace(dk, jac=[]), "durus", functions=("eval",))
+            srcs, w = kernel_source(dataclasses.replace(dk, jac=[]), functions=("eval",))
         else:
-            srcs, w = kernel_source(dk, "durus", functions=("eval", "jac"))
+            srcs, w = kernel_source(dk, functions=("eval", "jac"))
         n_w = max(n_w, w)
         for suffix, src in srcs.items():
             files[f"model/{kname}_{suffix}.c"] = src

@@ -21,7 +21,7 @@ STEP = "constraints[0]={type: step_length, point: hip, axis: x, value: %s}"
 def _code(overrides):
     """(generation key, generated files, NLP layout) of RABBIT with `overrides`."""
     system, derived, model, problem = Pipeline(RABBIT, quiet=True, overrides=overrides).problem()
-    return generation_key(system, True), generate(problem, derived, system.name, model), problem
+    return generation_key(system, True), generate(problem, derived, model), problem
 
 
 def _step(result) -> float:

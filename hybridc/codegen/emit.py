@@ -135,8 +135,10 @@ def _input_refs(text: str) -> set:
     return {int(j) for j in _INPUT_REF.findall(text)}
 
 
-def kernel_source(dk, spec_name: str, functions=("eval", "jac", "hess")) -> tuple:
-    """C sources of one kernel ({'eval', 'jac', 'hess'} -> text) and the size of the work array it needs."""
+def kernel_source(dk, functions=("eval", "jac", "hess")) -> tuple:
+    """C sources of one kernel ({'eval', 'jac', 'hess'} -> text) and the size of the work array it needs. The
+    sources do not name the spec: a spec renamed compiles to the same objects (compiler/build.py caches them by
+    their text)."""
     k = dk.kernel
     makers = {
         "eval": lambda: _function("eval", "constraint or cost values", k.outputs,
@@ -157,7 +159,7 @@ def kernel_source(dk, spec_name: str, functions=("eval", "jac", "hess")) -> tupl
     for fn in fns:  # one file per function: gcc works on them in parallel and caches each
         sources[fn.suffix] = env.get_template("kernel.c.j2").render(
             name=k.name, description=_comment_safe(k.description), reference=reference(k.equations),
-            version=__version__, spec_name=spec_name,
+            version=__version__,
             n_in=len(k.input_symbols), n_out=len(k.outputs), blocks=blocks, jac_nnz=len(dk.jac),
             hess_nnz=len(dk.hess), functions=[fn])
     return sources, max(f.n_w for f in fns)
@@ -169,13 +171,13 @@ def _pairs(pairs) -> str:
     return " ".join(f"({a},{b})" for a, b in pairs) or "none"
 
 
-def generate(problem, derived: dict, spec_name: str, model: dict | None = None) -> dict:
+def generate(problem, derived: dict, model: dict | None = None) -> dict:
     """All generated files: {relative path: text}. `model` holds the derived model kernels (value and
     Jacobian only, not looped over nodes)."""
     files = {}
     sz_w = 0
     for name in sorted(model or {}):
-        srcs, n_w = kernel_source(model[name], spec_name, functions=("eval", "jac"))
+        srcs, n_w = kernel_source(model[name], functions=("eval", "jac"))
         sz_w = max(sz_w, n_w)
         for suffix, src in srcs.items():
             files[f"model/{name}_{suffix}.c"] = src
@@ -183,7 +185,7 @@ def generate(problem, derived: dict, spec_name: str, model: dict | None = None) 
     for use in problem.kernels:
         dk = derived[use.info.name]
         k = dk.kernel
-        srcs, n_w = kernel_source(dk, spec_name)
+        srcs, n_w = kernel_source(dk)
         for suffix, src in srcs.items():
             files[f"kernels/{k.name}_{suffix}.c"] = src
         sz_w = max(sz_w, n_w)
@@ -218,12 +220,11 @@ def generate(problem, derived: dict, spec_name: str, model: dict | None = None) 
     ]
     env = _env()
     files["problem.c"] = env.get_template("problem.c.j2").render(
-        spec_name=spec_name, version=__version__, n_x=problem.n_x, n_g=problem.n_g, n_p=len(problem.params),
+        version=__version__, n_x=problem.n_x, n_g=problem.n_g, n_p=len(problem.params),
         jac_nnz=problem.jacobian_nnz, hess_nnz=len(problem.hess_rows), sz_w=sz_w, kernels=kinfo,
         grad_buf=grad_buf, jac_sp=jac_sp, hess_sp=hess_sp, entry_points=entry)
-    guard = "".join(ch if ch.isalnum() else "_" for ch in spec_name.upper())
     files["hybridc.h"] = env.get_template("hybridc.h.j2").render(
-        spec_name=spec_name, version=__version__, guard=guard, kernels=[i["name"] for i in kinfo],
+        version=__version__, kernels=[i["name"] for i in kinfo],
         model_kernels=sorted(model or {}))
     return files
 

@@ -1,7 +1,8 @@
 """Compile generated C into a shared library: files in parallel, objects cached by a hash of their source.
 
 An unchanged spec regenerates identical sources, so every object and the library itself are found in the
-cache and the rebuild does not call gcc at all. Files are written to a temporary name and renamed, so an
+cache and the rebuild does not call gcc at all. The sources do not name the spec, and one build directory
+serves every spec: a renamed spec, or two specs with the same structure, share objects and library. Files are written to a temporary name and renamed, so an
 interrupted build never leaves a half-written object that a later build would trust.
 """
 from __future__ import annotations
@@ -94,11 +95,10 @@ def build_library(files: dict, build_dir: str, jobs: int | None = None, optimise
     Returns (library path, translation units compiled now, translation units in all)."""
     cc = compiler()
     header = files.get("hybridc.h", "")
-    src_dir = os.path.join(build_dir, "src")
     obj_dir = os.path.join(build_dir, "obj")
     os.makedirs(obj_dir, exist_ok=True)
-    for directory in (build_dir, obj_dir, src_dir):  # leftovers of killed builds; never read, only tidied
-        sweep_stale(directory)
+    for directory in (build_dir, obj_dir, os.path.join(build_dir, "src")):  # leftovers of killed builds; never
+        sweep_stale(directory)  # read, only tidied
     units = _translation_units(files)
     objects, todo = [], []
     for rel, text in units.items():
@@ -114,6 +114,7 @@ def build_library(files: dict, build_dir: str, jobs: int | None = None, optimise
     lib = os.path.join(build_dir, f"libhybridc-{lib_key}.so")
     if os.path.exists(lib):
         return lib, 0, len(units)
+    src_dir = os.path.join(build_dir, "src", lib_key)  # one library's sources: builds of other specs share build_dir
     if todo:
         for rel, text in {**files, **units}.items():  # for the compiler and for a person debugging
             atomic_write(os.path.join(src_dir, rel), text)

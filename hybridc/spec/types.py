@@ -358,7 +358,7 @@ class InitialGuess:
 @dataclass
 class Spec:
     version: int
-    name: str
+    name: str = field(metadata=RUNTIME)  # a label (results/<name>/, reports): the generated code does not name it
     file: str = field(metadata=RUNTIME)  # absolute path of the spec
     robot: Robot
     domains: dict  # name -> Domain, in the order of the file
