@@ -18,9 +18,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RABBIT_URDF = os.path.join(ROOT, "specs", "robots", "rabbit.urdf")
 
 
-def _walker(ground: str) -> str:
+def _walker(ground: str, free: str = "[BasePosX]") -> str:
     text = open(os.path.join(ROOT, "tests", "specs", "walker.yaml")).read()
-    return text.replace("urdf: robots/rabbit.urdf", f"urdf: {RABBIT_URDF}") + f"\nground: {ground}\n"
+    text = text.replace("urdf: robots/rabbit.urdf", f"urdf: {RABBIT_URDF}").replace("free: [BasePosX]", f"free: {free}")
+    return text + f"\nground: {ground}\n"
 
 
 def test_ground_coordinates_are_a_rotation_about_y():
@@ -38,8 +39,9 @@ def test_ground_coordinates_are_a_rotation_about_y():
 
 @pytest.fixture(scope="module")
 def raised(build_spec):
-    """The walker on a ground 5 cm up, solved (about 2 s of IPOPT)."""
-    built = build_spec("walker_raised", _walker("{height: 0.05}"))
+    """The walker on a ground 5 cm up, and its hip's height bounds with it (they are world coordinates), solved."""
+    text = _walker("{height: 0.05}").replace("BasePosZ: [0.4, 1.0]", "BasePosZ: [0.45, 1.05]")
+    built = build_spec("walker_raised", text)
     result = solve(built.problem, built.library, built.system.spec.solver, built.x0)
     return built, result
 
@@ -84,3 +86,26 @@ def test_a_point_on_a_flat_foot_lands_on_its_sole():
     assert target.contacts[toe.contact].name == "stance_foot" and not toe.own_point and not toe.exact
     assert heel.own_point and heel.exact
     assert found["toe_lift_off"] is None and found["heel_lift_off"] is None  # force guards strike nothing
+
+
+@pytest.fixture(scope="module")
+def sloped(build_spec):
+    """The walker up a 0.1 rad slope: the base restarts further on and higher (BasePosX and BasePosZ free)."""
+    return build_spec("walker_sloped", _walker("{height: 0.02, slope: 0.1}", "[BasePosX, BasePosZ]"))
+
+
+@pytest.mark.parametrize("scale", [0.0, 3e-2])
+def test_sloped_rows_agree_with_the_generated_constraints(sloped, scale):
+    """On a slope the generated kernels (ground coordinates, forces along the slope's axes) and the independent
+    verification give the same rows, at the initial guess and perturbed; the guard no longer gives the landed
+    contact's height (BasePosX moves it), so that row is imposed."""
+    import casadi as ca
+
+    p = sloped.problem
+    x = sloped.x0 + scale * np.random.default_rng(3).standard_normal(p.n_x)
+    g = np.array(ca.external("nlp_g", sloped.library)(x, p.params)).ravel()
+    rep = verify(sloped.system, p, x)
+    assert rep.unverified_rows == 0 and rep.unmatched == []
+    np.testing.assert_allclose(rep.row_value, g, rtol=1e-8, atol=1e-8)
+    assert all(not landed_rows(sloped.system, d) for d in sloped.system.domains)
+    assert "left_stance[0]:holonomic[stance_foot.z]" in " ".join(p.g_names)

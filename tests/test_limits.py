@@ -43,10 +43,8 @@ def test_check_warns_about_each_placeholder_limit_it_uses(tmp_path, capsys):
 
 def test_no_warning_once_the_spec_bounds_the_joints(tmp_path, capsys):
     urdf = _placeholder_rabbit(tmp_path)
-    assert main(["check", RABBIT, "--set", f"robot.urdf={urdf}"]) == 0  # RABBIT bounds torques and knees ...
-    err = capsys.readouterr().err
-    assert [ln for ln in err.splitlines() if "effort" in ln] == []
-    assert sorted(re.findall(r"joint '(\w+)': range", err)) == ["left_hip", "right_hip"]  # ... not the hips
+    assert main(["check", RABBIT, "--set", f"robot.urdf={urdf}"]) == 0  # RABBIT bounds every torque and joint
+    assert "warning" not in capsys.readouterr().err
 
 
 def test_new_writes_the_rule_instead_of_a_placeholder_effort(tmp_path, capsys):

@@ -20,6 +20,7 @@ import pytest
 
 from hybridc.gait import verify as verify_module
 from hybridc.gait.verify import shared_values, verify
+from hybridc.hybrid.checks import landed_rows
 from hybridc.model.mechanics import Mechanics, bezier, holonomic_9_10, orientation_components
 from hybridc.symbolic.families import FAMILIES, reference
 
@@ -216,7 +217,9 @@ def test_rows_agree_with_the_generated_constraints(request, system_name, scale):
     violation, value, rep, from_g = _agreement(built, x)
     assert rep.unverified_rows == 0
     assert rep.unmatched == []
-    assert rep.n_rows == p.n_g + int((np.isfinite(p.x_lb) | np.isfinite(p.x_ub)).sum())
+    # and the heights of the contacts that the guards land, which the NLP leaves to the guards
+    landed = sum(len(landed_rows(built.system, dom)) for dom in built.system.domains)
+    assert rep.n_rows == p.n_g + int((np.isfinite(p.x_lb) | np.isfinite(p.x_ub)).sum()) + landed
     assert violation < 1e-8, violation
     assert value < 1e-8, value
     # the bounds re-derived here are the NLP's

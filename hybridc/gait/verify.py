@@ -450,7 +450,7 @@ def initial_conditions(mech, problem, x, dom, st: State, label) -> list:
         values = np.append(values, st.theta[0] - st.nd.theta_plus)
         names.append("phase_start")
     blocks = [_equal("initial_conditions", f"initial_{dom.name}", label, names, values)]
-    landed = sorted(set(dom.ground_rows) & skip_eta)
+    landed = sorted(landed_rows(mech.system, dom))
     if landed:
         blocks.append(_equal("initial_conditions", None, label, [f"landed[{dom.eta_names[i]}]" for i in landed],
                              h.eta[landed]))

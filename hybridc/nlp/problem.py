@@ -211,7 +211,9 @@ def build_problem(system, kernels: dict) -> Problem:
     coords = mb.coordinates
     bld = _Builder()
     node_slices, domain_slices = {}, {}
-    free_x = {i for e in system.edges for i in e.free}
+    # translation invariance: the cycle starts at 0 along the free coordinates, but for the height, which the
+    # contacts on the ground give (on a slope the base climbs, and BasePosZ is free with BasePosX)
+    free_x = {i for e in system.edges for i in e.free if coords[i] != "BasePosZ"}
     copies = spec.parameter_copies
 
     q_lo, q_hi = _bound_vector(coords, spec.bounds.coordinates,
@@ -232,7 +234,7 @@ def build_problem(system, kernels: dict) -> Problem:
             tag = f"{dom.name}[{i}]"
             ql, qh = list(q_lo), list(q_hi)
             if dom.index == 0 and i == 0:
-                for k in free_x:  # translation invariance: the cycle starts at coordinate 0
+                for k in free_x:
                     ql[k] = qh[k] = 0.0
             node_slices[(dom.index, i)] = s = {
                 "q": bld.add([f"{tag}.q[{c}]" for c in coords], ql, qh),
