@@ -39,9 +39,11 @@ def test_ground_coordinates_are_a_rotation_about_y():
 
 @pytest.fixture(scope="module")
 def raised(build_spec):
-    """The walker on a ground 5 cm up, and its hip's height bounds with it (they are world coordinates), solved."""
-    text = _walker("{height: 0.05}").replace("BasePosZ: [0.4, 1.0]", "BasePosZ: [0.45, 1.05]")
-    built = build_spec("walker_raised", text)
+    """RABBIT on a ground 5 cm up, and its hip's height bounds with it (they are world coordinates), solved
+    (about 30 IPOPT iterations, a second)."""
+    text = open(os.path.join(ROOT, "specs", "rabbit.yaml")).read().replace(
+        "urdf: robots/rabbit.urdf", f"urdf: {RABBIT_URDF}").replace("BasePosZ: [0.4, 1.0]", "BasePosZ: [0.45, 1.05]")
+    built = build_spec("rabbit_raised", text + "\nground: {height: 0.05}\n")
     result = solve(built.problem, built.library, built.system.spec.solver, built.x0)
     return built, result
 
@@ -49,10 +51,9 @@ def raised(build_spec):
 def test_contacts_have_no_free_height(raised):
     built, _ = raised
     names = built.problem.x_names
-    assert [n for n in names if ".eta_bar[" in n] == ["right_stance.eta_bar[stance_foot.x]",
-                                                      "left_stance.eta_bar[stance_foot.x]"]
-    for dom in built.system.domains:  # the guard of the edge into each domain puts its new contact down
-        assert landed_rows(built.system, dom) == {dom.ground_rows[0]}
+    assert [n for n in names if ".eta_bar[" in n] == ["right_stance.eta_bar[stance_foot.x]"]
+    dom = built.system.domains[0]  # the guard of the edge into the domain puts its new stance foot down
+    assert landed_rows(built.system, dom) == {dom.ground_rows[0]}
 
 
 def test_the_solved_gait_stands_on_the_raised_ground(raised):
