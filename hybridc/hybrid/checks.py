@@ -46,12 +46,12 @@ class Landing:
 
 
 def landing(system, edge) -> Landing | None:
-    """The Landing of an edge whose guard is a point's height (None for other guards). The point that strikes, P
-    at q-, is on the target contact C's link after the reset when its position, mirrored (y -> -y) if the edge
-    relabels, has constant coordinates l in that link's frame at q+ = R q-; compared at the nominal
-    configuration with the posture and at a perturbed one. It is C's own point when l is C's offset."""
-    if edge.guard_point is None or edge.guard_axis != 2:
-        return None
+    """The Landing of an edge whose guard is a point's height (None for other guards, and with a fixed base). The
+    point that strikes, P at q-, is on the target contact C's link after the reset when its position, mirrored
+    (y -> -y) if the edge relabels, has constant coordinates l in that link's frame at q+ = R q-; compared at the
+    nominal configuration with the posture and at a perturbed one. It is C's own point when l is C's offset."""
+    if edge.guard_point is None or edge.guard_axis != 2 or system.model.base == "fixed":
+        return None  # a fixed base holds the robot to the world: nothing stands on the ground
     mb = system.model
     num = PinocchioModel(mb, system.gravity)
     target = system.domains[edge.target]
