@@ -20,6 +20,7 @@ import pytest
 
 from hybridc.gait import verify as verify_module
 from hybridc.gait.verify import shared_values, verify
+from hybridc.hybrid.checks import landed_rows
 from hybridc.model.mechanics import Mechanics, bezier, holonomic_9_10, orientation_components
 from hybridc.symbolic.families import FAMILIES, reference
 
@@ -118,7 +119,9 @@ def _impulse(rabbit, k=0):
 
 
 def _eta_bar(rabbit, k=0):
-    return rabbit.problem.domain_slices[0]["eta_bar"].start + k
+    eta_bar = rabbit.problem.domain_slices[0]["eta_bar"]
+    assert eta_bar.start + k < eta_bar.stop  # RABBIT's one η̄: the stance foot's x (its z is the ground's)
+    return eta_bar.start + k
 
 
 NODE_FAMILIES = {"collocation", "dynamics.inverse_dynamics", "dynamics.holonomic_acceleration",
@@ -133,7 +136,7 @@ NODE_FAMILIES = {"collocation", "dynamics.inverse_dynamics", "dynamics.holonomic
      {"parameter_ties", "dynamics.output_dynamics"}),
     ("T", lambda r: _slot(r, 7, "P", 0), 1e-2, {"parameter_ties", "collocation"}, {"parameter_ties", "collocation"}),
     ("impulse", lambda r: _impulse(r, 1), 1e-1, {"reset_plastic_impact.impact"}, {"reset_plastic_impact.impact"}),
-    ("eta_bar", lambda r: _eta_bar(r, 1), 1e-2, {"initial_conditions"}, {"initial_conditions"}),
+    ("eta_bar", lambda r: _eta_bar(r, 0), 1e-2, {"initial_conditions"}, {"initial_conditions"}),
     ("u beyond its limit", lambda r: _slot(r, 4, "u", 0), 250.0, {"variable_bounds", "dynamics.inverse_dynamics"},
      {"variable_bounds", "dynamics.inverse_dynamics"}),
 ])
@@ -214,7 +217,9 @@ def test_rows_agree_with_the_generated_constraints(request, system_name, scale):
     violation, value, rep, from_g = _agreement(built, x)
     assert rep.unverified_rows == 0
     assert rep.unmatched == []
-    assert rep.n_rows == p.n_g + int((np.isfinite(p.x_lb) | np.isfinite(p.x_ub)).sum())
+    # and the heights of the contacts that the guards land, which the NLP leaves to the guards
+    landed = sum(len(landed_rows(built.system, dom)) for dom in built.system.domains)
+    assert rep.n_rows == p.n_g + int((np.isfinite(p.x_lb) | np.isfinite(p.x_ub)).sum()) + landed
     assert violation < 1e-8, violation
     assert value < 1e-8, value
     # the bounds re-derived here are the NLP's

@@ -2,7 +2,8 @@
 
 Per domain v and node i the variables are (q, dq, ddq, u, λ, P) with P = (T, α, θ+, θ-) copied at every node
 (defect variables, Sec. IV-C) or, with `domain_parameters: per_domain`, one P per domain that every node refers
-to; then η̄_v (Remark 8) and, for an impact edge out of v, the impulse δF. Each
+to; then η̄_v (Remark 8: the held values but the contacts' heights, which are the ground's) and, for an impact
+edge out of v, the impulse δF. Each
 constraint is a kernel instance: the global indices of its inputs, its per-instance parameters and its rows.
 Kernels are instanced in node order, so the constraint Jacobian is banded.
 
@@ -210,7 +211,9 @@ def build_problem(system, kernels: dict) -> Problem:
     coords = mb.coordinates
     bld = _Builder()
     node_slices, domain_slices = {}, {}
-    free_x = {i for e in system.edges for i in e.free}
+    # translation invariance: the cycle starts at 0 along the free coordinates, but for the height, which the
+    # contacts on the ground give (on a slope the base climbs, and BasePosZ is free with BasePosX)
+    free_x = {i for e in system.edges for i in e.free if coords[i] != "BasePosZ"}
     copies = spec.parameter_copies
 
     q_lo, q_hi = _bound_vector(coords, spec.bounds.coordinates,
@@ -231,7 +234,7 @@ def build_problem(system, kernels: dict) -> Problem:
             tag = f"{dom.name}[{i}]"
             ql, qh = list(q_lo), list(q_hi)
             if dom.index == 0 and i == 0:
-                for k in free_x:  # translation invariance: the cycle starts at coordinate 0
+                for k in free_x:
                     ql[k] = qh[k] = 0.0
             node_slices[(dom.index, i)] = s = {
                 "q": bld.add([f"{tag}.q[{c}]" for c in coords], ql, qh),
@@ -245,7 +248,8 @@ def build_problem(system, kernels: dict) -> Problem:
                                  p_hi if i == 0 else p_hi_rest)
             else:  # one block per domain: every node refers to the first node's
                 s["P"] = node_slices[(dom.index, 0)]["P"]
-        eta = bld.add([f"{dom.name}.eta_bar[{e}]" for e in dom.eta_names], [-INF] * dom.n_eta, [INF] * dom.n_eta)
+        n_bar = len(dom.eta_bar_names)  # the contacts' normal rows are held on the ground, not by an η̄
+        eta = bld.add([f"{dom.name}.eta_bar[{e}]" for e in dom.eta_bar_names], [-INF] * n_bar, [INF] * n_bar)
         edge = system.edge_from(dom.index)
         target = system.domains[edge.target]
         imp = None

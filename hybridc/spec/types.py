@@ -326,6 +326,17 @@ class Bounds:
 
 
 @dataclass
+class Ground:
+    """The ground every contact stands on: a plane through (0, 0, height) that climbs along +x at the angle
+    `slope` (rad; positive uphill, a rotation of -slope about y). Contacts hold their normal coordinate on it, and
+    a height (a guard's or a unilateral constraint's axis z) is measured above it, along its normal."""
+
+    height: float = 0.0
+    slope: float = 0.0
+    loc: Loc = None
+
+
+@dataclass
 class Solver:
     max_iter: int = field(metadata=RUNTIME)
     tol: float = field(metadata=RUNTIME)
@@ -362,7 +373,7 @@ class Stabilize:
 @dataclass
 class Spec:
     version: int
-    name: str
+    name: str = field(metadata=RUNTIME)  # a label (results/<name>/, reports): the generated code does not name it
     file: str = field(metadata=RUNTIME)  # absolute path of the spec
     robot: Robot
     domains: dict  # name -> Domain, in the order of the file
@@ -380,6 +391,7 @@ class Spec:
     overrides: list = field(default_factory=list, metadata=RUNTIME)  # 'KEY=VALUE' entries applied to the file
     # the closed loop's event-based law; the NLP does not depend on it
     stabilize: Optional[Stabilize] = field(default=None, metadata=RUNTIME)
+    ground: Ground = field(default_factory=Ground)
 
     @property
     def parameter_copies(self) -> bool:
