@@ -257,6 +257,12 @@ def test_a_failed_point_is_retried_then_recorded_and_the_sweep_goes_on(work, sch
     assert "failed" in open(os.path.join(library.out, "report.html")).read()
 
 
+def _as_in_a_terminal():
+    """Ctrl-C's default disposition in the child: a test run in the background of a non-interactive shell
+    (nohup, `&`) ignores SIGINT, and an ignored SIGINT is inherited, so the sweep would never see the signal."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_keeps_finished_points_and_the_rerun_continues(work, scheduler, capsys):
     """On the LocalCluster the command starts itself; interrupted after two points, then run again. Enough points
     that the signal comes while most are still to solve (a warm point takes a fraction of a second)."""
@@ -265,7 +271,8 @@ def test_ctrl_c_keeps_finished_points_and_the_rerun_continues(work, scheduler, c
     args = [work.spec, "--vary", f"constraints[0].value=0.7:0.85:{count}", "--out", str(out), "--build-dir",
             work.build, "--no-stability"]
     proc = subprocess.Popen([sys.executable, "-m", "hybridc.cli", "sweep", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_as_in_a_terminal)
     try:
         first = [proc.stdout.readline(), proc.stdout.readline()]
         os.killpg(proc.pid, signal.SIGINT)  # as a terminal sends it: to the workers too
