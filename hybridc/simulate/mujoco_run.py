@@ -111,6 +111,8 @@ class MujocoWalk:
         first = self.loop.domains[0].dom.contacts
         self.stance_body = self.mb.links[first[0].point.link].joint if first else None
         self._geoms = {}
+        self.spheres = sorted(self.mm.geom_body)  # every contact sphere, in the order of the recorded arrays
+        self._sphere_row = {g: k for k, g in enumerate(self.spheres)}
         self.min_com = min(self._com(q) for d in self.loop.domains for q in d.nodes_q)
 
     def _com(self, q) -> float:
@@ -141,6 +143,28 @@ class MujocoWalk:
             ids = self._geoms[body] = [g for g, b in self.mm.geom_body.items() if b == body]
         return d.geom_xpos[ids].sum(axis=0) / len(ids)
 
+    def _contact_forces(self, d) -> np.ndarray:
+        """(spheres, 3): the floor's force on each contact sphere, world frame (MuJoCo's contact force acts on
+        geom2 along the frame's normal, which points from geom1 to geom2)."""
+        out = np.zeros((len(self.spheres), 3))
+        if not d.ncon:
+            return out
+        contact = d.contact
+        geom, frame = contact.geom, contact.frame
+        f6 = np.zeros(6)
+        for k in range(d.ncon):
+            g1, g2 = int(geom[k][0]), int(geom[k][1])
+            if self.mm.floor not in (g1, g2):
+                continue
+            other = g2 if g1 == self.mm.floor else g1
+            row = self._sphere_row.get(other)
+            if row is None:
+                continue
+            self.mj.mj_contactForce(self.mm.model, d, k, f6)
+            f = np.asarray(frame[k]).reshape(3, 3).T @ f6[:3]
+            out[row] += f if other == g2 else -f
+        return out
+
     def run(self, steps: int = 20) -> MujocoRun:
         mj, m, loop, n = self.mj, self.mm.model, self.loop, self.n
         d = mj.MjData(m)
@@ -163,7 +187,8 @@ class MujocoWalk:
         slip, peak = 0.0, (0.0, "", 0.0, 0.0)
         settle_at, first_post = None, None
         pending = None  # the record of a finished step, waiting for its post-impact state
-        rec_t, rec = -1.0, {"t": [], "q": [], "dq": [], "ctrl": [], "domain": [], "step": []}
+        rec_t, rec = -1.0, {"t": [], "q": [], "dq": [], "ctrl": [], "domain": [], "step": [],
+                            "contact_position": [], "contact_force": []}
         budget_s = loop.max_duration * loop.period * (steps + 1) + 1.0
         wall0 = time.perf_counter()
         ctrl_s = phys_s = 0.0
@@ -260,7 +285,9 @@ class MujocoWalk:
             if sample:
                 rec_t = float(d.time)
                 for key, v in (("t", rec_t), ("q", d.qpos.copy()), ("dq", d.qvel.copy()), ("ctrl", d.ctrl.copy()),
-                               ("domain", k), ("step", out.steps_completed)):
+                               ("domain", k), ("step", out.steps_completed),
+                               ("contact_position", d.geom_xpos[self.spheres].copy()),
+                               ("contact_force", self._contact_forces(d))):
                     rec[key].append(v)
             t2 = time.perf_counter()
             before = d.time
