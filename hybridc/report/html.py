@@ -4,6 +4,7 @@ and the verification numbers. The page is templates/report.html.j2."""
 from __future__ import annotations
 
 import base64
+import os
 import time
 
 import jinja2
@@ -159,8 +160,21 @@ def _law_section(a) -> dict | None:
             "evaluations": law.evaluations, "time": f"{law.time_s:.1f}", "rows": rows}
 
 
-def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title: str) -> str:
-    """The report as one HTML string: the numbers formatted here, the page in templates/report.html.j2."""
+def _viewer_section(data: dict | None) -> dict | None:
+    """The 3-D viewer's parts for templates/report_viewer.html.j2; the script is the package's own and reaches
+    the page as it is (base64 needs no escaping)."""
+    if data is None:
+        return None
+    from .viewer import page_parts
+    parts = page_parts(data)
+    parts["script"] = Markup(parts["script"])
+    return parts
+
+
+def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title: str,
+           viewer: dict | None = None) -> str:
+    """The report as one HTML string: the numbers formatted here, the page in templates/report.html.j2; `viewer`
+    is the 3-D viewer's data (report/viewer.py), or None for none."""
     st, sim, fe = a.stability, a.perturbed, a.first_error
     domains = a.loop.domains
     violations = violations_table(sim)
@@ -251,12 +265,28 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
         stability_figure=_plot(figures, "stability"), timeline=_plot(figures, "contact_timeline"),
         plots=[_plot(figures, n) for n in plot_names if n in figures],
         animation=_figure(gif, "image/gif", "animation", CAPTIONS["animation"]) if gif else None,
+        viewer=_viewer_section(viewer),
         solver_rows=solver_rows,
         verification={"max_violation": _num(ver.get("max_violation"), "{:.3e}"),
                       "tolerance": _num(ver.get("tolerance")), "rows": ver.get("n_rows", "–")},
         family_rows=[(k, f"{v:.3e}") for k, v in (ver.get("families") or {}).items()],
         drift_rows=[(k, f"{v:.3e}") for k, v in (ver.get("drift") or {}).items()],
         domain_rows=domain_rows)
+
+
+def _viewer_data(result, a) -> dict:
+    """The 3-D viewer's data: the optimised gait, and the MuJoCo run when the result directory has one
+    (mujoco.npz with the summary's `mujoco` block)."""
+    from .viewer import viewer_data
+    run = (result.summary or {}).get("mujoco")
+    path = os.path.join(result.directory, "mujoco.npz") if result.directory else None
+    arrays = None
+    if run and path and os.path.exists(path):
+        with np.load(path) as npz:
+            arrays = {k: npz[k] for k in npz.files}
+    spec = getattr(a.loop.system, "spec", None)
+    urdf = spec.robot.urdf if spec is not None else None
+    return viewer_data(a.loop, arrays, (run or {}).get("status", ""), urdf)
 
 
 def report_files(result, a, gait: dict, *, gif_steps: int | None = None, fps: float = 15.0, dpi: int = 80,
@@ -276,5 +306,6 @@ def report_files(result, a, gait: dict, *, gif_steps: int | None = None, fps: fl
         max_time = a.perturbed.guard_times[steps - 1] if 0 < steps <= len(a.perturbed.guard_times) else None
         files["animation.gif"] = gif_bytes(a.loop, a.perturbed, fps=fps, max_time=max_time)
     files["report.html"] = render(a, result.summary or {}, gait, figures, files.get("animation.gif"),
-                                  f"{result.system.name}: gait report")
+                                  f"{result.system.name}: gait report",
+                                  viewer=_viewer_data(result, a) if animate else None)
     return files
