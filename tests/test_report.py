@@ -59,6 +59,12 @@ def test_report_renders_self_contained(analysis, tmp_path):
     assert gif.n_frames > 5
     assert "http://" not in text and "https://" not in text
     assert f"{a.stability.max_eigenvalue:.4f}" in text
+    # the 3-D viewer's data (tests/test_viewer.py): a frame per 1/25 s of six steps, the five links in each
+    from hybridc.report.viewer import unpack
+    viewer = json.loads(unpack(re.search(r"id='hybridc-viewer-data'>([A-Za-z0-9+/=]+)<", text).group(1)))
+    (gait,) = viewer["tracks"]
+    assert gait["frames"] == len(gait["poses"]) == int(6 * a.loop.period * 25 + 0.5) + 1
+    assert len(viewer["links"]) == 5 and {len(p) for p in gait["poses"]} == {7 * 5}
 
 
 def test_report_shows_the_domains_and_their_contacts(springfoot_analysis):
