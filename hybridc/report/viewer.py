@@ -3,9 +3,10 @@ frames, and per track (the optimised gait; the MuJoCo run when the result has on
 frame rate from pinocchio's forward kinematics, with the contact points and forces.
 
 Shapes: a link's URDF collision (else visual) boxes, cylinders and spheres where it has them; otherwise capsules
-from its origin to its child links' origins and to the spec's points on it, a plate through its sole points (three
-or more), and, for a link whose children all sit at its origin (a torso carrying the hips), a capsule through its
-centre of mass to twice that distance, as the stick figure (animation.py) draws it.
+from its origin to its child links' origins and to the spec's points on it, a plate for the sole of a flat contact
+(its support polygon's or ZMP box's extent), and, for a link whose children all sit at its origin (a torso
+carrying the hips), a capsule through its centre of mass to twice that distance, as the stick figure
+(animation.py) draws it.
 
 The optimised gait is one cycle; it continues over several steps as the walking robot does: at every edge the
 reset relabels the coordinates (eq. 15), the free coordinates (the base's position) carry on from where the
@@ -28,6 +29,7 @@ import os
 import numpy as np
 import pinocchio as pin
 
+from ..model.mirror import mirror_name
 from ..model.urdf import parse_xml
 from ..simulate.closed_loop import contact_blocks
 from .animation import StickFigure, _mirror, _permutation, _side
@@ -85,9 +87,10 @@ def _capsule(a, b, r) -> dict:
 
 class Robot:
     """The links drawn (pinocchio BODY frames that have a shape), their shapes in their frames, and the link that
-    each model link stands for after a relabelling."""
+    each model link stands for after a relabelling. `soles_of`: the contacts whose soles are drawn (flat ones with
+    a support polygon or a ZMP box)."""
 
-    def __init__(self, mb, points: dict, q0, urdf: str | None = None):
+    def __init__(self, mb, points: dict, q0, urdf: str | None = None, soles_of: list | None = None):
         self.mb = mb
         self.figure = fig = StickFigure(mb, points)
         model = fig.model
@@ -98,6 +101,7 @@ class Robot:
         zs = [p[2] for p in every]
         r = 0.022 * max(max(zs) - min(min(zs), 0.0), 0.3)  # of the height of the joints and points
         given = _urdf_shapes(urdf)
+        soles = _soles(soles_of or [], [model.frames[k].name for k in fig.bodies])
         self.links, self.frames = [], []
         for k in fig.bodies:
             name = model.frames[k].name
@@ -105,15 +109,11 @@ class Robot:
             shapes = list(given.get(name, []))
             if not shapes:
                 targets = [inv.act(pos[c]) for c, p in fig.parent.items() if p == k]
-                on_link = [o for f, o in pts.values() if f == k]
-                targets += on_link
+                targets += [o for f, o in pts.values() if f == k]
                 targets = [t for t in targets if np.linalg.norm(t) > 1e-3]
                 shapes = [_capsule(np.zeros(3), t, r) for t in _distinct(targets)]
-                if len(on_link) >= 3:  # a sole: the plate through its points
-                    lo, hi = np.min(on_link, axis=0), np.max(on_link, axis=0)
-                    size = np.maximum(hi - lo, [0.01, 0.01, 0.3 * r])
-                    shapes.append({"type": "box", "size": _round(size, 4), "p": _round((lo + hi) / 2, 4),
-                                   "q": [0, 0, 0, 1]})
+                if name in soles:
+                    shapes.append(_plate(*soles[name], 0.6 * r))
                 inertia = model.inertias[model.frames[k].parentJoint]
                 lever = model.frames[k].placement.actInv(pin.SE3(np.eye(3), np.asarray(inertia.lever))).translation
                 head = model.frames[k].placement.isIdentity()  # the link heading its joint's body
@@ -168,6 +168,32 @@ class Robot:
         """A point on a link in the world, at the q of the last `poses` call."""
         m = self.figure.data.oMf[self.figure.model.getFrameId(link)]
         return m.translation + m.rotation @ np.asarray(offset, dtype=float)
+
+
+def _soles(contacts, links) -> dict:
+    """{link: (centre, extent)} of the flat contacts' soles (the support polygon's or the ZMP box's bounds about the
+    contact point, in the link's frame), and of the other side's link where only one side has a sole in the spec
+    (the model's stance foot is the only flat contact of a single support), mirrored."""
+    out = {}
+    for c in contacts:
+        if c.type != "planar" or not (c.sole or c.zmp):
+            continue
+        corners = np.array(c.sole) if c.sole else np.array([[c.zmp["x"][a], c.zmp["y"][b]] for a in (0, 1)
+                                                             for b in (0, 1)])
+        lo, hi = corners.min(axis=0), corners.max(axis=0)
+        centre = np.asarray(c.point.offset, dtype=float) + [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.0]
+        out.setdefault(c.point.link, (centre, hi - lo))
+    for link, (centre, extent) in list(out.items()):
+        other = mirror_name(link, links)
+        if other and other not in out:
+            out[other] = (centre * [1.0, -1.0, 1.0], extent)
+    return out
+
+
+def _plate(centre, extent, thickness) -> dict:
+    """A sole: a box on the contact plane, above it."""
+    return {"type": "box", "size": _round([extent[0], extent[1], thickness], 4),
+            "p": _round(np.asarray(centre) + [0.0, 0.0, thickness / 2], 4), "q": [0, 0, 0, 1]}
 
 
 def _distinct(points, tol: float = 1e-3) -> list:
@@ -260,7 +286,7 @@ def mujoco_track(robot: Robot, loop, arrays: dict, duration: float, status: str 
         domain.append(int(arrays["domain"][j]))
         step.append(int(arrays["step"][j]))
     fell = "" if status in ("", "completed") else status
-    note = f"stops at {times[-1]:.2f} s ({fell})" if fell else "beyond the shown steps"
+    note = f"stops at {times[-1]:.2f} s: {fell}" if fell else f"ends at {times[-1]:.2f} s"  # shown after its end
     return _track("MuJoCo", "mujoco", poses, contacts, domain, step, [d.dom.name for d in loop.domains], note)
 
 
@@ -284,7 +310,7 @@ def viewer_data(loop, mujoco: dict | None = None, mujoco_status: str = "", urdf:
     MuJoCo run over the same time."""
     mb = loop.mb
     points = dict(loop.system.points)
-    robot = Robot(mb, points, loop.gait_start()[0], urdf)
+    robot = Robot(mb, points, loop.gait_start()[0], urdf, [c for d in loop.domains for c in d.dom.contacts])
     gait = gait_track(robot, loop, steps, fps)
     duration = (gait["frames"] - 1) / fps
     tracks = [gait]

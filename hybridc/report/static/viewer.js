@@ -220,7 +220,6 @@
     for (const [k, el] of Object.entries(toggles)) if (k in q) el.checked = q[k] !== "0";
     setView(q.view || "3d");
     for (const b of root.querySelectorAll("button[data-view]")) b.onclick = () => setView(b.dataset.view);
-    if ("t" in q) root.scrollIntoView();
 
     let followed = base(data, data.tracks[0], time);
     function draw() {
@@ -231,9 +230,9 @@
         r.group.visible = on;
         r.group.position.y = k > 0 && toggles.apart && toggles.apart.checked ? 1.2 * H : 0;
         const n = pose(THREE, data, r, time, showForces);
-        const tr = r.track;
-        if (k === 0) where = `step ${tr.step[n] + 1}, ${tr.domains[tr.domain[n]]}`;
-        if (k > 0 && time > (tr.frames - 1) / data.fps + 1e-9) where += ` · ${tr.name}: ${tr.note}`;
+        const tr = r.track, at = `step ${tr.step[n] + 1}, ${tr.domains[tr.domain[n]]}`;
+        if (k === 0) where = at;
+        else if (on) where += time > (tr.frames - 1) / data.fps + 1e-9 ? ` · ${tr.name} ${tr.note}` : ` · ${tr.name} ${at}`;
       });
       if (toggles.follow.checked) {  // the camera keeps its offset to the optimised gait's base
         const b = base(data, data.tracks[0], time);
@@ -268,5 +267,6 @@
     requestAnimationFrame(tick);
   }
 
+  if (/(^#|&)t=/.test(location.hash)) root.scrollIntoView();  // a link to a moment of the walk: show it
   main().catch((e) => fail(e.message));
 })();
