@@ -112,7 +112,7 @@ def _parser() -> argparse.ArgumentParser:
     sub.choices["simulate"].add_argument(
         "--epsilon", type=float, help="simulate with this output gain ε instead of the gait's (summary.json is "
                                       "then left as it is)")
-    sub.choices["report"].add_argument("--no-animation", action="store_true", help="leave the GIF out")
+    sub.choices["report"].add_argument("--no-animation", action="store_true", help="leave the GIF and the 3-D viewer out")
     return ap
 
 

@@ -124,6 +124,36 @@ def test_the_mirror_puts_the_links_back():
     assert len({link["name"] for link in robot.links}) == len(robot.links) > 12
 
 
+def test_urdf_geometry_is_drawn_where_the_urdf_has_it(tmp_path):
+    """A link's URDF collision box (or a visual cylinder, without collision) replaces its capsules; a mesh, or a
+    number that is none, leaves the capsules."""
+    from hybridc.model.multibody import load_multibody
+    from hybridc.report.viewer import Robot
+    with open(os.path.join(ROOT, "specs", "robots", "rabbit.urdf"), encoding="utf-8") as fh:
+        text = fh.read()
+    box = ("<collision><origin xyz='0 0 0.24' rpy='0 0 1.5707963'/><geometry><box size='0.1 0.2 0.48'/>"
+           "</geometry></collision><visual><geometry><sphere radius='0.1'/></geometry></visual>")
+    cylinder = "<visual><origin xyz='0 0 -0.2'/><geometry><cylinder radius='0.03' length='0.4'/></geometry></visual>"
+    text = text.replace("<link name=\"torso\">", "<link name=\"torso\">" + box, 1)
+    text = text.replace("<link name=\"left_thigh\">", "<link name=\"left_thigh\">" + cylinder, 1)
+    text = text.replace("<link name=\"right_thigh\">", "<link name=\"right_thigh\"><visual><geometry>"
+                        "<mesh filename='thigh.stl'/></geometry></visual>", 1)
+    text = text.replace("<link name=\"left_shin\">", "<link name=\"left_shin\"><visual><geometry>"
+                        "<sphere radius='wide'/></geometry></visual>", 1)
+    urdf = tmp_path / "rabbit.urdf"
+    urdf.write_text(text, encoding="utf-8")
+    mb = load_multibody(os.path.join(ROOT, "specs", "robots", "rabbit.urdf"), "planar")  # the same tree
+    robot = Robot(mb, {}, np.zeros(mb.n), str(urdf))
+    shapes = {link["name"]: link["shapes"] for link in robot.links}
+    (torso,) = shapes["torso"]
+    assert torso["type"] == "box" and torso["size"] == [0.1, 0.2, 0.48] and torso["p"] == [0.0, 0.0, 0.24]
+    assert np.allclose(torso["q"], [0, 0, np.sqrt(0.5), np.sqrt(0.5)], atol=1e-4)
+    assert shapes["left_thigh"] == [{"type": "cylinder", "r": 0.03, "l": 0.4, "p": [0.0, 0.0, -0.2],
+                                     "q": [0.0, 0.0, 0.0, 1.0]}]
+    assert [s["type"] for s in shapes["right_thigh"]] == [s["type"] for s in shapes["left_shin"]] == \
+        ["capsule", "sphere"]
+
+
 def _screenshot(chromium: str, page: str, fragment: str, out: str) -> np.ndarray:
     from PIL import Image
     subprocess.run([chromium, "--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--hide-scrollbars",

@@ -51,7 +51,10 @@ def _urdf_shapes(urdf: str | None) -> dict:
         if link.tag != "link":
             continue
         for tag in ("collision", "visual"):
-            shapes = [s for g in link.children if g.tag == tag for s in [_urdf_shape(g)] if s]
+            try:
+                shapes = [s for g in link.children if g.tag == tag for s in [_urdf_shape(g)] if s]
+            except ValueError:  # a number that is none: the kinematic tree's capsules instead
+                shapes = []
             if shapes:
                 out[link.attrib.get("name")] = shapes
                 break
