@@ -83,7 +83,7 @@ def test_the_page_carries_the_data_and_three(data):
     """The section of report.html: three.js and the data gzip-compressed in base64 (the data as given, three.js
     the vendored bundle with its licence beside it), the viewer's script inline, the controls there."""
     from hybridc.report.html import _ENV, _viewer_section
-    from hybridc.report.viewer import STATIC, unpack
+    from hybridc.report.viewer import STATIC, unpack, viewer_js
     html = _ENV.get_template("report_viewer.html.j2").render(viewer=_viewer_section(data))
     packed = dict(re.findall(r"<script type='application/octet-stream' id='([a-z-]+)'>([A-Za-z0-9+/=]+)</script>",
                              html))
@@ -92,6 +92,7 @@ def test_the_page_carries_the_data_and_three(data):
         assert unpack(packed["hybridc-three"]) == fh.read()
     assert os.path.exists(os.path.join(STATIC, "LICENSE.three.txt"))
     assert "window.THREE" in html and "DecompressionStream" in html  # the script, not escaped
+    assert "</script" not in viewer_js()  # which would end it early
     for control in ("v3d-play", "v3d-slider", "data-toggle='forces'", "data-view='side'"):
         assert control in html
     assert "data-toggle='mujoco'" not in html  # no MuJoCo run in this data

@@ -262,6 +262,14 @@
       } else last = null;
       requestAnimationFrame(tick);
     }
+    window.addEventListener("resize", () => {  // the page's width, half as high
+      const w = canvasBox.clientWidth;
+      if (!w) return;
+      renderer.setSize(w, Math.round(w * 0.5));
+      camera.aspect = w / Math.round(w * 0.5);
+      camera.updateProjectionMatrix();
+      draw();
+    });
     draw();
     root.dataset.ready = "1";
     requestAnimationFrame(tick);
