@@ -95,6 +95,13 @@ def test_rabbit_walks_20_steps_in_mujoco(rabbit_walk):
     a = run.arrays
     assert a["q"].shape[1] == 7 and np.all(np.diff(a["t"]) > 0)
     assert a["q"][-1, 0] - a["q"][0, 0] == pytest.approx(sum(r.step_length_m for r in run.records), rel=0.02)
+    # the floor's force on each foot's sphere (report.html's viewer draws it): up, the weight on average over
+    # the walk, on the spheres' recorded places
+    f, p = a["contact_force"], a["contact_position"]
+    assert f.shape == p.shape == (len(a["t"]), 2, 3) and f[..., 2].min() > -1e-6
+    weight = walk.mb.total_mass * walk.system.gravity
+    assert f[..., 2].sum(axis=1).mean() == pytest.approx(weight, rel=0.05)
+    assert np.all(p[f[..., 2] > 1.0][:, 2] < 2e-3)  # a sphere pushed on is on the floor
 
 
 def test_touchdown_is_mujocos_contact(rabbit_walk):
