@@ -158,7 +158,7 @@ def test_urdf_geometry_is_drawn_where_the_urdf_has_it(tmp_path):
 def _screenshot(chromium: str, page: str, fragment: str, out: str) -> np.ndarray:
     from PIL import Image
     subprocess.run([chromium, "--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--hide-scrollbars",
-                    "--window-size=1000,760", "--virtual-time-budget=8000", f"--screenshot={out}",
+                    "--window-size=1000,760", "--virtual-time-budget=3000", f"--screenshot={out}",
                     f"file://{page}#{fragment}"], check=True, capture_output=True, timeout=120)
     return np.asarray(Image.open(out).convert("RGB")).astype(int)
 
