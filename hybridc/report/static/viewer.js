@@ -252,9 +252,10 @@
     play.textContent = playing ? "❚❚" : "▶";
     for (const el of Object.values(toggles)) el.onchange = draw;
     controls.addEventListener("change", () => { if (!playing) renderer.render(scene, camera); });
-    let last = null;
+    let last = null, inView = true;  // plays while on the screen, not while the rest of the report is read
+    if (window.IntersectionObserver) new IntersectionObserver((e) => { inView = e[0].isIntersecting; }).observe(root);
     function tick(now) {
-      if (playing) {
+      if (playing && inView) {
         if (last !== null) time += (now - last) / 1000 * parseFloat(speedSel.value);
         if (time > data.duration) time = 0;
         last = now;
