@@ -249,14 +249,29 @@ class Result:
         in `simulate` (simulate/mujoco_run.py), and the event-based law the analysis designed (summary.json's
         `stability.event_law`, unless not `stabilize`): a MujocoRun with a record per step."""
         from .simulate.mujoco_run import simulate_mujoco
+        return simulate_mujoco(self.compiled.kernels, self.system, self.problem, self.x, steps, controller,
+                               epsilon, self._event_law(stabilize))
+
+    def _event_law(self, stabilize: bool) -> dict | None:
+        """The event-based law the analysis designed (or the summary keeps), for MuJoCo; None without one."""
         from .simulate.poincare import state_names
         law = None
         if stabilize and self.analysis is not None and self.analysis.law is not None:
             law = self.analysis.law.to_dict(state_names(self.system.model))
         elif stabilize:
             law = ((self.summary or {}).get("stability") or {}).get("event_law")
-        return simulate_mujoco(self.compiled.kernels, self.system, self.problem, self.x, steps, controller,
-                               epsilon, law if law and "gain" in law else None)
+        return law if law and "gain" in law else None
+
+    def robustness(self, steps: int = 20, bisections: int = 5, controller=None, epsilon=None,
+                   stabilize: bool = True, names=None, progress=None) -> dict:
+        """Robustness figures in MuJoCo (simulate/robustness.py): the largest push, ground step and torso mass
+        error, and the smallest μ, that this gait survives for `steps` steps under the controller of
+        `simulate_mujoco`, each by a bisection of `bisections` halvings; the summary's `robustness` block."""
+        from .simulate.mujoco_run import MujocoWalk
+        from .simulate.robustness import robustness
+        walk = MujocoWalk(self.system, self.problem, self.compiled.kernels, self.x, controller=controller,
+                          epsilon=epsilon, law=self._event_law(stabilize))
+        return robustness(walk, steps=steps, bisections=bisections, names=names, progress=progress)
 
     def write(self, directory: str, stage_times: dict | None = None, wall_time_s: float | None = None) -> str:
         """gait.yaml, trajectories.npz, solution.npz and summary.json (and the simulation, if simulated) into

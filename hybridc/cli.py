@@ -109,6 +109,11 @@ def _parser() -> argparse.ArgumentParser:
         s.add_argument("--engine", choices=("hybridc", "mujoco"), default="hybridc",
                        help="mujoco: walk the gait in MuJoCo from the orbit's start (writes mujoco.npz and the "
                             "summary's mujoco block; for report, in addition to hybridc's simulation)")
+        s.add_argument("--robustness", action="store_true",
+                       help="with --engine mujoco: the largest push, ground step, torso mass error and the smallest "
+                            "μ survived for --steps steps, by bisection (many runs; the summary's robustness block)")
+        s.add_argument("--bisections", type=int, default=5, metavar="N",
+                       help="halvings of each robustness bracket after its two ends (default 5)")
     sub.choices["simulate"].add_argument(
         "--epsilon", type=float, help="simulate with this output gain ε instead of the gait's (summary.json is "
                                       "then left as it is)")
@@ -250,6 +255,7 @@ def cmd_simulate(args) -> int:
     from .pipeline import record_analysis
     from .simulate.run import describe, simulation_arrays
 
+    _check_robustness(args)
     t0 = time.perf_counter()
     result = api.load(args.result, build_dir=args.build_dir)
     if args.engine == "mujoco":
@@ -270,6 +276,14 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _check_robustness(args) -> None:
+    from .errors import SpecError
+    if args.robustness and args.engine != "mujoco":
+        raise SpecError(None, "--robustness measures disturbances in MuJoCo: add --engine mujoco")
+    if args.bisections < 0:
+        raise SpecError(None, f"--bisections {args.bisections}: expected a number of halvings >= 0")
+
+
 def _mujoco(args, result, t0, epsilon=None) -> int:
     from .pipeline import record_mujoco
     from .simulate.mujoco_run import describe_mujoco
@@ -278,6 +292,14 @@ def _mujoco(args, result, t0, epsilon=None) -> int:
     for line in describe_mujoco(run):
         print(line)
     record_mujoco(result, run, summary=epsilon is None)
+    if args.robustness:
+        from .pipeline import record_robustness
+        from .simulate.robustness import describe
+        block = result.robustness(args.steps, args.bisections, args.controller, epsilon,
+                                  stabilize=not args.no_event_law, progress=lambda line: print("  " + line))
+        print(describe(block)[0])  # the figures were printed as they finished
+        if epsilon is None:
+            record_robustness(result, block)
     print(f"wrote {os.path.relpath(os.path.join(result.directory, 'mujoco.npz'))}; "
           f"{'summary.json updated' if epsilon is None else 'summary.json left as it is'}; "
           f"{time.perf_counter() - t0:.2f} s")
@@ -288,6 +310,7 @@ def cmd_report(args) -> int:
     from . import api
     from .pipeline import record_analysis, write_report
 
+    _check_robustness(args)
     t0 = time.perf_counter()
     result = api.load(args.result, build_dir=args.build_dir)
     if args.engine == "mujoco":

@@ -263,6 +263,12 @@ def record_mujoco(result, run, summary: bool = True) -> None:
     result_directory.write_arrays(result.directory, "mujoco.npz", run.arrays)
 
 
+def record_robustness(result, block: dict) -> None:
+    """Robustness figures (simulate/robustness.py) into summary.json's `robustness` block."""
+    result.summary = result_directory.update_summary(result.directory,
+                                                     {"robustness": {**block, "hybridc_code": source_digest()}})
+
+
 def write_report(result, a, **render) -> str:
     """report.html (and animation.gif) of a written gait and its analysis; returns the report's path."""
     from .report.html import report_files  # the simulator's modules, as in simulate()

@@ -140,6 +140,14 @@ def _mujoco_section(run: dict | None) -> dict | None:
             "timing": f"{run['simulated_s']:.2f} s simulated in {run['wall_s']:.2f} s" + (f"; {qp}." if qp else ".")}
 
 
+def _robustness_section(block: dict | None) -> dict | None:
+    """The robustness block of summary.json (simulate/robustness.py): a head line and one line per figure."""
+    if not block:
+        return None
+    from ..simulate.robustness import describe_figure, headline
+    return {"head": headline(block), "lines": [describe_figure(e) for e in block["figures"].values()]}
+
+
 def _law_section(a) -> dict | None:
     """The event-based law's part of the stability section, or None without a `stabilize` in the spec."""
     if a.law_error is not None:
@@ -238,6 +246,7 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
              "gains": ", ".join(f"{d.dom.name}: {d.epsilon_sim:g}" for d in domains), "rtol": f"{a.loop.rtol:g}",
              "controllers": ", ".join(f"{d.dom.name} {'QP' if d.controller == 'qp' else 'eq. (19)'}" for d in domains)},
         mujoco=_mujoco_section(summary.get("mujoco")),
+        robustness=_robustness_section(summary.get("robustness")),
         violations=[{"kind": r["kind"], "row": r["row"], "worst": f"{r['worst']:.4g}", "bound": f"{r['bound']:g}",
                      "steps": len(r["steps"]), "ms": f"{1e3 * r['duration_s']:.2f}"} for r in violations],
         violation_rows=[(r["kind"], r["row"], r["domain"], f"{r['steps'][0]}..{r['steps'][-1]} ({len(r['steps'])})",

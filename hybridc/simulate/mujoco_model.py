@@ -15,6 +15,8 @@
 * Soft contact (MuJoCo's solver): `SOLREF` = (time constant 5 ms, damping ratio 1), `SOLIMP` = (0.95, 0.99,
   1 mm); time step `TIMESTEP` = 0.5 ms (MuJoCo asks for a time constant of at least twice the step), the
   `implicitfast` integrator (the springs' and joints' damping implicit).
+* Variations for robustness figures (robustness.py), the controller keeping the nominal model: a terrace (the
+  ground beyond a line across world x raised or lowered), the base body's mass and inertia scaled, another μ.
 """
 from __future__ import annotations
 
@@ -30,6 +32,7 @@ TIMESTEP = 0.0005  # s
 SOLREF = (0.005, 1.0)  # contact time constant (s) and damping ratio
 SOLIMP = (0.95, 0.99, 0.001)  # impedance at zero and at full penetration, and that width (m)
 CONTACT_RADIUS = 0.001  # m
+TERRACE_EXTENT = 100.0  # m: half-length and half-width of a terrace's box
 
 
 @dataclass
@@ -42,6 +45,16 @@ class ContactSet:
     names: list = field(default_factory=list)  # spec point names on this body
 
 
+@dataclass(frozen=True)
+class Terrace:
+    """The ground beyond the line x = `edge` (on the side `forward` = +1 or -1 of it) at `height` (m) instead of 0:
+    a step up (height > 0) or down (< 0) across world x."""
+
+    edge: float
+    height: float
+    forward: int = 1
+
+
 @dataclass
 class MujocoModel:
     xml: str
@@ -51,6 +64,8 @@ class MujocoModel:
     contact_sets: dict  # body coordinate -> ContactSet
     geom_body: dict  # MuJoCo geom id -> body coordinate, for the contact spheres
     floor: int  # geom id of the floor
+    ground: frozenset = frozenset()  # geom ids of the ground: the floor and a terrace's box
+    ground_low: float = 0.0  # height of the lowest ground (a terrace below the floor lowers it)
 
 
 def import_mujoco():
@@ -122,8 +137,21 @@ def torque_bounds(system, problem) -> dict:
     return out
 
 
-def build_model(system, problem=None) -> MujocoModel:
-    """The MJCF of the system, compiled by MuJoCo; with the NLP's layout `problem`, the motors' torque bounds."""
+def _terrace_xml(t: Terrace, friction: float) -> str:
+    """A box whose top is the higher of the two levels, on its side of the edge (the floor plane is the lower)."""
+    side = t.forward if t.height > 0 else -t.forward
+    top = max(t.height, 0.0) - CONTACT_RADIUS
+    depth = abs(t.height) + 1.0
+    centre = (t.edge + side * TERRACE_EXTENT, 0.0, top - depth / 2)
+    return (f'    <geom name="terrace" type="box" size="{TERRACE_EXTENT!r} {TERRACE_EXTENT!r} {depth / 2!r}" '
+            f'pos="{_vec(centre)}" contype="0" conaffinity="1" condim="3" friction="{friction!r} 0 0"/>\n')
+
+
+def build_model(system, problem=None, *, terrace: Terrace | None = None, base_mass: float = 1.0,
+                friction: float | None = None) -> MujocoModel:
+    """The MJCF of the system, compiled by MuJoCo; with the NLP's layout `problem`, the motors' torque bounds.
+    Variations of the plant (none by default): a `terrace`, the base body's mass and inertia times `base_mass`,
+    every contact's μ `friction` instead of the spec's."""
     mujoco = import_mujoco()
 
     mb = system.model
@@ -134,6 +162,9 @@ def build_model(system, problem=None) -> MujocoModel:
     sets = contact_sets(system)
     if not sets:
         raise BuildError("the spec has no contact points: nothing would touch the ground in MuJoCo")
+    if friction is not None:
+        for s in sets.values():
+            s.friction = float(friction)
     cone = "elliptic" if any(c.friction_model == "cone" for d in system.domains for c in d.contacts) else "pyramidal"
     base = [name for name, _, _ in BASE_COORDINATES[mb.base]]
     n_base = len(base)
@@ -154,10 +185,10 @@ def build_model(system, problem=None) -> MujocoModel:
             attrs += f' stiffness="{s.stiffness!r}" damping="{s.damping!r}" springref="{s.rest!r}"'
         return f"<joint {attrs}/>"
 
-    def inertial_xml(j) -> str:
-        inertia = np.asarray(j.inertia)
+    def inertial_xml(j, scale=1.0) -> str:
+        inertia = scale * np.asarray(j.inertia)
         full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]]
-        return f'<inertial pos="{_vec(j.com)}" mass="{j.mass!r}" fullinertia="{_vec(full)}"/>'
+        return f'<inertial pos="{_vec(j.com)}" mass="{scale * j.mass!r}" fullinertia="{_vec(full)}"/>'
 
     def geoms_xml(i) -> str:
         s = sets.get(i)
@@ -177,7 +208,7 @@ def build_model(system, problem=None) -> MujocoModel:
 
     if n_base:
         first, last = mb.joints[0], mb.joints[n_base - 1]
-        inner = "".join(joint_xml(i) for i in range(n_base)) + inertial_xml(last) + geoms_xml(n_base - 1)
+        inner = "".join(joint_xml(i) for i in range(n_base)) + inertial_xml(last, base_mass) + geoms_xml(n_base - 1)
         kids = "".join(body_xml(c, 3) for c in children.get(n_base - 1, []))
         tree = (f'    <body name="base" pos="{_vec(first.translation)}" quat="{_quat(first.rotation)}">{inner}\n'
                 f'{kids}    </body>\n')
@@ -190,14 +221,16 @@ def build_model(system, problem=None) -> MujocoModel:
         + (f' ctrllimited="true" ctrlrange="{lo!r} {hi!r}"' if np.isfinite(lo) and np.isfinite(hi) else "")
         + "/>\n" for j, (lo, hi) in sorted(bounds.items()))
     mu_floor = min(s.friction for s in sets.values())
+    low = min(terrace.height, 0.0) if terrace is not None else 0.0
+    extra = _terrace_xml(terrace, mu_floor) if terrace is not None else ""
     xml = f"""<mujoco model={quoteattr(system.name)}>
   <compiler angle="radian" inertiafromgeom="false" autolimits="false"/>
   <option timestep="{TIMESTEP!r}" gravity="0 0 {-system.gravity!r}" integrator="implicitfast" cone="{cone}"/>
   <default><geom solref="{_vec(SOLREF)}" solimp="{_vec(SOLIMP)}"/></default>
   <worldbody>
-    <geom name="floor" type="plane" size="0 0 1" pos="0 0 {-CONTACT_RADIUS!r}" contype="0" conaffinity="1"
+    <geom name="floor" type="plane" size="0 0 1" pos="0 0 {low - CONTACT_RADIUS!r}" contype="0" conaffinity="1"
           condim="3" friction="{mu_floor!r} 0 0"/>
-{tree}  </worldbody>
+{extra}{tree}  </worldbody>
   <actuator>
 {motors}  </actuator>
 </mujoco>
@@ -217,8 +250,10 @@ def build_model(system, problem=None) -> MujocoModel:
     for i, s in sets.items():
         for k in range(len(s.points)):
             geom_body[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"contact_{mb.joints[i].name}_{k}")] = i
-    return MujocoModel(xml, model, body_of_joint, [j for j, _ in sorted(bounds.items())], sets, geom_body,
-                       mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor"))
+    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    ground = {floor} | ({mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "terrace")} if terrace else set())
+    return MujocoModel(xml, model, body_of_joint, [j for j, _ in sorted(bounds.items())], sets, geom_body, floor,
+                       frozenset(ground), low)
 
 
 def mass_matrix_and_bias(mm: MujocoModel, q, dq) -> tuple:

@@ -18,6 +18,9 @@ of the free base coordinates, as the optimised gait's step length), the distance
 torque against its bound, the foot slip (horizontal drift of the stance foot's contact spheres while it is the
 stance foot) and whether the robot fell (the centre of mass below `FALL_HEIGHT` of its lowest height on the
 optimised orbit, the phase variable stalling, or MuJoCo's integration failing).
+
+A run can be disturbed (robustness.py): on a plant other than the nominal one (`model`, a variation of
+mujoco_model.build_model) and with a `Push` on the torso; the controller keeps the nominal gait and model.
 """
 from __future__ import annotations
 
@@ -48,6 +51,17 @@ class StepRecord:
     peak_torque_value: float
     peak_torque_bound: float
     slip_m: float  # horizontal drift of the stance foot while it was the stance foot
+
+
+@dataclass(frozen=True)
+class Push:
+    """A push on the base body (the torso) at its centre of mass: the world-frame `impulse` (N s) spread evenly
+    over `duration` s, starting `delay` s after the touchdown that starts step `step` (from the run's start if 1)."""
+
+    impulse: tuple
+    step: int = 2
+    delay: float = 0.0
+    duration: float = 0.05
 
 
 @dataclass
@@ -97,7 +111,7 @@ class MujocoWalk:
                                max_duration=max_duration)
         if law is not None:  # the event-based law as the gait keeps it (event_law.py), applied at each touchdown
             self.loop.law = from_block(law, self.loop)
-        self.mm = build_model(system, problem)
+        self.nominal = self.mm = build_model(system, problem)
         self.system, self.mb = system, system.model
         self.n = self.mb.n
         # per domain, the torque bounds of its actuated coordinates (an unbounded one is never a peak: |u|/∞ = 0)
@@ -111,7 +125,10 @@ class MujocoWalk:
         first = self.loop.domains[0].dom.contacts
         self.stance_body = self.mb.links[first[0].point.link].joint if first else None
         self._geoms = {}
-        self.min_com = min(self._com(q) for d in self.loop.domains for q in d.nodes_q)
+        self.min_com = self._min_com()
+
+    def _min_com(self) -> float:
+        return min(self._com(q) for d in self.loop.domains for q in d.nodes_q)
 
     def _com(self, q) -> float:
         d = self.mj.MjData(self.mm.model)
@@ -129,7 +146,8 @@ class MujocoWalk:
         geom, dist = contact.geom, contact.dist
         for k in range(d.ncon):
             g1, g2 = int(geom[k][0]), int(geom[k][1])
-            other = g2 if g1 == self.mm.floor else g1 if g2 == self.mm.floor else None
+            ground = self.mm.ground
+            other = g2 if g1 in ground else g1 if g2 in ground else None
             if other is not None and dist[k] < 0 and self.mm.geom_body.get(other) == body:
                 return True
         return False
@@ -141,7 +159,12 @@ class MujocoWalk:
             ids = self._geoms[body] = [g for g, b in self.mm.geom_body.items() if b == body]
         return d.geom_xpos[ids].sum(axis=0) / len(ids)
 
-    def run(self, steps: int = 20) -> MujocoRun:
+    def run(self, steps: int = 20, *, model=None, push: Push | None = None) -> MujocoRun:
+        """`steps` steps from the orbit's start; on `model` (a MujocoModel of the same system) instead of the
+        nominal plant, and with a `push` on the torso."""
+        if model is not None or self.mm is not self.nominal:
+            self.mm, self._geoms = model or self.nominal, {}
+            self.min_com = self._min_com()  # the centre of mass moves with the base's mass
         mj, m, loop, n = self.mj, self.mm.model, self.loop, self.n
         d = mj.MjData(m)
         out = MujocoRun(steps=steps, controller={dd.dom.name: dd.controller for dd in loop.domains},
@@ -165,6 +188,12 @@ class MujocoWalk:
         pending = None  # the record of a finished step, waiting for its post-impact state
         rec_t, rec = -1.0, {"t": [], "q": [], "dq": [], "ctrl": [], "domain": [], "step": []}
         budget_s = loop.max_duration * loop.period * (steps + 1) + 1.0
+        # the push: its force, on the base body, for a whole number of control periods from `push_at`
+        base_body = self.mm.body_of_joint[0] if push is not None else None
+        push_at = push.delay if push is not None and push.step <= 1 else None
+        push_left = int(round(push.duration / CONTROL_DT)) if push is not None else 0
+        push_force = np.asarray(push.impulse, float) / (max(push_left, 1) * CONTROL_DT) if push is not None else None
+        fall_below = self.mm.ground_low + FALL_HEIGHT * self.min_com
         wall0 = time.perf_counter()
         ctrl_s = phys_s = 0.0
 
@@ -219,6 +248,8 @@ class MujocoWalk:
                     if out.steps_completed == 1:
                         step.post_impact_distance = 0.0
                     step_start_t, step_start_base = float(d.time), base
+                    if push is not None and out.steps_completed == push.step - 1:
+                        push_at = float(d.time) + push.delay
                     slip, peak = 0.0, (0.0, "", 0.0, 0.0)
                     settle_at = float(d.time) + SETTLE
                 k = (k + 1) % len(loop.domains)
@@ -234,9 +265,9 @@ class MujocoWalk:
                     fail("MuJoCo's state is not finite")
                     break
                 com = float(d.subtree_com[0][2])
-                if com < FALL_HEIGHT * self.min_com:
+                if com < fall_below:
                     fail(f"fell: the centre of mass at {com:.3f} m, below {FALL_HEIGHT:g} x its lowest on the "
-                         f"orbit ({self.min_com:.3f} m)")
+                         f"orbit ({self.min_com:.3f} m) above the lowest ground")
                     break
                 if d.time > budget_s:
                     fail("ran out of simulated time")
@@ -262,6 +293,11 @@ class MujocoWalk:
                 for key, v in (("t", rec_t), ("q", d.qpos.copy()), ("dq", d.qvel.copy()), ("ctrl", d.ctrl.copy()),
                                ("domain", k), ("step", out.steps_completed)):
                     rec[key].append(v)
+            if push_at is not None and push_left and d.time >= push_at - 1e-9:
+                d.xfrc_applied[base_body, :3] = push_force
+                push_left -= 1
+            elif push is not None:
+                d.xfrc_applied[base_body, :3] = 0.0
             t2 = time.perf_counter()
             before = d.time
             mj.mj_step(m, d, nstep=nstep)
