@@ -294,9 +294,10 @@ def _mujoco(args, result, t0, epsilon=None) -> int:
     record_mujoco(result, run, summary=epsilon is None)
     if args.robustness:
         from .pipeline import record_robustness
-        from .simulate.robustness import describe
+        from .simulate.robustness import describe, describe_figure
         block = result.robustness(args.steps, args.bisections, args.controller, epsilon,
-                                  stabilize=not args.no_event_law, progress=lambda line: print("  " + line))
+                                  stabilize=not args.no_event_law,
+                                  progress=lambda b, name: print("  " + describe_figure(b["figures"][name])))
         print(describe(block)[0])  # the figures were printed as they finished
         if epsilon is None:
             record_robustness(result, block)

@@ -136,3 +136,19 @@ def test_report_lines():
     assert section["lines"] == ["push forward on the torso: 4 N s survived, 8 N s fell (3 runs)",
                                 "smallest foot friction μ: survives the whole bracket, to μ 0.15 (a bound only) (2 runs)"]
     assert "5 runs" in section["head"]
+
+
+def test_library_row_keeps_a_points_figures(tmp_path):
+    """A sweep's point on which --robustness ran: its row (library.yaml, the library's report) has the values."""
+    import json
+
+    from hybridc.sweep.point import read_row
+    (tmp_path / "gait.yaml").write_text("{}\n")
+    np.savez(tmp_path / "trajectories.npz", **{"stance/u": np.array([[1.0, -2.0]])})
+    summary = {"success": True, "iterations": 3, "robustness": {"figures": {
+        "push_forward": {"value": 4.0, "unit": "N s", "bracket": [4.0, 8.0]}}}}
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    assert read_row(str(tmp_path))["robustness"] == {"push_forward": {"value": 4.0, "unit": "N s"}}
+    del summary["robustness"]
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    assert "robustness" not in read_row(str(tmp_path))

@@ -5,13 +5,15 @@ A run survives when it walks all its steps (20 by default) without a fall, as mu
 centre of mass too low, a phase variable that stalls, or MuJoCo's integration failing. The plant is disturbed,
 the controller is not: it keeps the nominal gait, model and event-based law.
 
-| figure | disturbance (MuJoCo) |
-| --- | --- |
-| push forward / backward (N s) | a horizontal impulse on the base body (the torso) at its centre of mass along ±world x, spread over `PUSH_DURATION`, centred in the middle of step 2 |
-| push left / right (N s) | the same along ±world y; only for a 3-D robot (a floating base that no holonomic constraint holds laterally) |
-| step up / down (m) | the ground beyond a line across world x, just in front of where the first step's swing foot lands on the orbit, raised or lowered: every footfall after the first lands on the new level |
-| torso mass + / − (%) | the base body's mass and inertia scaled by 1 ± e from the start |
-| friction (μ) | every contact's μ lowered from the spec's (the smallest μ survived) |
+* push forward / backward (N s): a horizontal impulse on the base body (the torso) at its centre of mass along
+  ±world x, spread over `PUSH_DURATION` and centred in the middle of step 2;
+* push left / right (N s): the same along ±world y, for a 3-D robot only (a floating base that nothing holds
+  laterally);
+* step up / down (m): the ground beyond a line across world x, just in front of where the first step's swing
+  foot lands on the orbit, raised or lowered: every footfall after the first is on the new level (a foot longer
+  than the step straddles the edge);
+* torso mass + / − (%): the base body's mass and inertia scaled by 1 ± e from the start;
+* friction (μ): every contact's μ lowered from the spec's; the figure is the smallest μ survived.
 
 Bisection assumes that survival is monotone in the disturbance's size: survived up to a threshold, not beyond.
 A closed loop need not be (a push can happen to help, a run can fall at one size and not at a larger one by
@@ -200,7 +202,8 @@ class Trials:
 
 def robustness(walk, *, steps: int = 20, bisections: int = 5, names=None, progress=None) -> dict:
     """Every figure of a gait (a MujocoWalk), each a bisection of `bisections` halvings after its two ends, as the
-    summary's `robustness` block. `names`: only these figures; `progress(line)`: a line per finished figure."""
+    summary's `robustness` block. `names`: only these figures; `progress(block, name)` after each figure, the block
+    as far as it goes."""
     trials = Trials(walk, steps)
     three_d = is_3d(walk.system)
     chosen = [f for f in figures(walk, three_d=three_d) if names is None or f.name in names]
@@ -224,7 +227,7 @@ def robustness(walk, *, steps: int = 20, bisections: int = 5, names=None, progre
                  "first_failure": next((r[1] for (_, ok), r in zip(size.trials, runs) if not ok), None)}
         block["figures"][f.name] = entry
         if progress is not None:
-            progress(describe_figure(entry))
+            progress(block, f.name)
     walls = [r[3] for r in trials.results.values()]
     block.update(runs=len(walls), wall_s=time.perf_counter() - t0,
                  wall_per_run_s=float(np.mean(walls)) if walls else None,
@@ -247,7 +250,7 @@ def describe_figure(e: dict) -> str:
         text = f"survives the whole bracket, to {_size(ok, unit)} (a bound only)"
     else:
         text = f"{_size(ok, unit)} survived, {_size(bad, unit)} fell"
-    return f"{e['label']}: {text} ({e['runs']} runs)"
+    return f"{e['label']}: {text} ({e['runs']} run{'' if e['runs'] == 1 else 's'})"
 
 
 def headline(block: dict) -> str:

@@ -133,6 +133,9 @@ def read_row(directory: str) -> dict:
         "speed_mps": figures.get("speed_mps"),
         "peak_torque_Nm": _peak_torque(directory),
         "max_eigenvalue": stability.get("max_eigenvalue"),
+        # `hybridc simulate POINT --engine mujoco --robustness` run on the point: the value of each figure
+        **({"robustness": {k: {"value": e["value"], "unit": e["unit"]} for k, e in s["robustness"]["figures"].items()}}
+           if s.get("robustness") else {}),
         "domains": {name: {"T": d["duration_s"],
                            "theta_plus": d["phase_variable"]["theta_plus"],
                            "theta_minus": d["phase_variable"]["theta_minus"],

@@ -93,6 +93,11 @@ def report_html(library, doc: dict) -> str:
                       _num(e.get("iterations")), _num(e.get("solve_time_s"), "{:.2f}"), _num(e.get("objective")),
                       _num(e.get("cost_of_transport")), _num(e.get("period_s")), _num(e.get("step_length_m")),
                       _num(e.get("speed_mps")), _num(e.get("peak_torque_Nm")), _num(e.get("max_eigenvalue"))])
+    if any(e.get("robustness") for e in doc["points"]):  # figures measured on the points (docs/sweep.md)
+        header.append("robustness in MuJoCo")
+        for row, e in zip(table, doc["points"]):
+            row.append(", ".join(f"{k} {_num(v['value'])} {v['unit']}" for k, v in (e.get("robustness") or {}).items())
+                       or "–")
     t = doc["times_s"]
     return _ENV.get_template("sweep.html.j2").render(
         title=f"{doc['name']}: a library of {len(grid)} gaits", spec=doc["spec"],
