@@ -202,11 +202,13 @@ class Trials:
 
 def robustness(walk, *, steps: int = 20, bisections: int = 5, names=None, progress=None) -> dict:
     """Every figure of a gait (a MujocoWalk), each a bisection of `bisections` halvings after its two ends, as the
-    summary's `robustness` block. `names`: only these figures; `progress(block, name)` after each figure, the block
-    as far as it goes."""
+    summary's `robustness` block. `names`: only these figures, in this order; `progress(block, name)` after each
+    figure, with the block as far as it goes."""
     trials = Trials(walk, steps)
     three_d = is_3d(walk.system)
-    chosen = [f for f in figures(walk, three_d=three_d) if names is None or f.name in names]
+    chosen = figures(walk, three_d=three_d)
+    if names is not None:  # in the order given
+        chosen = sorted((f for f in chosen if f.name in names), key=lambda f: list(names).index(f.name))
     t0 = time.perf_counter()
     nominal = trials.survives(Disturbance())
     block = {"steps": steps, "bisections": bisections, "three_d": three_d,
