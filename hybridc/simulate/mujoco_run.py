@@ -10,7 +10,10 @@ the gait) gives the torques, and Tᵀ B u goes to the motors until the next cont
 Domains switch as follows. An edge with an impact (a touchdown) is taken when MuJoCo reports a contact between
 the floor and the body that carries the edge's guard point; an edge without (a lift-off: the rear foot's normal
 force reaching 0) when the controller's own guard, evaluated on MuJoCo's state, crosses 0 in its direction.
-As in the closed loop, a guard is armed once the phase variable has covered `arm` of the domain's range.
+As in the closed loop, a guard is armed once the phase variable has covered `arm` of the domain's range, and
+not before the domain has lasted one control period. A touchdown also needs its foot to have left the floor in
+the domain, and the domain to have lasted `MIN_SWING` of its optimised duration: a foot that stays down or
+chatters on the floor while the robot falls (after a push) lands no step.
 
 Per step (a cycle of the domains, ended by the touchdown that closes it): period, step length (the displacement
 of the free base coordinates, as the optimised gait's step length), the distance of the post-impact state
@@ -38,6 +41,7 @@ SETTLE = 0.01  # s after a touchdown: the post-impact state
 FALL_HEIGHT = 0.7  # of the lowest centre-of-mass height on the optimised orbit
 RECORD_DT = 0.005  # s between recorded samples (and the checks of falling, slip and a finite state)
 CONTROL_DT = 0.001  # s: the controller's period, 2 MuJoCo steps
+MIN_SWING = 0.25  # of a domain's optimised duration, before its touchdown counts
 
 
 @dataclass
@@ -180,7 +184,7 @@ class MujocoWalk:
         nstep = max(1, int(round(CONTROL_DT / m.opt.timestep)))
         free = loop.free
         keep = [i for i in range(n) if i not in free]
-        k, armed, t_domain = 0, False, 0.0
+        k, armed, lifted, t_domain = 0, False, False, 0.0
         step_start_t, step_start_base = 0.0, d.qpos[free].copy()
         stance_ref = self._spheres(d, self.stance_body) if self.stance_body is not None else None
         slip, peak = 0.0, (0.0, "", 0.0, 0.0)
@@ -222,13 +226,14 @@ class MujocoWalk:
                 fail(f"singular controller ({exc})")
                 break
             ctrl_s += time.perf_counter() - t1
-            armed = armed or dom.progress(qm) >= loop.arm
+            armed = armed or (d.time > t_domain and dom.progress(qm) >= loop.arm)
             switch = False
-            if armed:
-                if k in self.guard_body:
-                    switch = self._touching(d, perm[self.guard_body[k]])
-                else:
-                    switch = edge.direction * edge.value(qm, dqm, sol) >= 0
+            if k in self.guard_body:
+                down = self._touching(d, perm[self.guard_body[k]])
+                switch = armed and lifted and down and d.time - t_domain >= MIN_SWING * dom.T
+                lifted = lifted or not down
+            elif armed:
+                switch = edge.direction * edge.value(qm, dqm, sol) >= 0
             if switch:
                 T = edge.R @ T
                 perm = _permutation(T)
@@ -253,7 +258,7 @@ class MujocoWalk:
                     slip, peak = 0.0, (0.0, "", 0.0, 0.0)
                     settle_at = float(d.time) + SETTLE
                 k = (k + 1) % len(loop.domains)
-                armed, t_domain = False, float(d.time)
+                armed, lifted, t_domain = False, False, float(d.time)
                 if loop.domains[k].qp is not None:
                     loop.domains[k].qp.reset()
                 continue

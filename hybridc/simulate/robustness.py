@@ -28,6 +28,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..errors import BuildError
 from .mujoco_model import Terrace, build_model
 from .mujoco_run import Push
 
@@ -178,7 +179,11 @@ class Trials:
         d.qpos[:] = walk.loop.gait_guard_state()[0]
         mujoco.mj_kinematics(m, d)
         ahead = forward(walk)
-        body = walk.guard_body[len(walk.loop.domains) - 1]
+        last = len(walk.loop.domains) - 1  # the touchdown that ends the step, else the cycle's other touchdown
+        body = walk.guard_body.get(last, next(iter(walk.guard_body.values()), None))
+        if body is None:
+            raise BuildError(f"{walk.system.name} has no touchdown (an edge with an impact on a guard point): no "
+                             "footfall to place a ground step under")
         xs = [ahead * float(d.geom_xpos[g][0]) for g, b in walk.nominal.geom_body.items() if b == body]
         return ahead * (max(xs) + EDGE_CLEARANCE), int(ahead)
 
@@ -204,6 +209,8 @@ def robustness(walk, *, steps: int = 20, bisections: int = 5, names=None, progre
     """Every figure of a gait (a MujocoWalk), each a bisection of `bisections` halvings after its two ends, as the
     summary's `robustness` block. `names`: only these figures, in this order; `progress(block, name)` after each
     figure, with the block as far as it goes."""
+    if walk.system.model.base == "fixed":
+        raise BuildError(f"{walk.system.name} has a fixed base: it does not walk, and has no robustness figures")
     trials = Trials(walk, steps)
     three_d = is_3d(walk.system)
     chosen = figures(walk, three_d=three_d)
@@ -231,9 +238,9 @@ def robustness(walk, *, steps: int = 20, bisections: int = 5, names=None, progre
         if progress is not None:
             progress(block, f.name)
     walls = [r[3] for r in trials.results.values()]
-    block.update(runs=len(walls), wall_s=time.perf_counter() - t0,
-                 wall_per_run_s=float(np.mean(walls)) if walls else None,
-                 wall_per_run_max_s=float(max(walls)) if walls else None)
+    full = [r[3] for r in trials.results.values() if r[0]]  # the runs that walked every step
+    block.update(runs=len(walls), wall_s=time.perf_counter() - t0, wall_per_run_s=float(np.mean(walls)),
+                 wall_per_full_run_s=float(np.mean(full)) if full else None)
     return block
 
 
@@ -258,7 +265,9 @@ def describe_figure(e: dict) -> str:
 def headline(block: dict) -> str:
     """What was measured and what it cost, in a few words."""
     text = (f"for {block['steps']} steps, by bisection ({block['bisections']} halvings after the bracket's ends): "
-            f"{block['runs']} runs, {block['wall_s']:.0f} s, {block['wall_per_run_s']:.1f} s per run")
+            f"{block['runs']} runs, {block['wall_s']:.0f} s, {block['wall_per_run_s']:.1f} s per run"
+            + (f" ({block['wall_per_full_run_s']:.1f} s for one that walks every step)"
+               if block.get("wall_per_full_run_s") else ""))
     if not block["nominal"]["survives"]:
         text += f"; the undisturbed gait does not survive: {block['nominal']['status']}"
     return text
