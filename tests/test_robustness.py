@@ -89,6 +89,16 @@ def test_rabbit_tiny_push_survives_huge_push_falls(rabbit_trials):
     assert completed >= 1 and "fell" in status
 
 
+def test_a_pushed_robots_chattering_foot_lands_no_steps(rabbit_trials):
+    """12 N s forward: RABBIT stumbles and falls, its feet chattering on the floor; no touchdown is taken within a
+    quarter of the step's duration (taken at every control step without MuJoCo advancing, it looped forever)."""
+    from hybridc.simulate.mujoco_run import MIN_SWING, Push
+    trials = rabbit_trials
+    run = trials.walk.run(10, push=Push((12.0, 0.0, 0.0), 2, trials.push_delay))
+    assert run.fell and run.steps_completed < 10 and run.simulated_s < 3.0
+    assert all(r.period_s >= MIN_SWING * run.optimised["period_s"] for r in run.records)
+
+
 def test_rabbit_plant_variations(rabbit_trials):
     """A 5 mm terrace: the first footfall lands on the old level, the next ones on the new; the mass and μ
     variations are the model's, the controller's model unchanged."""
