@@ -35,7 +35,7 @@ from .mujoco_run import Push
 PUSH_DURATION = 0.05  # s: the push's impulse spread over 50 control periods
 PUSH_SPEED = 1.0  # m/s: the push bracket's top, the impulse that would give the whole robot this speed
 STEP_FRACTION = 0.1  # the ground-step bracket's top, of the lowest centre-of-mass height on the orbit
-MASS_BRACKET = {"+": 100.0, "-": 90.0}  # % of the torso's mass
+MASS_BRACKET = {"+": 300.0, "-": 99.0}  # % of the torso's mass
 EDGE_CLEARANCE = 0.02  # m in front of the first footfall's foremost contact sphere
 
 
