@@ -57,18 +57,22 @@ def test_bisection_of_a_non_monotone_predicate_keeps_a_true_bracket():
     assert min(abs(lo - s) for s in (0.3, 0.6, 0.8)) < 1e-3
 
 
-def test_three_d_is_a_free_floating_base():
+def test_three_d_is_a_free_floating_base_and_the_torso_the_heaviest_body():
     """Lateral pushes for DURUS flat (floating, nothing holds it laterally), not for RABBIT (planar) nor DURUS on
-    its boom (floating, held in y)."""
+    its boom (floating, held in y). The torso pushed and made heavier: RABBIT's base, DURUS's body above the waist
+    joints (30 kg), not its pelvis (the base, 4 kg)."""
     from hybridc.pipeline import Pipeline
-    from hybridc.simulate.robustness import is_3d
+    from hybridc.simulate.robustness import is_3d, torso
 
     def system(name):
         spec, mb = Pipeline(os.path.join(ROOT, "specs", name), quiet=True).front()
         return Pipeline.system(spec, mb)
 
-    assert is_3d(system("durus_flat.yaml"))
-    assert not is_3d(system("rabbit.yaml")) and not is_3d(system("durus_heeltoe.yaml"))
+    durus, rabbit = system("durus_flat.yaml"), system("rabbit.yaml")
+    assert is_3d(durus)
+    assert not is_3d(rabbit) and not is_3d(system("durus_heeltoe.yaml"))
+    assert rabbit.model.coordinates[torso(rabbit)] == "BaseRotY"
+    assert durus.model.coordinates[torso(durus)] == "WaistPitch"
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +98,7 @@ def test_a_pushed_robots_chattering_foot_lands_no_steps(rabbit_trials):
     quarter of the step's duration (taken at every control step without MuJoCo advancing, it looped forever)."""
     from hybridc.simulate.mujoco_run import MIN_SWING, Push
     trials = rabbit_trials
-    run = trials.walk.run(10, push=Push((12.0, 0.0, 0.0), 2, trials.push_delay))
+    run = trials.walk.run(10, push=Push((12.0, 0.0, 0.0), trials.torso, step=2, delay=trials.push_delay))
     assert run.fell and run.steps_completed < 10 and run.simulated_s < 3.0
     assert all(r.period_s >= MIN_SWING * run.optimised["period_s"] for r in run.records)
 
@@ -120,7 +124,7 @@ def test_rabbit_plant_variations(rabbit_trials):
     assert landed[0] == pytest.approx(0.0, abs=1.5e-3)
     assert landed[1:] == pytest.approx([0.005] * (len(landed) - 1), abs=1.5e-3)
     heavy = trials.model(Disturbance(mass=50.0))
-    base = walk.nominal.body_of_joint[0]
+    base = walk.nominal.body_of_joint[trials.torso]
     assert heavy.model.body_mass[base] == pytest.approx(1.5 * walk.nominal.model.body_mass[base])
     assert np.allclose(heavy.model.body_mass[base + 1:], walk.nominal.model.body_mass[base + 1:])
     slippery = trials.model(Disturbance(friction=0.2))

@@ -16,7 +16,7 @@
   1 mm); time step `TIMESTEP` = 0.5 ms (MuJoCo asks for a time constant of at least twice the step), the
   `implicitfast` integrator (the springs' and joints' damping implicit).
 * Variations for robustness figures (robustness.py), the controller keeping the nominal model: a terrace (the
-  ground beyond a line across world x raised or lowered), the base body's mass and inertia scaled, another μ.
+  ground beyond a line across world x raised or lowered), a body's mass and inertia scaled, another μ.
 """
 from __future__ import annotations
 
@@ -147,10 +147,11 @@ def _terrace_xml(t: Terrace, friction: float) -> str:
             f'pos="{_vec(centre)}" contype="0" conaffinity="1" condim="3" friction="{friction!r} 0 0"/>\n')
 
 
-def build_model(system, problem=None, *, terrace: Terrace | None = None, base_mass: float = 1.0,
+def build_model(system, problem=None, *, terrace: Terrace | None = None, mass_scale: dict | None = None,
                 friction: float | None = None) -> MujocoModel:
     """The MJCF of the system, compiled by MuJoCo; with the NLP's layout `problem`, the motors' torque bounds.
-    Variations of the plant (none by default): a `terrace`, the base body's mass and inertia times `base_mass`,
+    Variations of the plant (none by default): a `terrace`, the mass and inertia of the body of coordinate i
+    times `mass_scale[i]`,
     every contact's μ `friction` instead of the spec's."""
     mujoco = import_mujoco()
 
@@ -159,6 +160,7 @@ def build_model(system, problem=None, *, terrace: Terrace | None = None, base_ma
         raise BuildError("the MuJoCo model does not represent the spec's added masses (point masses acting along "
                          "chosen axes only); simulate this spec with hybridc's own engine")
     springs = {mb.index(s.joint): s for s in system.springs}
+    scale = mass_scale or {}
     sets = contact_sets(system)
     if not sets:
         raise BuildError("the spec has no contact points: nothing would touch the ground in MuJoCo")
@@ -201,14 +203,15 @@ def build_model(system, problem=None, *, terrace: Terrace | None = None, base_ma
     def body_xml(i, indent) -> str:
         j = mb.joints[i]
         pad = "  " * indent
-        inner = joint_xml(i) + inertial_xml(j) + geoms_xml(i)
+        inner = joint_xml(i) + inertial_xml(j, scale.get(i, 1.0)) + geoms_xml(i)
         kids = "".join(body_xml(c, indent + 1) for c in children.get(i, []))
         return (f'{pad}<body name={quoteattr(j.name + "_body")} pos="{_vec(j.translation)}" '
                 f'quat="{_quat(j.rotation)}">{inner}\n{kids}{pad}</body>\n')
 
     if n_base:
         first, last = mb.joints[0], mb.joints[n_base - 1]
-        inner = "".join(joint_xml(i) for i in range(n_base)) + inertial_xml(last, base_mass) + geoms_xml(n_base - 1)
+        inner = "".join(joint_xml(i) for i in range(n_base)) + inertial_xml(last, scale.get(n_base - 1, 1.0)) \
+            + geoms_xml(n_base - 1)
         kids = "".join(body_xml(c, 3) for c in children.get(n_base - 1, []))
         tree = (f'    <body name="base" pos="{_vec(first.translation)}" quat="{_quat(first.rotation)}">{inner}\n'
                 f'{kids}    </body>\n')

@@ -59,10 +59,12 @@ class StepRecord:
 
 @dataclass(frozen=True)
 class Push:
-    """A push on the base body (the torso) at its centre of mass: the world-frame `impulse` (N s) spread evenly
-    over `duration` s, starting `delay` s after the touchdown that starts step `step` (from the run's start if 1)."""
+    """A push on the body of coordinate `body` (the torso) at its centre of mass: the world-frame `impulse` (N s)
+    spread evenly over `duration` s, starting `delay` s after the touchdown that starts step `step` (from the run's
+    start if 1)."""
 
     impulse: tuple
+    body: int = 0
     step: int = 2
     delay: float = 0.0
     duration: float = 0.05
@@ -192,8 +194,8 @@ class MujocoWalk:
         pending = None  # the record of a finished step, waiting for its post-impact state
         rec_t, rec = -1.0, {"t": [], "q": [], "dq": [], "ctrl": [], "domain": [], "step": []}
         budget_s = loop.max_duration * loop.period * (steps + 1) + 1.0
-        # the push: its force, on the base body, for a whole number of control periods from `push_at`
-        base_body = self.mm.body_of_joint[0] if push is not None else None
+        # the push: its force, on its body, for a whole number of control periods from `push_at`
+        pushed = self.mm.body_of_joint[push.body] if push is not None else None
         push_at = push.delay if push is not None and push.step <= 1 else None
         push_left = int(round(push.duration / CONTROL_DT)) if push is not None else 0
         push_force = np.asarray(push.impulse, float) / (max(push_left, 1) * CONTROL_DT) if push is not None else None
@@ -299,10 +301,10 @@ class MujocoWalk:
                                ("domain", k), ("step", out.steps_completed)):
                     rec[key].append(v)
             if push_at is not None and push_left and d.time >= push_at - 1e-9:
-                d.xfrc_applied[base_body, :3] = push_force
+                d.xfrc_applied[pushed, :3] = push_force
                 push_left -= 1
             elif push is not None:
-                d.xfrc_applied[base_body, :3] = 0.0
+                d.xfrc_applied[pushed, :3] = 0.0
             t2 = time.perf_counter()
             before = d.time
             mj.mj_step(m, d, nstep=nstep)

@@ -5,14 +5,14 @@ A run survives when it walks all its steps (20 by default) without a fall, as mu
 centre of mass too low, a phase variable that stalls, or MuJoCo's integration failing. The plant is disturbed,
 the controller is not: it keeps the nominal gait, model and event-based law.
 
-* push forward / backward (N s): a horizontal impulse on the base body (the torso) at its centre of mass along
+* push forward / backward (N s): a horizontal impulse on the torso (the heaviest body) at its centre of mass along
   ±world x, spread over `PUSH_DURATION` and centred in the middle of step 2;
 * push left / right (N s): the same along ±world y, for a 3-D robot only (a floating base that nothing holds
   laterally);
 * step up / down (m): the ground beyond a line across world x, just in front of where the first step's swing
   foot lands on the orbit, raised or lowered: every footfall after the first is on the new level (a foot longer
   than the step straddles the edge);
-* torso mass + / − (%): the base body's mass and inertia scaled by 1 ± e from the start;
+* torso mass + / − (%): the torso's mass and inertia scaled by 1 ± e from the start;
 * friction (μ): every contact's μ lowered from the spec's; the figure is the smallest μ survived.
 
 Bisection assumes that survival is monotone in the disturbance's size: survived up to a threshold, not beyond.
@@ -125,6 +125,13 @@ def is_3d(system) -> bool:
         not any(j == y for d in system.domains for _, j in d.holonomic_coordinates)
 
 
+def torso(system) -> int:
+    """The coordinate whose body is the torso: the heaviest body (RABBIT's torso, the base; DURUS's torso above
+    the waist joints, not its pelvis, the base)."""
+    joints = system.model.joints
+    return max(range(len(joints)), key=lambda i: joints[i].mass)
+
+
 def forward(walk) -> float:
     """+1 if the optimised step moves the base towards +world x, else -1."""
     loop = walk.loop
@@ -167,6 +174,7 @@ class Trials:
         loop = walk.loop
         self.push_delay = max(0.0, 0.5 * loop.period - 0.5 * PUSH_DURATION)
         self.edge, self.forward = self._edge()
+        self.torso = torso(walk.system)
         self.results: dict = {}  # Disturbance -> (survived, status, steps completed, wall s)
 
     def _edge(self) -> tuple:
@@ -193,12 +201,13 @@ class Trials:
             return None
         w = self.walk
         terrace = Terrace(self.edge, dist.step, self.forward) if dist.step else None
-        return build_model(w.system, w.loop.problem, terrace=terrace, base_mass=1.0 + dist.mass / 100.0,
-                           friction=dist.friction)
+        return build_model(w.system, w.loop.problem, terrace=terrace,
+                           mass_scale={self.torso: 1.0 + dist.mass / 100.0}, friction=dist.friction)
 
     def survives(self, dist: Disturbance) -> bool:
         if dist not in self.results:
-            push = Push(dist.push, step=2, delay=self.push_delay, duration=PUSH_DURATION) if any(dist.push) else None
+            push = Push(dist.push, self.torso, step=2, delay=self.push_delay, duration=PUSH_DURATION) \
+                if any(dist.push) else None
             t0 = time.perf_counter()
             run = self.walk.run(self.steps, model=self.model(dist), push=push)
             self.results[dist] = (run.completed, run.status, run.steps_completed, time.perf_counter() - t0)
@@ -221,6 +230,8 @@ def robustness(walk, *, steps: int = 20, bisections: int = 5, names=None, progre
     block = {"steps": steps, "bisections": bisections, "three_d": three_d,
              "nominal": {"survives": nominal, "status": trials.results[Disturbance()][1],
                          "wall_s": trials.results[Disturbance()][3]},
+             "torso": {"body": walk.system.model.joints[trials.torso].name,
+                       "mass_kg": float(walk.system.model.joints[trials.torso].mass)},
              "settings": {"push_duration_s": PUSH_DURATION, "push_step": 2, "push_delay_s": trials.push_delay,
                           "push_bracket_speed_mps": PUSH_SPEED, "terrace_edge_x_m": trials.edge,
                           "edge_clearance_m": EDGE_CLEARANCE, "step_bracket_of_com": STEP_FRACTION},
