@@ -242,7 +242,8 @@ def robustness(walk, *, steps: int = 20, bisections: int = 5, names=None, progre
                       max_evaluations=bisections + 2)
         runs = [trials.results[f.disturbance(x)] for x, _ in size.trials]
         entry = {"label": f.label, "unit": f.unit, "value": size.value, "bracket": list(size.bracket),
-                 "start_bracket": list(size.start), "status": size.status, "runs": len(trials.results) - before,
+                 "start_bracket": list(size.start), "status": size.status, "bisections": bisections,
+                 "runs": len(trials.results) - before,
                  "trials": [[x, ok, r[2]] for (x, ok), r in zip(size.trials, runs)],
                  "first_failure": next((r[1] for (_, ok), r in zip(size.trials, runs) if not ok), None)}
         block["figures"][f.name] = entry
