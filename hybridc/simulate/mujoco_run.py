@@ -10,7 +10,10 @@ the gait) gives the torques, and Tᵀ B u goes to the motors until the next cont
 Domains switch as follows. An edge with an impact (a touchdown) is taken when MuJoCo reports a contact between
 the floor and the body that carries the edge's guard point; an edge without (a lift-off: the rear foot's normal
 force reaching 0) when the controller's own guard, evaluated on MuJoCo's state, crosses 0 in its direction.
-As in the closed loop, a guard is armed once the phase variable has covered `arm` of the domain's range.
+As in the closed loop, a guard is armed once the phase variable has covered `arm` of the domain's range, and
+not before the domain has lasted one control period. A touchdown also needs its foot to have left the floor in
+the domain, and the domain to have lasted `MIN_SWING` of its optimised duration: a foot that stays down or
+chatters on the floor while the robot falls (after a push) lands no step.
 
 Per step (a cycle of the domains, ended by the touchdown that closes it): period, step length (the displacement
 of the free base coordinates, as the optimised gait's step length), the distance of the post-impact state
@@ -18,6 +21,9 @@ of the free base coordinates, as the optimised gait's step length), the distance
 torque against its bound, the foot slip (horizontal drift of the stance foot's contact spheres while it is the
 stance foot) and whether the robot fell (the centre of mass below `FALL_HEIGHT` of its lowest height on the
 optimised orbit, the phase variable stalling, or MuJoCo's integration failing).
+
+A run can be disturbed (robustness.py): on a plant other than the nominal one (`model`, a variation of
+mujoco_model.build_model) and with a `Push` on the torso; the controller keeps the nominal gait and model.
 """
 from __future__ import annotations
 
@@ -35,6 +41,7 @@ SETTLE = 0.01  # s after a touchdown: the post-impact state
 FALL_HEIGHT = 0.7  # of the lowest centre-of-mass height on the optimised orbit
 RECORD_DT = 0.005  # s between recorded samples (and the checks of falling, slip and a finite state)
 CONTROL_DT = 0.001  # s: the controller's period, 2 MuJoCo steps
+MIN_SWING = 0.25  # of a domain's optimised duration, before its touchdown counts
 
 
 @dataclass
@@ -48,6 +55,19 @@ class StepRecord:
     peak_torque_value: float
     peak_torque_bound: float
     slip_m: float  # horizontal drift of the stance foot while it was the stance foot
+
+
+@dataclass(frozen=True)
+class Push:
+    """A push on the body of coordinate `body` (the torso) at its centre of mass: the world-frame `impulse` (N s)
+    spread evenly over `duration` s, starting `delay` s after the touchdown that starts step `step` (from the run's
+    start if 1)."""
+
+    impulse: tuple
+    body: int = 0
+    step: int = 2
+    delay: float = 0.0
+    duration: float = 0.05
 
 
 @dataclass
@@ -97,7 +117,7 @@ class MujocoWalk:
                                max_duration=max_duration)
         if law is not None:  # the event-based law as the gait keeps it (event_law.py), applied at each touchdown
             self.loop.law = from_block(law, self.loop)
-        self.mm = build_model(system, problem)
+        self.nominal = self.mm = build_model(system, problem)
         self.system, self.mb = system, system.model
         self.n = self.mb.n
         # per domain, the torque bounds of its actuated coordinates (an unbounded one is never a peak: |u|/∞ = 0)
@@ -113,7 +133,10 @@ class MujocoWalk:
         self._geoms = {}
         self.spheres = sorted(self.mm.geom_body)  # every contact sphere, in the order of the recorded arrays
         self._sphere_row = {g: k for k, g in enumerate(self.spheres)}
-        self.min_com = min(self._com(q) for d in self.loop.domains for q in d.nodes_q)
+        self.min_com = self._min_com()
+
+    def _min_com(self) -> float:
+        return min(self._com(q) for d in self.loop.domains for q in d.nodes_q)
 
     def _com(self, q) -> float:
         d = self.mj.MjData(self.mm.model)
@@ -131,7 +154,8 @@ class MujocoWalk:
         geom, dist = contact.geom, contact.dist
         for k in range(d.ncon):
             g1, g2 = int(geom[k][0]), int(geom[k][1])
-            other = g2 if g1 == self.mm.floor else g1 if g2 == self.mm.floor else None
+            ground = self.mm.ground
+            other = g2 if g1 in ground else g1 if g2 in ground else None
             if other is not None and dist[k] < 0 and self.mm.geom_body.get(other) == body:
                 return True
         return False
@@ -165,7 +189,12 @@ class MujocoWalk:
             out[row] += f if other == g2 else -f
         return out
 
-    def run(self, steps: int = 20) -> MujocoRun:
+    def run(self, steps: int = 20, *, model=None, push: Push | None = None) -> MujocoRun:
+        """`steps` steps from the orbit's start; on `model` (a MujocoModel of the same system) instead of the
+        nominal plant, and with a `push` on the torso."""
+        if model is not None or self.mm is not self.nominal:
+            self.mm, self._geoms = model or self.nominal, {}
+            self.min_com = self._min_com()  # the centre of mass moves with the base's mass
         mj, m, loop, n = self.mj, self.mm.model, self.loop, self.n
         d = mj.MjData(m)
         out = MujocoRun(steps=steps, controller={dd.dom.name: dd.controller for dd in loop.domains},
@@ -181,7 +210,7 @@ class MujocoWalk:
         nstep = max(1, int(round(CONTROL_DT / m.opt.timestep)))
         free = loop.free
         keep = [i for i in range(n) if i not in free]
-        k, armed, t_domain = 0, False, 0.0
+        k, armed, lifted, t_domain = 0, False, False, 0.0
         step_start_t, step_start_base = 0.0, d.qpos[free].copy()
         stance_ref = self._spheres(d, self.stance_body) if self.stance_body is not None else None
         slip, peak = 0.0, (0.0, "", 0.0, 0.0)
@@ -190,6 +219,12 @@ class MujocoWalk:
         rec_t, rec = -1.0, {"t": [], "q": [], "dq": [], "ctrl": [], "domain": [], "step": [],
                             "contact_position": [], "contact_force": []}
         budget_s = loop.max_duration * loop.period * (steps + 1) + 1.0
+        # the push: its force, on its body, for a whole number of control periods from `push_at`
+        pushed = self.mm.body_of_joint[push.body] if push is not None else None
+        push_at = push.delay if push is not None and push.step <= 1 else None
+        push_left = int(round(push.duration / CONTROL_DT)) if push is not None else 0
+        push_force = np.asarray(push.impulse, float) / (max(push_left, 1) * CONTROL_DT) if push is not None else None
+        fall_below = self.mm.ground_low + FALL_HEIGHT * self.min_com
         wall0 = time.perf_counter()
         ctrl_s = phys_s = 0.0
 
@@ -218,13 +253,14 @@ class MujocoWalk:
                 fail(f"singular controller ({exc})")
                 break
             ctrl_s += time.perf_counter() - t1
-            armed = armed or dom.progress(qm) >= loop.arm
+            armed = armed or (d.time > t_domain and dom.progress(qm) >= loop.arm)
             switch = False
-            if armed:
-                if k in self.guard_body:
-                    switch = self._touching(d, perm[self.guard_body[k]])
-                else:
-                    switch = edge.direction * edge.value(qm, dqm, sol) >= 0
+            if k in self.guard_body:
+                down = self._touching(d, perm[self.guard_body[k]])
+                switch = armed and lifted and down and d.time - t_domain >= MIN_SWING * dom.T
+                lifted = lifted or not down
+            elif armed:
+                switch = edge.direction * edge.value(qm, dqm, sol) >= 0
             if switch:
                 T = edge.R @ T
                 perm = _permutation(T)
@@ -244,10 +280,12 @@ class MujocoWalk:
                     if out.steps_completed == 1:
                         step.post_impact_distance = 0.0
                     step_start_t, step_start_base = float(d.time), base
+                    if push is not None and out.steps_completed == push.step - 1:
+                        push_at = float(d.time) + push.delay
                     slip, peak = 0.0, (0.0, "", 0.0, 0.0)
                     settle_at = float(d.time) + SETTLE
                 k = (k + 1) % len(loop.domains)
-                armed, t_domain = False, float(d.time)
+                armed, lifted, t_domain = False, False, float(d.time)
                 if loop.domains[k].qp is not None:
                     loop.domains[k].qp.reset()
                 continue
@@ -259,9 +297,9 @@ class MujocoWalk:
                     fail("MuJoCo's state is not finite")
                     break
                 com = float(d.subtree_com[0][2])
-                if com < FALL_HEIGHT * self.min_com:
+                if com < fall_below:
                     fail(f"fell: the centre of mass at {com:.3f} m, below {FALL_HEIGHT:g} x its lowest on the "
-                         f"orbit ({self.min_com:.3f} m)")
+                         f"orbit ({self.min_com:.3f} m) above the lowest ground")
                     break
                 if d.time > budget_s:
                     fail("ran out of simulated time")
@@ -289,6 +327,11 @@ class MujocoWalk:
                                ("contact_position", d.geom_xpos[self.spheres].copy()),
                                ("contact_force", self._contact_forces(d))):
                     rec[key].append(v)
+            if push_at is not None and push_left and d.time >= push_at - 1e-9:
+                d.xfrc_applied[pushed, :3] = push_force
+                push_left -= 1
+            elif push is not None:
+                d.xfrc_applied[pushed, :3] = 0.0
             t2 = time.perf_counter()
             before = d.time
             mj.mj_step(m, d, nstep=nstep)
