@@ -10,6 +10,7 @@ import io
 import json
 import math
 import os
+import pathlib
 import shutil
 import signal
 import subprocess
@@ -177,54 +178,155 @@ def test_a_line_of_gaits_on_a_two_worker_cluster(work, scheduler, line, capsys):
                for e in yaml.safe_load((out / "library.yaml").read_text())["points"])
 
 
+# what the export's check program prints for each case: its status, then (status 0) θ, τ, per output y, dy, ddy,
+# y^a, and with the event-based law δα and per output y, dy, ddy of α + δα
+CHECK_C = r"""#include <stdio.h>
+#include "small_gaits.h"
+#define NO SMALL_GAITS_N_OUTPUTS_MAX
+int main(void) {
+    double p[SMALL_GAITS_N_KEYS], q[SMALL_GAITS_N_Q], dq[SMALL_GAITS_N_Q], tau, theta, t, y[NO], dy[NO], ddy[NO],
+        ya[NO];
+    int i, s, n = small_gaits_outputs(SMALL_GAITS_DOMAIN_RIGHT_STANCE);
+    while (scanf("%lf", &p[0]) == 1) {
+        for (i = 1; i < SMALL_GAITS_N_KEYS; ++i) if (scanf("%lf", &p[i]) != 1) return 1;
+        for (i = 0; i < SMALL_GAITS_N_Q; ++i) if (scanf("%lf", &q[i]) != 1) return 1;
+        for (i = 0; i < SMALL_GAITS_N_Q; ++i) if (scanf("%lf", &dq[i]) != 1) return 1;
+        if (scanf("%lf", &tau) != 1) return 1;
+        s = small_gaits_phase(SMALL_GAITS_DOMAIN_RIGHT_STANCE, PARAMS, q, &theta, &t);
+        if (s != small_gaits_desired(SMALL_GAITS_DOMAIN_RIGHT_STANCE, PARAMS, tau, y, dy, ddy)) return 2;
+        if (s != 0) { printf("%d\n", s); continue; }
+        if (small_gaits_actual(SMALL_GAITS_DOMAIN_RIGHT_STANCE, q, ya) != 0) return 2;
+        printf("0 %.17g %.17g", theta, t);
+        for (i = 0; i < n; ++i) printf(" %.17g %.17g %.17g %.17g", y[i], dy[i], ddy[i], ya[i]);
+#ifdef SMALL_GAITS_N_LAW_PARAMETERS
+        {
+            double dalpha[SMALL_GAITS_N_LAW_PARAMETERS];
+            if (small_gaits_event_law(PARAMS, q, dq, dalpha) != 0) return 2;
+            if (small_gaits_desired_law(SMALL_GAITS_DOMAIN_RIGHT_STANCE, PARAMS, dalpha, tau, y, dy, ddy) != 0) return 2;
+            for (i = 0; i < SMALL_GAITS_N_LAW_PARAMETERS; ++i) printf(" %.17g", dalpha[i]);
+            for (i = 0; i < n; ++i) printf(" %.17g %.17g %.17g", y[i], dy[i], ddy[i]);
+        }
+#endif
+        printf("\n");
+    }
+    return small_gaits_outputs(1) == -1 && small_gaits_actual(-1, q, ya) == -2 ? 0 : 3;
+}
+"""
+
+
+def _check_export(library, tmp_path, cases, law: bool) -> dict:
+    """`hybridc export` of `library` compiled with -Wall -Wextra -Werror against the Python evaluation at
+    `cases` [(parameter values, q, dq, τ)] to 1e-12 (a case outside the range or in a refused cell: the same
+    return in C as the error in Python). The export's data."""
+    from hybridc.cli import main
+    from hybridc.sweep.export import evaluate, event_law, read_library
+
+    out = tmp_path / "c"
+    assert main(["export", str(library), "--c", str(out)]) == 0
+    data = read_library(str(library))
+    header = (out / "small_gaits.h").read_text()
+    assert ("small_gaits_event_law" in header) == law == (data["law"] is not None)
+    args = ", ".join(f"p[{j}]" for j in range(len(data["keys"])))
+    (out / "main.c").write_text(CHECK_C.replace("PARAMS", args))
+    exe = out / "check"
+    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-o", str(exe),
+                    str(out / "main.c"), str(out / "small_gaits.c")], check=True)
+    stdin = "\n".join(" ".join(repr(float(v)) for v in (*np.atleast_1d(p), *q, *dq, tau)) for p, q, dq, tau in cases)
+    proc = subprocess.run([str(exe)], input=stdin, capture_output=True, text=True, check=True)
+    for (p, q, dq, tau), row in zip(cases, proc.stdout.splitlines(), strict=True):
+        got = np.array(row.split(), dtype=float)
+        try:
+            ref = evaluate(data, 0, p, q, tau)
+        except ValueError as exc:
+            assert got.tolist() == [-1 if "outside" in str(exc) else -3], (p, str(exc), row)
+            continue
+        expected = [0, ref["theta"], ref["tau"]] + [v for k in range(4) for v in
+                                                    (ref["y"][k], ref["dy"][k], ref["ddy"][k], ref["ya"][k])]
+        if law:
+            dalpha = event_law(data, p, q, dq)
+            with_law = evaluate(data, 0, p, q, tau, dalpha=dalpha)
+            expected += list(dalpha) + [v for k in range(4) for v in
+                                        (with_law["y"][k], with_law["dy"][k], with_law["ddy"][k])]
+        assert np.allclose(got, expected, rtol=1e-12, atol=1e-12), (p, tau, got - expected)
+    return data
+
+
+def _own_outputs(library, index: str, tau: float) -> list:
+    """A library point's desired outputs at τ from its own gait.yaml (Bézier polynomials of degree 5)."""
+    gait = yaml.safe_load((library / "points" / index / "gait.yaml").read_text())
+    return [sum(o["alpha"][j] * math.comb(5, j) * tau ** j * (1 - tau) ** (5 - j) for j in range(6))
+            for o in gait["domains"]["right_stance"]["outputs"]["position"]]
+
+
+def _random_cases(rng, ranges, count=40) -> list:
+    return [(np.array([rng.uniform(lo, hi) for lo, hi in ranges]), rng.uniform(-1, 1, 7), rng.uniform(-3, 3, 7),
+             rng.uniform(0, 1)) for _ in range(count)]
+
+
 def test_the_c_export_matches_python(work, line, tmp_path):
     """The export of the line, compiled with -Wall -Wextra -Werror, against the Python evaluation at random
     parameters, joint positions and phases."""
-    from hybridc.cli import main
-    from hybridc.sweep.export import evaluate, read_library
+    from hybridc.sweep.export import evaluate
 
     out, _ = line
-    assert main(["export", str(out), "--c", str(tmp_path)]) == 0
-    data = read_library(str(out))
     rng = np.random.default_rng(3)
-    cases = [(rng.uniform(0.7, 0.8), rng.uniform(-1, 1, len(data["coordinates"])), rng.uniform(0, 1))
-             for _ in range(50)] + [(0.7, np.zeros(7), 0.0), (0.8, np.ones(7), 1.0)]
-    (tmp_path / "main.c").write_text(r"""#include <stdio.h>
-#include "small_gaits.h"
-int main(void) {
-    double p, q[SMALL_GAITS_N_Q], tau, theta, t, y[4], dy[4], ddy[4], ya[4];
-    int i;
-    while (scanf("%lf", &p) == 1) {
-        for (i = 0; i < SMALL_GAITS_N_Q; ++i) if (scanf("%lf", &q[i]) != 1) return 1;
-        if (scanf("%lf", &tau) != 1) return 1;
-        if (small_gaits_phase(SMALL_GAITS_DOMAIN_RIGHT_STANCE, p, q, &theta, &t) != 0) return 2;
-        if (small_gaits_desired(SMALL_GAITS_DOMAIN_RIGHT_STANCE, p, tau, y, dy, ddy) != 0) return 2;
-        if (small_gaits_actual(SMALL_GAITS_DOMAIN_RIGHT_STANCE, q, ya) != 0) return 2;
-        printf("%.17g %.17g", theta, t);
-        for (i = 0; i < small_gaits_outputs(0); ++i) printf(" %.17g %.17g %.17g %.17g", y[i], dy[i], ddy[i], ya[i]);
-        printf("\n");
-    }
-    return small_gaits_phase(0, 0.9, q, &theta, &t) == -1 && small_gaits_outputs(1) == -1 ? 0 : 3;
-}
-""")
-    exe = tmp_path / "check"
-    subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2", "-o", str(exe),
-                    str(tmp_path / "main.c"), str(tmp_path / "small_gaits.c"), "-lm"], check=True)
-    stdin = "\n".join(" ".join(repr(float(v)) for v in (p, *q, tau)) for p, q, tau in cases)
-    proc = subprocess.run([str(exe)], input=stdin, capture_output=True, text=True, check=True)
-    for (p, q, tau), row in zip(cases, proc.stdout.splitlines(), strict=True):
-        ref = evaluate(data, 0, p, q, tau)
-        expected = [ref["theta"], ref["tau"]] + [v for k in range(4) for v in
-                                                 (ref["y"][k], ref["dy"][k], ref["ddy"][k], ref["ya"][k])]
-        got = np.array(row.split(), dtype=float)
-        assert np.allclose(got, expected, rtol=1e-12, atol=1e-12), (p, tau, got - expected)
+    cases = _random_cases(rng, [(0.7, 0.8)]) + [(0.7, np.zeros(7), np.zeros(7), 0.0),
+                                                (0.8, np.ones(7), np.ones(7), 1.0), (0.9, np.ones(7), np.ones(7), 0.5)]
+    data = _check_export(out, tmp_path, cases, law=False)
     # at a library point the desired outputs are that gait's own Bézier polynomials
-    gait = yaml.safe_load((out / "points" / "002" / "gait.yaml").read_text())
-    own = [sum(o["alpha"][j] * math.comb(5, j) * 0.3 ** j * 0.7 ** (5 - j) for j in range(6))
-           for o in gait["domains"]["right_stance"]["outputs"]["position"]]
-    assert np.allclose(evaluate(data, 0, 0.8, np.zeros(7), 0.3)["y"], own, rtol=0, atol=1e-14)
+    assert np.allclose(evaluate(data, 0, 0.8, np.zeros(7), 0.3)["y"], _own_outputs(out, "002", 0.3), rtol=0,
+                       atol=1e-14)
     with pytest.raises(ValueError, match="outside the library"):
         evaluate(data, 0, 0.9, np.zeros(7))
+
+
+def _with_law(src, dst, rng):
+    """A copy of the library `src` whose gaits carry an event-based law as the closed-loop analysis writes it into
+    gait.yaml (update_gait_law), its gain and fixed point drawn at random per point: the export's interpolation
+    and C are what is checked here; the law's design is tested in test_event_law.py."""
+    from hybridc.gait.directory import update_gait_law
+    shutil.copytree(src, dst)
+    coordinates = ["q[BaseRotY]", "q[left_hip]", "q[right_knee]", "dq[BasePosX]", "dq[left_knee]", "dq[right_hip]"]
+    parameters = ["alpha[swing_hip][2]", "alpha[swing_hip][5]", "alpha[swing_knee][3]"]
+    for entry in yaml.safe_load((dst / "library.yaml").read_text())["points"]:
+        if entry["status"] == "solved":
+            update_gait_law(str(dst / entry["directory"]), {
+                "law": "dalpha = -K (xi - xi*)", "outputs": ["swing_hip", "swing_knee"], "parameters": parameters,
+                "coordinates": coordinates, "fixed_point": rng.uniform(-1, 1, 6).tolist(),
+                "gain": rng.uniform(-2, 2, (3, 6)).tolist(), "max_eigenvalue": 0.5})
+    return dst
+
+
+def test_the_c_export_carries_the_event_based_law(work, line, tmp_path):
+    """Gaits with an event-based law: K and ξ* interpolated as α is, δα in C against EventLaw.correction, and the
+    desired outputs of α + δα."""
+    from hybridc.errors import BuildError
+    from hybridc.sweep.export import evaluate, event_law, read_library
+
+    rng = np.random.default_rng(5)
+    library = _with_law(line[0], tmp_path / "law", rng)
+    cases = _random_cases(rng, [(0.7, 0.8)]) + [(0.75, np.zeros(7), np.zeros(7), 0.2)]
+    data = _check_export(library, tmp_path, cases, law=True)
+    # at a library point: that gait's own law, -K (ξ - ξ*), and its own outputs where ξ = ξ*
+    law = yaml.safe_load((library / "points" / "001" / "gait.yaml").read_text())["event_law"]
+    q, dq = rng.uniform(-1, 1, 7), rng.uniform(-1, 1, 7)
+    x = dict(zip([f"q[{c}]" for c in data["coordinates"]] + [f"dq[{c}]" for c in data["coordinates"]], [*q, *dq]))
+    xi = np.array([x[c] for c in law["coordinates"]])
+    own = -np.array(law["gain"]) @ (xi - law["fixed_point"])
+    assert np.allclose(event_law(data, 0.75, q, dq), own, rtol=1e-13, atol=1e-13)
+    at_orbit = dict(zip(law["coordinates"], law["fixed_point"]))
+    q0 = np.array([at_orbit.get(f"q[{c}]", 0.0) for c in data["coordinates"]])
+    dq0 = np.array([at_orbit.get(f"dq[{c}]", 0.0) for c in data["coordinates"]])
+    assert np.abs(event_law(data, 0.75, q0, dq0)).max() < 1e-14
+    # δα changes only the law's coefficients: α_2 of swing_hip moves y by δα C(5,2) τ² (1-τ)³
+    d = np.array([1e-3, 0.0, 0.0])
+    moved = evaluate(data, 0, 0.77, q, 0.4, dalpha=d)["y"] - evaluate(data, 0, 0.77, q, 0.4)["y"]
+    assert np.allclose(moved, [0, 0, 1e-3 * 10 * 0.4 ** 2 * 0.6 ** 3, 0], rtol=0, atol=1e-15)
+    # a point without the law while the others have one is refused, naming it
+    from hybridc.gait.directory import update_gait_law
+    update_gait_law(str(library / "points" / "002"), None)
+    with pytest.raises(BuildError, match=r"point\(s\) 002 carry no event-based law"):
+        read_library(str(library))
 
 
 def test_a_key_that_changes_the_code_is_refused(work, capsys):
@@ -287,19 +389,60 @@ def test_ctrl_c_keeps_finished_points_and_the_rerun_continues(work, scheduler, c
     assert len([ln for ln in lines if ln.startswith("[    sweep]")]) == count - len(finished)
 
 
-def test_a_grid_fills_from_solved_neighbours(work):
+@pytest.fixture(scope="module")
+def grid(work):
+    """RABBIT at 0.7 and 0.8 m/s with the swing foot at least 0, 0.01 and 0.02 m above the ground, in this
+    process: the Library."""
     from hybridc.sweep.run import sweep
+    return sweep(work.spec, ["constraints[0].value=0.7:0.8:2", "domains.right_stance.unilateral[0].min=0:0.02:3"],
+                 out=str(work.root / "grid"), build_dir=work.build, workers=0, stability=False)
 
-    library = sweep(work.spec, ["constraints[0].value=0.7:0.8:2", "domains.right_stance.unilateral[0].min=0:0.02:2"],
-                    out=str(work.root / "grid"), build_dir=work.build, workers=0, stability=False)
+
+def test_a_grid_fills_from_solved_neighbours(grid):
+    library = grid
     assert library.grid.seed == (0, 0) and library.where == "in this process"
     starts = {p: r["start"] for p, r in library.rows.items()}
     assert starts[(0, 0)] == "the spec's initial guess"
     assert starts[(0, 1)] == starts[(1, 0)] == "point 000"
-    assert starts[(1, 1)] in ("point 001", "point 002")
+    assert starts[(0, 2)] in ("point 001", "point 005")
+    assert starts[(1, 1)] in ("point 001", "point 003") and starts[(1, 2)] in ("point 002", "point 004")
     arrays = np.load(os.path.join(library.out, "library.npz"))
-    assert arrays["grid_index"].tolist() == [[0, 0], [0, 1], [1, 0], [1, 1]]
-    assert np.allclose(arrays["speed_mps"], [0.7, 0.7, 0.8, 0.8])
+    assert arrays["grid_index"].tolist() == [[0, 0], [0, 1], [0, 2], [1, 0], [1, 1], [1, 2]]
+    assert np.allclose(arrays["speed_mps"], [0.7] * 3 + [0.8] * 3)
+
+
+def test_the_c_export_of_a_grid_is_bilinear(work, grid, tmp_path):
+    """A grid of two keys: bilinear on each cell in C as in Python; a cell with a failed corner refused (-3 in C,
+    an error naming the point in Python), the others still evaluated; with the event-based law too."""
+    from hybridc.sweep.export import evaluate
+
+    out = pathlib.Path(grid.out)
+    rng = np.random.default_rng(7)
+    ranges = [(0.7, 0.8), (0.0, 0.02)]
+    cases = _random_cases(rng, ranges, 30) + [((0.7, 0.0), np.zeros(7), np.zeros(7), 0.0),
+                                               ((0.8, 0.02), np.ones(7), np.ones(7), 1.0),
+                                               ((0.75, 0.03), np.ones(7), np.ones(7), 0.5)]
+    data = _check_export(out, tmp_path / "grid", cases, law=False)
+    assert data["keys"] == ["constraints[0].value", "domains.right_stance.unilateral[0].min"]
+    # at a grid point its own gait; at the middle of a cell the mean of its four corners (B is linear in α)
+    assert np.allclose(evaluate(data, 0, (0.8, 0.01), np.zeros(7), 0.3)["y"], _own_outputs(out, "004", 0.3),
+                       rtol=0, atol=1e-14)
+    corners = np.mean([_own_outputs(out, i, 0.6) for i in ("001", "002", "004", "005")], axis=0)
+    assert np.allclose(evaluate(data, 0, (0.75, 0.015), np.zeros(7), 0.6)["y"], corners, rtol=0, atol=1e-14)
+
+    # point 005 (0.8 m/s, 0.02 m) failed: its cell is refused, the other cell is not
+    library = _with_law(out, tmp_path / "failed", rng)
+    doc = yaml.safe_load((library / "library.yaml").read_text())
+    doc["points"][5]["status"] = "failed"
+    (library / "library.yaml").write_text(yaml.safe_dump(doc))
+    cases = _random_cases(rng, ranges, 30)
+    data = _check_export(library, tmp_path / "law", cases, law=True)
+    assert any(p[1] > 0.01 for p, *_ in cases) and any(p[1] < 0.01 for p, *_ in cases)
+    with pytest.raises(ValueError, match=r"failed point 005 \(constraints\[0\].value=0.8, domains.right_stance."
+                                         r"unilateral\[0\].min=0.02\) at a corner"):
+        evaluate(data, 0, (0.71, 0.019), np.zeros(7))
+    assert "point 005 (constraints[0].value=0.8, domains.right_stance.unilateral[0].min=0.02)" in \
+        (tmp_path / "law" / "c" / "small_gaits.h").read_text()
 
 
 def test_the_duals_of_a_neighbour_save_iterations(work):

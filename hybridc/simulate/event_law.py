@@ -104,14 +104,18 @@ def from_block(block: dict, loop) -> EventLaw:
     """The law as the summary (`stability.event_law`) or gait.yaml (`event_law`) keeps it, bound to `loop`:
     what a controller that reads the gait applies (the MuJoCo run does)."""
     from .poincare import state_names
-    names = state_names(loop.mb)
+    return read_block(block, state_names(loop.mb)).bind(loop)
+
+
+def read_block(block: dict, names: list) -> EventLaw:
+    """The law of a summary's or gait.yaml's block, unbound; `names` the state's component names (q[c], dq[c])."""
     params = []
     for text in block["parameters"]:
         m = re.fullmatch(r"alpha\[(\w+)\]\[(\d+)\]", text)
         params.append((m.group(1), int(m.group(2))))
     keep = np.array([names.index(c) for c in block["coordinates"]], dtype=int)
     return EventLaw(params, np.array(block["gain"], dtype=float).reshape(len(params), len(keep)), keep,
-                    np.array(block["fixed_point"], dtype=float)).bind(loop)
+                    np.array(block["fixed_point"], dtype=float))
 
 
 def stabilizable(A, B, tol: float = 1e-8) -> list:

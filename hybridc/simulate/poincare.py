@@ -230,7 +230,12 @@ def analyse(flow, guard, x0, free=(), names=None, *, step: float = 1e-5, tol: fl
 
 
 def state_names(mb) -> list:
-    return [f"q[{c}]" for c in mb.coordinates] + [f"dq[{c}]" for c in mb.coordinates]
+    return coordinate_state_names(mb.coordinates)
+
+
+def coordinate_state_names(coordinates) -> list:
+    """The names of the state x = (q, dq)'s components: q[c] then dq[c] for every coordinate c."""
+    return [f"q[{c}]" for c in coordinates] + [f"dq[{c}]" for c in coordinates]
 
 
 def gait_flow(loop):
