@@ -79,7 +79,8 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--workers", type=int, metavar="N", help="workers of the LocalCluster (default: one per core)")
     w.add_argument("--no-stability", action="store_true", help="skip each gait's closed-loop analysis (no max "
                                                               "|eigenvalue| in the library)")
-    x = sub.add_parser("export", help="a line or grid of gaits from `hybridc sweep` as dependency-free C99 for a controller")
+    x = sub.add_parser("export", help="a line or grid of gaits from `hybridc sweep` as dependency-free C99 for a "
+                                      "controller")
     x.add_argument("library", metavar="LIBRARY", help="a directory written by `hybridc sweep`")
     x.add_argument("--c", required=True, metavar="DIR", help="where to write the header and source")
     for p in (b, c, g, w):

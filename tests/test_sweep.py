@@ -202,7 +202,8 @@ int main(void) {
         {
             double dalpha[SMALL_GAITS_N_LAW_PARAMETERS];
             if (small_gaits_event_law(PARAMS, q, dq, dalpha) != 0) return 2;
-            if (small_gaits_desired_law(SMALL_GAITS_DOMAIN_RIGHT_STANCE, PARAMS, dalpha, tau, y, dy, ddy) != 0) return 2;
+            if (small_gaits_desired_law(SMALL_GAITS_DOMAIN_RIGHT_STANCE, PARAMS, dalpha, tau, y, dy, ddy) != 0)
+                return 2;
             for (i = 0; i < SMALL_GAITS_N_LAW_PARAMETERS; ++i) printf(" %.17g", dalpha[i]);
             for (i = 0; i < n; ++i) printf(" %.17g %.17g %.17g", y[i], dy[i], ddy[i]);
         }
