@@ -8,10 +8,17 @@ Compiles the spec once (a fresh build directory), then:
   dask     the same as `dual` on a LocalCluster of two single-threaded workers; its overhead per point is the
            time from submitting a point to its result less the time the task took on the worker
 
-No closed-loop analysis (--no-stability): this measures the solves.
+No closed-loop analysis (--no-stability): this measures the solves. `--runs` picks some of the four (a DURUS
+sweep takes minutes a point, so one run of it is enough: `dual`, whose seed is the cold start from the spec's
+initial guess). `--library DIR` reads a library that `hybridc sweep` wrote instead of solving anything: per point
+how it started, its iterations and solve time (IPOPT's own, as the sweep recorded it) and its figures, the seed's
+cold start against the warm-started points.
 
     python bench/sweep.py                                                    # RABBIT, 0.5 ... 1.0 m/s, 21 points
-    python bench/sweep.py --spec specs/durus_flat.yaml --vary bounds.desired_velocity=0.1:0.4:7 --skip-cold
+    python bench/sweep.py --spec specs/durus_flat.yaml --vary bounds.desired_velocity=0.1:0.4:7 --runs dual \
+        --out bench/results/sweep_durus.json
+    hybridc sweep specs/durus_flat.yaml --vary bounds.desired_velocity=0.1:0.4:7 --out /tmp/durus-sweep
+    python bench/sweep.py --library /tmp/durus-sweep --out bench/results/sweep_durus.json
 """
 from __future__ import annotations
 
@@ -37,13 +44,71 @@ def _row(name: str, rows: list, wall: float) -> dict:
             "solve_s_total": sum(times), "solve_s_median": statistics.median(times), "wall_s": wall}
 
 
+# what the per-point table shows of a library entry
+POINT_FIGURES = ("status", "start", "iterations", "solve_time_s", "cost_of_transport", "period_s", "step_length_m",
+                 "step_width_m", "speed_mps", "max_eigenvalue")
+
+
+def from_library(directory: str, out_path: str) -> int:
+    """The table of a library `hybridc sweep` wrote: per point its start and figures, the seed against the warm
+    points."""
+    import yaml
+    with open(os.path.join(directory, "library.yaml")) as fh:
+        doc = yaml.safe_load(fh)
+    keys = [v["key"] for v in doc["vary"]]
+    points = [{"index": e["index"], **e["values"], **{k: e.get(k) for k in POINT_FIGURES}} for e in doc["points"]]
+    seed = next(p for p in points if p["index"] == doc["seed"])
+    warm = [p for p in points if p["index"] != doc["seed"] and p["status"] == "solved"]
+    summary = {"seed": {k: seed[k] for k in ("index", "iterations", "solve_time_s")}}
+    if warm:
+        its, times = [p["iterations"] for p in warm], [p["solve_time_s"] for p in warm]
+        summary["warm"] = {"points": len(warm), "iterations_median": statistics.median(its),
+                           "iterations_max": max(its), "solve_s_median": statistics.median(times),
+                           "solve_s_max": max(times),
+                           "iterations_share_of_seed": statistics.median(its) / seed["iterations"],
+                           "solve_share_of_seed": statistics.median(times) / seed["solve_time_s"]}
+    out = {"spec": doc["spec"], "vary": [f"{v['key']}={v['start']:g}:{v['stop']:g}:{v['count']}" for v in doc["vary"]],
+           "ran": doc["ran"], "times_s": doc["times_s"], "summary": summary, "points": points,
+           "load_average_when_read": os.getloadavg()}
+    print(f"{doc['name']} over {', '.join(out['vary'])} ({doc['ran']}; seed {doc['seed']})")
+    head = [*keys, "status", "start", "iter", "solve s", "CoT", "period s", "step m", "width m", "max|eig|"]
+    print("  ".join(f"{h:>10}" for h in head))
+    fmt = lambda v, f="{:10.4g}": f"{'–':>10}" if v is None else f.format(v)  # noqa: E731
+    for p in points:
+        print("  ".join([*(fmt(p[k]) for k in keys), f"{p['status']:>10}", f"{_start(p['start']):>10}",
+                         fmt(p["iterations"], "{:10d}"), fmt(p["solve_time_s"], "{:10.1f}"),
+                         *(fmt(p[k]) for k in ("cost_of_transport", "period_s", "step_length_m", "step_width_m",
+                                               "max_eigenvalue"))]))
+    _write(out, out_path)
+    return 0 if doc["failed"] == 0 else 1
+
+
+def _start(start: str) -> str:
+    """'cold' for the spec's initial guess, the point's index for a warm start, 'kept' for an earlier run's."""
+    return ("cold" if "initial guess" in start else "kept" if start.startswith("kept") else start.split()[-1]
+            if start else "–")
+
+
+def _write(out: dict, path: str) -> None:
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, "w") as fh:
+        json.dump(out, fh, indent=2)
+        fh.write("\n")
+    print(f"wrote {os.path.relpath(path, ROOT)}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spec", default=os.path.join(ROOT, "specs", "rabbit.yaml"))
     ap.add_argument("--vary", default="constraints[0].value=0.5:1.0:21")
     ap.add_argument("--skip-cold", action="store_true", help="leave out the cold start of every point")
+    ap.add_argument("--runs", default="cold,primal,dual,dask", help="which runs, comma-separated")
+    ap.add_argument("--library", metavar="DIR", help="read the library `hybridc sweep` wrote there; solve nothing")
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results", "sweep.json"))
     args = ap.parse_args(argv)
+    if args.library:
+        return from_library(args.library, args.out)
+    runs_wanted = set(args.runs.split(",")) - ({"cold"} if args.skip_cold else set())
 
     import hybridc
     from hybridc.sweep.grid import Grid
@@ -56,7 +121,7 @@ def main(argv=None) -> int:
         compiled = hybridc.compile(args.spec, build_dir=build)
         compile_s = time.perf_counter() - t0
         runs, detail = [], {}
-        if not args.skip_cold:
+        if "cold" in runs_wanted:
             rows, t0 = [], time.perf_counter()
             for point in grid.points:
                 r = compiled.solve(grid.overrides(point))
@@ -66,6 +131,8 @@ def main(argv=None) -> int:
             detail["cold"] = rows
         for name, kwargs in (("primal", {"workers": 0, "duals": False}), ("dual", {"workers": 0}),
                              ("dask", {"workers": 2})):
+            if name not in runs_wanted:
+                continue
             t0 = time.perf_counter()
             library = sweep(args.spec, args.vary, out=os.path.join(tmp, name), build_dir=build, stability=False,
                             **kwargs)
@@ -78,7 +145,8 @@ def main(argv=None) -> int:
             run["overhead_s_median"] = statistics.median(overhead)
             run["overhead_share_of_solve"] = run["overhead_s_median"] / run["solve_s_median"]
             runs.append(run)
-            detail[name] = [{k: r[k] for k in ("status", "iterations", "solve_time_s", "start")} for r in rows]
+            detail[name] = [{"values": grid.values(p), **{k: r.get(k) for k in POINT_FIGURES}}
+                            for p, r in zip(grid.points, rows)]
 
     out = {"spec": os.path.relpath(args.spec, ROOT), "vary": args.vary, "compile_s": compile_s, "runs": runs,
            "points": detail, "load_average": os.getloadavg()}
@@ -91,11 +159,7 @@ def main(argv=None) -> int:
               f"{r['iterations_median']:7.1f} {r['solve_s_total']:8.2f} {r['solve_s_median']:9.3f} "
               f"{r.get('points_s', r['wall_s']):9.2f} {r.get('start_workers_s', 0.0):10.2f} "
               f"{100 * r.get('overhead_share_of_solve', 0.0):8.1f}%")
-    os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    with open(args.out, "w") as fh:
-        json.dump(out, fh, indent=2)
-        fh.write("\n")
-    print(f"wrote {os.path.relpath(args.out, ROOT)}")
+    _write(out, args.out)
     return 0 if all(r["solved"] == r["points"] for r in runs) else 1
 
 

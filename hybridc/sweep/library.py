@@ -11,8 +11,8 @@ import yaml
 from ..fileio import atomic_write
 from ..gait.results import plain
 
-FIGURES = ("iterations", "solve_time_s", "objective", "cost_of_transport", "period_s", "step_length_m", "speed_mps",
-           "peak_torque_Nm", "max_eigenvalue", "max_constraint_violation")
+FIGURES = ("iterations", "solve_time_s", "objective", "cost_of_transport", "period_s", "step_length_m", "step_width_m",
+           "speed_mps", "peak_torque_Nm", "max_eigenvalue", "max_constraint_violation")
 
 
 def entries(library) -> list:

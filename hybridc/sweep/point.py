@@ -130,6 +130,7 @@ def read_row(directory: str) -> dict:
         "cost_of_transport": figures.get("mechanical_cot"),
         "period_s": figures.get("period_s"),
         "step_length_m": figures.get("step_length_m"),
+        "step_width_m": figures.get("step_width_m"),
         "speed_mps": figures.get("speed_mps"),
         "peak_torque_Nm": _peak_torque(directory),
         "max_eigenvalue": stability.get("max_eigenvalue"),

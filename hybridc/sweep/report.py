@@ -86,13 +86,14 @@ def report_html(library, doc: dict) -> str:
             plots.append(_figure(data, "image/png", name, f"Bézier coefficients α of each output of {name[6:]}, "
                                  f"one line per coefficient{note}."))
     header = ["point", *[v.key for v in grid.varies], "status", "start", "iterations", "solve (s)", "objective",
-              "CoT", "period (s)", "step (m)", "speed (m/s)", "peak torque (N m)", "max |eig|"]
+              "CoT", "period (s)", "step (m)", "width (m)", "speed (m/s)", "peak torque (N m)", "max |eig|"]
     table = []
     for e in doc["points"]:
         table.append([e["index"], *[_num(e["values"][v.key]) for v in grid.varies], e["status"], e.get("start", "–"),
                       _num(e.get("iterations")), _num(e.get("solve_time_s"), "{:.2f}"), _num(e.get("objective")),
                       _num(e.get("cost_of_transport")), _num(e.get("period_s")), _num(e.get("step_length_m")),
-                      _num(e.get("speed_mps")), _num(e.get("peak_torque_Nm")), _num(e.get("max_eigenvalue"))])
+                      _num(e.get("step_width_m")), _num(e.get("speed_mps")), _num(e.get("peak_torque_Nm")),
+                      _num(e.get("max_eigenvalue"))])
     t = doc["times_s"]
     return _ENV.get_template("sweep.html.j2").render(
         title=f"{doc['name']}: a library of {len(grid)} gaits", spec=doc["spec"],
