@@ -1,6 +1,7 @@
 """`hybridc sweep`: mistakes in --vary as one line, the continuation's order, sweeps on a real two-worker Dask
 LocalCluster (the library, the report, a rerun that keeps verified points, Ctrl-C), a failed point retried and
-recorded, a grid, and the primal-dual warm start.
+recorded, a grid, the primal-dual warm start, and the C export of a line (with and without an event-based law)
+and of a grid.
 
 RABBIT with five cardinal nodes, compiled once for the module; the sweeps on a cluster share one LocalCluster
 (`--scheduler`), except the one that starts its own, as the command does by default."""
