@@ -79,7 +79,8 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--workers", type=int, metavar="N", help="workers of the LocalCluster (default: one per core)")
     w.add_argument("--no-stability", action="store_true", help="skip each gait's closed-loop analysis (no max "
                                                               "|eigenvalue| in the library)")
-    x = sub.add_parser("export", help="a line of gaits from `hybridc sweep` as dependency-free C99 for a controller")
+    x = sub.add_parser("export", help="a line or grid of gaits from `hybridc sweep` as dependency-free C99 for a "
+                                      "controller")
     x.add_argument("library", metavar="LIBRARY", help="a directory written by `hybridc sweep`")
     x.add_argument("--c", required=True, metavar="DIR", help="where to write the header and source")
     for p in (b, c, g, w):
@@ -117,7 +118,7 @@ def _parser() -> argparse.ArgumentParser:
     sub.choices["simulate"].add_argument(
         "--epsilon", type=float, help="simulate with this output gain ε instead of the gait's (summary.json is "
                                       "then left as it is)")
-    sub.choices["report"].add_argument("--no-animation", action="store_true", help="leave the GIF out")
+    sub.choices["report"].add_argument("--no-animation", action="store_true", help="leave the GIF and the 3-D viewer out")
     return ap
 
 
@@ -232,6 +233,7 @@ def cmd_build(args) -> int:
     finish(p, result, out, t0, report=not args.no_report)
     gait = result.gait
     width = f", width {gait['step_width_m']:.3f} m" if gait["step_width_m"] is not None else ""
+    width += " (the feet cross)" if gait["feet_crossed"] else ""
     cot = f", mechanical CoT {gait['mechanical_cot']:.3f}" if gait["mechanical_cot"] is not None else ""
     print(f"gait: period {gait['period_s']:.3f} s, step {gait['step_length_m']:.3f} m{width}, "
           f"speed {gait['speed_mps']:.3f} m/s{cot}, cost {result.solution.objective:.4g}; "

@@ -59,6 +59,12 @@ def test_report_renders_self_contained(analysis, tmp_path):
     assert gif.n_frames > 5
     assert "http://" not in text and "https://" not in text
     assert f"{a.stability.max_eigenvalue:.4f}" in text
+    # the 3-D viewer's data (tests/test_viewer.py): a frame per 1/25 s of six steps, the five links in each
+    from hybridc.report.viewer import unpack
+    viewer = json.loads(unpack(re.search(r"id='hybridc-viewer-data'>([A-Za-z0-9+/=]+)<", text).group(1)))
+    (gait,) = viewer["tracks"]
+    assert gait["frames"] == len(gait["poses"]) == int(6 * a.loop.period * 25 + 0.5) + 1
+    assert len(viewer["links"]) == 5 and {len(p) for p in gait["poses"]} == {7 * 5}
 
 
 def test_report_shows_the_domains_and_their_contacts(springfoot_analysis):
@@ -144,7 +150,7 @@ def test_build_simulate_report_commands(rabbit, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "MuJoCo: 2/2 steps, completed" in text and "wrote" in text
     html = (out / "report.html").read_text()
-    assert len(_images(html)) == html.count("<img ") == 7
+    assert len(_images(html)) == html.count("<img ") == 8  # the figures, without the animation
     assert "<h2>MuJoCo</h2>" in html and "Walks 2 of 2 steps without falling." in html
     mj = json.loads((out / "summary.json").read_text())["mujoco"]
     assert mj["steps_completed"] == 2 and len(mj["records"]) == 2 and mj["settings"]["timestep_s"] == 0.0005
@@ -154,3 +160,22 @@ def test_build_simulate_report_commands(rabbit, tmp_path, capsys):
 def test_simulate_a_directory_that_is_not_a_result(tmp_path, capsys):
     assert main(["simulate", str(tmp_path)]) == 1
     assert "is not a result directory" in capsys.readouterr().err
+
+
+def test_report_draws_the_footprints_and_warns_of_crossed_feet(analysis, monkeypatch):
+    """The top view of the footprints is a figure of the report; a footstep with a negative width puts a warning
+    line above the gait's table and marks the width."""
+    from hybridc.gait.footsteps import Footstep
+    from hybridc.report import html
+    from hybridc.report.plots import ALL, footprint_view, png
+
+    assert "footprints" in ALL
+    _, a = analysis
+    assert len(png(footprint_view(a))) > 5000
+    crossed = [Footstep("left_strike", "right_stance", np.zeros(3), np.array([0.3, -0.04, 0.0]), 0.3, -0.04)]
+    monkeypatch.setattr(html, "footsteps", lambda *args: crossed)
+    text = html.render(a, {}, {}, {"footprints": b"png"}, None, "t")
+    assert "alt='footprints'" in text
+    gait = text.split("<h2>The gait</h2>", 1)[1].split("<table>", 1)[0]
+    assert "The feet cross at left_strike: the landing foot is 0.04 m on the stance foot&#39;s other side" in gait
+    assert "-0.04 m (the feet cross)" in text

@@ -4,6 +4,7 @@ and the verification numbers. The page is templates/report.html.j2."""
 from __future__ import annotations
 
 import base64
+import os
 import time
 
 import jinja2
@@ -11,6 +12,7 @@ import numpy as np
 from markupsafe import Markup
 
 from ..codegen.emit import TEMPLATES
+from ..gait.footsteps import figures as footstep_figures, footsteps
 from ..gait.results import edge_description
 from ..simulate.run import friction_demand, violations_table
 
@@ -91,6 +93,11 @@ CAPTIONS = {
                         "times on the time axis. Names are the model's: over one cycle 'right' is the stance leg, "
                         "and the relabelling at the end of the cycle swaps the legs, so physically the next cycle "
                         "repeats with left and right exchanged.",
+    "footprints": "Top view of where the feet land over several steps of the optimised gait, cycle after cycle "
+                  "through each reset's relabelling (its mirror) and free coordinates: landings numbered in order "
+                  "and coloured by physical side (square: a sole, diamond: an edge, circle: a point), the contact "
+                  "points held in between hollow, the base's path dashed. A step goes from one landing to the next "
+                  "of the other foot; its width is positive when each foot is on its own side.",
     "animation": "Stick figure from the URDF's link frames, walking the perturbed simulation (legs coloured by "
                  "physical side).",
 }
@@ -167,8 +174,21 @@ def _law_section(a) -> dict | None:
             "evaluations": law.evaluations, "time": f"{law.time_s:.1f}", "rows": rows}
 
 
-def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title: str) -> str:
-    """The report as one HTML string: the numbers formatted here, the page in templates/report.html.j2."""
+def _viewer_section(data: dict | None) -> dict | None:
+    """The 3-D viewer's parts for templates/report_viewer.html.j2; the script is the package's own and reaches
+    the page as it is (base64 needs no escaping)."""
+    if data is None:
+        return None
+    from .viewer import page_parts
+    parts = page_parts(data)
+    parts["script"] = Markup(parts["script"])
+    return parts
+
+
+def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title: str,
+           viewer: dict | None = None) -> str:
+    """The report as one HTML string: the numbers formatted here, the page in templates/report.html.j2; `viewer`
+    is the 3-D viewer's data (report/viewer.py), or None for none."""
     st, sim, fe = a.stability, a.perturbed, a.first_error
     domains = a.loop.domains
     violations = violations_table(sim)
@@ -178,9 +198,12 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
 
     g = summary.get("gait", {}) or {}
     peak, peak_sim = _peak_torques(a), _sim_peak_torques(a)
+    steps = footsteps(a.loop.system, a.loop.problem, a.loop.x)
+    feet = footstep_figures(steps)
     gait_rows = [
         ("speed", f"{gait.get('speed_mps', g.get('speed_mps', 0)):.4g} m/s"),
         ("step length", f"{gait.get('step_length_m', g.get('step_length_m', 0)):.4g} m"),
+        ("step width", _num(feet["step_width_m"], "{:.4g} m") + (" (the feet cross)" if feet["feet_crossed"] else "")),
         ("period", f"{gait.get('period_s', g.get('period_s', 0)):.4g} s "
                    f"({', '.join(f'{d.dom.name} {d.T:.4g} s' for d in domains)})"),
         ("cost", _num(summary.get("objective"))),
@@ -234,6 +257,8 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
                             ", ".join(nm for nm, _ in d.outputs),
                             ", ".join(a.loop.mb.coordinates[j] for j in d.dom.actuated)))
 
+    warnings = [f"The feet cross at {s.edge}: the landing foot is {-s.width:.3g} m on the stance foot's other side "
+                f"(step width {s.width:.3g} m)." for s in steps if s.crossed]
     plot_names = ("phase_portraits", "outputs", "torques", "contact_forces", "gait_trajectories")
     return _ENV.get_template("report.html.j2").render(
         title=title, spec=summary.get("spec", ""), generated=time.strftime("%Y-%m-%d %H:%M"),
@@ -251,7 +276,8 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
                      "steps": len(r["steps"]), "ms": f"{1e3 * r['duration_s']:.2f}"} for r in violations],
         violation_rows=[(r["kind"], r["row"], r["domain"], f"{r['steps'][0]}..{r['steps'][-1]} ({len(r['steps'])})",
                          f"{r['worst']:.4g}", f"{r['bound']:g}", f"{1e3 * r['duration_s']:.3f}") for r in violations],
-        gait_rows=gait_rows, first_step_rows=first_step_rows, perturbed_rows=perturbed_rows,
+        gait_rows=gait_rows, gait_warnings=warnings, footprints=_plot(figures, "footprints"),
+        first_step_rows=first_step_rows, perturbed_rows=perturbed_rows,
         stability={"dimension": st.dimension, "solved": st.solved, "free": st.free, "step": f"{st.step:g}",
                    "newton_iterations": st.newton_iterations, "residual": f"{st.residual:.1e}",
                    "start_residual": f"{st.start_residual:.1e}", "distance_from_gait": f"{st.distance_from_gait:.1e}",
@@ -260,12 +286,28 @@ def render(a, summary: dict, gait: dict, figures: dict, gif: bytes | None, title
         stability_figure=_plot(figures, "stability"), timeline=_plot(figures, "contact_timeline"),
         plots=[_plot(figures, n) for n in plot_names if n in figures],
         animation=_figure(gif, "image/gif", "animation", CAPTIONS["animation"]) if gif else None,
+        viewer=_viewer_section(viewer),
         solver_rows=solver_rows,
         verification={"max_violation": _num(ver.get("max_violation"), "{:.3e}"),
                       "tolerance": _num(ver.get("tolerance")), "rows": ver.get("n_rows", "–")},
         family_rows=[(k, f"{v:.3e}") for k, v in (ver.get("families") or {}).items()],
         drift_rows=[(k, f"{v:.3e}") for k, v in (ver.get("drift") or {}).items()],
         domain_rows=domain_rows)
+
+
+def _viewer_data(result, a) -> dict:
+    """The 3-D viewer's data: the optimised gait, and the MuJoCo run when the result directory has one
+    (mujoco.npz with the summary's `mujoco` block)."""
+    from .viewer import viewer_data
+    run = (result.summary or {}).get("mujoco")
+    path = os.path.join(result.directory, "mujoco.npz") if result.directory else None
+    arrays = None
+    if run and path and os.path.exists(path):
+        with np.load(path) as npz:
+            arrays = {k: npz[k] for k in npz.files}
+    spec = getattr(a.loop.system, "spec", None)
+    urdf = spec.robot.urdf if spec is not None else None
+    return viewer_data(a.loop, arrays, (run or {}).get("status", ""), urdf)
 
 
 def report_files(result, a, gait: dict, *, gif_steps: int | None = None, fps: float = 15.0, dpi: int = 80,
@@ -285,5 +327,6 @@ def report_files(result, a, gait: dict, *, gif_steps: int | None = None, fps: fl
         max_time = a.perturbed.guard_times[steps - 1] if 0 < steps <= len(a.perturbed.guard_times) else None
         files["animation.gif"] = gif_bytes(a.loop, a.perturbed, fps=fps, max_time=max_time)
     files["report.html"] = render(a, result.summary or {}, gait, figures, files.get("animation.gif"),
-                                  f"{result.system.name}: gait report")
+                                  f"{result.system.name}: gait report",
+                                  viewer=_viewer_data(result, a) if animate else None)
     return files

@@ -131,6 +131,8 @@ class MujocoWalk:
         first = self.loop.domains[0].dom.contacts
         self.stance_body = self.mb.links[first[0].point.link].joint if first else None
         self._geoms = {}
+        self.spheres = sorted(self.mm.geom_body)  # every contact sphere, in the order of the recorded arrays
+        self._sphere_row = {g: k for k, g in enumerate(self.spheres)}
         self.min_com = self._min_com()
 
     def _min_com(self) -> float:
@@ -165,6 +167,28 @@ class MujocoWalk:
             ids = self._geoms[body] = [g for g, b in self.mm.geom_body.items() if b == body]
         return d.geom_xpos[ids].sum(axis=0) / len(ids)
 
+    def _contact_forces(self, d) -> np.ndarray:
+        """(spheres, 3): the floor's force on each contact sphere, world frame (MuJoCo's contact force acts on
+        geom2 along the frame's normal, which points from geom1 to geom2)."""
+        out = np.zeros((len(self.spheres), 3))
+        if not d.ncon:
+            return out
+        contact = d.contact
+        geom, frame = contact.geom, contact.frame
+        f6 = np.zeros(6)
+        for k in range(d.ncon):
+            g1, g2 = int(geom[k][0]), int(geom[k][1])
+            if self.mm.floor not in (g1, g2):
+                continue
+            other = g2 if g1 == self.mm.floor else g1
+            row = self._sphere_row.get(other)
+            if row is None:
+                continue
+            self.mj.mj_contactForce(self.mm.model, d, k, f6)
+            f = np.asarray(frame[k]).reshape(3, 3).T @ f6[:3]
+            out[row] += f if other == g2 else -f
+        return out
+
     def run(self, steps: int = 20, *, model=None, push: Push | None = None) -> MujocoRun:
         """`steps` steps from the orbit's start; on `model` (a MujocoModel of the same system) instead of the
         nominal plant, and with a `push` on the torso."""
@@ -192,7 +216,8 @@ class MujocoWalk:
         slip, peak = 0.0, (0.0, "", 0.0, 0.0)
         settle_at, first_post = None, None
         pending = None  # the record of a finished step, waiting for its post-impact state
-        rec_t, rec = -1.0, {"t": [], "q": [], "dq": [], "ctrl": [], "domain": [], "step": []}
+        rec_t, rec = -1.0, {"t": [], "q": [], "dq": [], "ctrl": [], "domain": [], "step": [],
+                            "contact_position": [], "contact_force": []}
         budget_s = loop.max_duration * loop.period * (steps + 1) + 1.0
         # the push: its force, on its body, for a whole number of control periods from `push_at`
         pushed = self.mm.body_of_joint[push.body] if push is not None else None
@@ -298,7 +323,9 @@ class MujocoWalk:
             if sample:
                 rec_t = float(d.time)
                 for key, v in (("t", rec_t), ("q", d.qpos.copy()), ("dq", d.qvel.copy()), ("ctrl", d.ctrl.copy()),
-                               ("domain", k), ("step", out.steps_completed)):
+                               ("domain", k), ("step", out.steps_completed),
+                               ("contact_position", d.geom_xpos[self.spheres].copy()),
+                               ("contact_force", self._contact_forces(d))):
                     rec[key].append(v)
             if push_at is not None and push_left and d.time >= push_at - 1e-9:
                 d.xfrc_applied[pushed, :3] = push_force

@@ -286,15 +286,18 @@ class StepLength:
 class PathConstraint:
     """A physical constraint evaluated at chosen nodes of chosen domains (eqs. 50–52):
     'orientation' of a link (Z-Y-X Euler angles roll, pitch, yaw), 'point_velocity' of a point (x, y, z),
+    'point_position' of a point (x, y, z in the world, or of p - p_ref for `relative_to` a point ref),
     'output' value of a named output of the domain."""
 
-    type: str  # 'orientation' | 'point_velocity' | 'output'
+    type: str  # 'orientation' | 'point_velocity' | 'point_position' | 'output'
     target: str  # link, point or output name
     domains: list  # domain names; empty = every domain (that has the output, for 'output')
-    nodes: str  # 'all' | 'first' | 'last'
+    nodes: str  # 'all' | 'first' | 'middle' | 'last'
     lower: list = field(metadata=FINITENESS)
     upper: list = field(metadata=FINITENESS)
     loc: Loc = None
+    relative_to: Optional[str] = None  # point_position: the reference point
+    limits_loc: Loc = field(default=None, metadata=RUNTIME)  # where `min` is written (a position, not code)
 
     @property
     def bounded(self) -> list:
@@ -320,6 +323,17 @@ class Bounds:
     loc: Loc
     alpha: dict = field(default_factory=dict)  # output name -> Bound on all its Bézier coefficients
     desired_velocity: Optional["Bound"] = None  # bound on the constant desired velocity of y1 outputs
+
+
+@dataclass
+class Ground:
+    """The ground every contact stands on: a plane through (0, 0, height) that climbs along +x at the angle
+    `slope` (rad; positive uphill, a rotation of -slope about y). Contacts hold their normal coordinate on it, and
+    a height (a guard's or a unilateral constraint's axis z) is measured above it, along its normal."""
+
+    height: float = 0.0
+    slope: float = 0.0
+    loc: Loc = None
 
 
 @dataclass
@@ -359,7 +373,7 @@ class Stabilize:
 @dataclass
 class Spec:
     version: int
-    name: str
+    name: str = field(metadata=RUNTIME)  # a label (results/<name>/, reports): the generated code does not name it
     file: str = field(metadata=RUNTIME)  # absolute path of the spec
     robot: Robot
     domains: dict  # name -> Domain, in the order of the file
@@ -377,6 +391,7 @@ class Spec:
     overrides: list = field(default_factory=list, metadata=RUNTIME)  # 'KEY=VALUE' entries applied to the file
     # the closed loop's event-based law; the NLP does not depend on it
     stabilize: Optional[Stabilize] = field(default=None, metadata=RUNTIME)
+    ground: Ground = field(default_factory=Ground)
 
     @property
     def parameter_copies(self) -> bool:
