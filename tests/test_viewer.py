@@ -103,7 +103,8 @@ def test_the_mirror_puts_the_links_back():
     link at the place and orientation it has before the relabelling: the physical robot does not move."""
     from hybridc.model.mirror import propose_relabel
     from hybridc.model.multibody import load_multibody
-    from hybridc.report.animation import _mirror, _permutation
+    from hybridc.hybrid.system import relabel_permutation
+    from hybridc.report.animation import _mirror
     from hybridc.report.viewer import Robot
     mb = load_multibody(os.path.join(ROOT, "specs", "robots", "durus.urdf"), "floating")
     swap, negate = propose_relabel(mb)
@@ -117,7 +118,7 @@ def test_the_mirror_puts_the_links_back():
     robot = Robot(mb, {}, np.zeros(mb.n))
     q = np.random.default_rng(0).uniform(-0.4, 0.4, mb.n)
     before = robot.poses(q)
-    after = robot.poses(R @ q, _permutation(R), _mirror(mb, R))
+    after = robot.poses(R @ q, relabel_permutation(R), _mirror(mb, R))
     assert np.abs(after[:, :3] - before[:, :3]).max() < 1e-9
     same = np.minimum(np.abs(after[:, 3:] - before[:, 3:]), np.abs(after[:, 3:] + before[:, 3:]))
     assert same.max() < 1e-9

@@ -30,6 +30,7 @@ import pinocchio as pin
 
 from ..model.multibody import BASE_COORDINATES
 from ..model.numeric import PinocchioModel
+from ..hybrid.system import relabel_permutation
 
 MIRROR = np.diag([1.0, -1.0, 1.0, 1.0])
 SIDE_TOLERANCE = 1e-6  # m: a contact point closer than this to the mid-plane at q = 0 has no side
@@ -103,11 +104,6 @@ class _Frames:
         return self.mb.links[ref.link].joint
 
 
-def _permutation(edge) -> np.ndarray:
-    """π with (R q)_i = ± q_π(i): coordinate i of the target is coordinate π(i) of the source."""
-    return np.argmax(np.abs(np.asarray(edge.relabel)), axis=1)
-
-
 def _q(problem, x, dom, node) -> np.ndarray:
     return np.asarray(x[problem.node_slices[(dom.index, node)]["q"]], dtype=float)
 
@@ -123,7 +119,7 @@ def _domains(f: _Frames, problem, x, cycles: int):
             edge = system.edge_from(dom.index)
             W = f.edge_map(edge, _q(problem, x, dom, dom.intervals), _q(problem, x, system.domains[edge.target], 0))
             to_global = to_global @ np.linalg.inv(W)
-            phys = phys[_permutation(edge)]
+            phys = phys[relabel_permutation(edge.relabel)]
             if not np.array_equal(np.asarray(edge.relabel), np.eye(f.mb.n)):
                 parity = -parity
 
@@ -133,7 +129,7 @@ def footprints(system, problem, x, cycles: int = 2) -> list:
     f = _Frames(system)
     doms = system.domains
     # the feet on the ground before the cycle starts: the last domain's, through the last edge's relabelling
-    before = np.argsort(_permutation(system.edge_from(doms[-1].index)))  # π⁻¹: the last domain's labels, as the first's
+    before = np.argsort(relabel_permutation(system.edge_from(doms[-1].index).relabel))  # π⁻¹: the last domain's labels, as the first's
     held = {int(before[f.body(c.point)]) for c in doms[-1].contacts if f.body(c.point) >= 0}
     out = []
     for cycle, dom, to_global, phys, parity in _domains(f, problem, x, cycles):

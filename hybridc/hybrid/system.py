@@ -284,6 +284,12 @@ def linear_expr(mb: Multibody, points: dict, linear: dict) -> LinearExpr:
     return LinearExpr(c, pts)
 
 
+def relabel_permutation(R) -> np.ndarray:
+    """π with (R q)_i = ± q_π(i) for a relabelling R (eq. 15): coordinate i after the reset is coordinate π(i)
+    before it (the physical coordinate, and body, behind each label)."""
+    return np.argmax(np.abs(np.asarray(R)), axis=1)
+
+
 def _cycle_order(spec) -> list:
     names = list(spec.domains)
     by_source = {e.source: e for e in spec.edges}

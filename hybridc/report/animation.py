@@ -17,6 +17,8 @@ import pinocchio as pin
 from matplotlib.figure import Figure
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
+from ..hybrid.system import relabel_permutation
+
 SIDE_COLORS = {"left": "tab:blue", "right": "tab:red", None: "0.15"}
 
 
@@ -86,11 +88,6 @@ class StickFigure:
         return segs, pts
 
 
-def _permutation(R) -> np.ndarray:
-    """π with (R q)_i = ± q_π(i)."""
-    return np.argmax(np.abs(np.asarray(R)), axis=1)
-
-
 def _mirror(mb, R) -> np.ndarray:
     """Reflection of the world axes implied by a relabelling that negates base positions."""
     s = np.ones(3)
@@ -116,7 +113,7 @@ def frames_of(loop, sim, fps: float = 25.0, max_time: float | None = None) -> li
     states = []  # (time of the transition, phys, mirror)
     for tr in sim.transitions:
         R = loop.edges[tr.edge].R
-        phys = phys[_permutation(R)]
+        phys = phys[relabel_permutation(R)]
         mirror = mirror * _mirror(mb, R)
         states.append((tr.t, phys.copy(), mirror.copy()))
     out = []

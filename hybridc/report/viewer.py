@@ -11,7 +11,7 @@ carrying the hips), a capsule through its centre of mass to twice that distance,
 The optimised gait is one cycle; it continues over several steps as the walking robot does: at every edge the
 reset relabels the coordinates (eq. 15), the free coordinates (the base's position) carry on from where the
 step ended, and the drawing follows the physical links through the swaps, with the world reflected back where
-the relabelling mirrors the base's lateral position (animation.py's `_permutation` and `_mirror`). The pose of a
+the relabelling mirrors the base's lateral position (hybrid/system.py's `relabel_permutation`, animation.py's `_mirror`). The pose of a
 model link drawn at the place of its mirror image is (M p, M R M), which is the physical link's own pose when
 the robot is mirror-symmetric (which such a relabelling requires). MuJoCo's state is physical already.
 
@@ -32,7 +32,8 @@ import pinocchio as pin
 from ..model.mirror import mirror_name
 from ..model.urdf import parse_xml
 from ..simulate.closed_loop import contact_blocks
-from .animation import StickFigure, _mirror, _permutation, _side
+from ..hybrid.system import relabel_permutation
+from .animation import StickFigure, _mirror, _side
 
 FPS = 25.0  # frames per second of the embedded poses; the page interpolates between them
 STEPS = 6  # steps of the optimised gait shown
@@ -231,7 +232,7 @@ def gait_segments(loop, steps: int) -> list:
             nxt = loop.domains[(k + 1) % len(loop.domains)].nodes_q[0]
             offset = np.zeros(n)
             offset[free] = after[free] - nxt[free]  # the free coordinates carry on
-            phys, mirror = phys[_permutation(R)], mirror * _mirror(mb, R)
+            phys, mirror = phys[relabel_permutation(R)], mirror * _mirror(mb, R)
             t += d.T
     return out
 

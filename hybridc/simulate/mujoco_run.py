@@ -32,6 +32,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..hybrid.system import relabel_permutation
 from .closed_loop import ClosedLoop
 from .run import controller_summary
 from .event_law import from_block
@@ -100,11 +101,6 @@ class MujocoRun:
                          "control_period_s": CONTROL_DT, "control": "zero-order hold"}
         d["wall_per_simulated_s"] = self.wall_s / self.simulated_s if self.simulated_s else None
         return d
-
-
-def _permutation(T) -> np.ndarray:
-    """π with (T q)[i] = ±q[π(i)]: the physical coordinate (and body) behind each model coordinate."""
-    return np.argmax(np.abs(T), axis=1)
 
 
 class MujocoWalk:
@@ -206,7 +202,7 @@ class MujocoWalk:
         d.qpos[:], d.qvel[:] = q0, dq0
         mj.mj_forward(m, d)
         T = np.eye(n)
-        perm = _permutation(T)
+        perm = relabel_permutation(T)
         nstep = max(1, int(round(CONTROL_DT / m.opt.timestep)))
         free = loop.free
         keep = [i for i in range(n) if i not in free]
@@ -263,7 +259,7 @@ class MujocoWalk:
                 switch = edge.direction * edge.value(qm, dqm, sol) >= 0
             if switch:
                 T = edge.R @ T
-                perm = _permutation(T)
+                perm = relabel_permutation(T)
                 if k == len(loop.domains) - 1 and loop.law is not None:
                     # the next step's α from MuJoCo's state at the touchdown, on (or within a soft contact's
                     # depth of) the section
