@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from hybridc.gait.verify import verify
+from hybridc.hybrid.checks import landed_rows
 from hybridc.solve.ipopt import solve
 
 
@@ -31,7 +32,8 @@ def test_same_optimum_as_the_tied_copies(rabbit, rabbit_solution, rabbit_per_dom
     rep = verify(built.system, built.problem, sol.x)
     assert rep.constraint_violation < 1e-6, rep.constraint_violation
     p = built.problem
-    assert rep.n_rows == p.n_g + int((np.isfinite(p.x_lb) | np.isfinite(p.x_ub)).sum())
+    landed = sum(len(landed_rows(built.system, dom, exact=True)) for dom in built.system.domains)  # checked apart
+    assert rep.n_rows == p.n_g + int((np.isfinite(p.x_lb) | np.isfinite(p.x_ub)).sum()) + landed
     assert abs(sol.objective - rabbit_solution.objective) <= 1e-6 * abs(rabbit_solution.objective)
     for dom in rabbit.system.domains:  # T, α and θ± of the two solutions
         a = rabbit_solution.x[rabbit.problem.node_slices[(dom.index, 0)]["P"]]

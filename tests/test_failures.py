@@ -25,10 +25,13 @@ RABBIT = os.path.join(ROOT, "specs", "rabbit.yaml")
 RESULT_FILES = {"gait.yaml", "trajectories.npz", "solution.npz", "summary.json"}
 
 
-def _spec(directory, name: str, max_iter: int = 1000, hessian: str = "exact") -> str:
+def _spec(directory, name: str, max_iter: int = 1000, hessian: str = "exact", shin: str = "0.4") -> str:
+    """RABBIT at 5 cardinal nodes; `shin` (the feet's offset, m) gives code of its own: the build cache keys on
+    the generated code, not on the spec's name."""
     text = open(RABBIT).read()
     for old, new in (("cardinal_nodes: 13", "cardinal_nodes: 5"), ("name: rabbit", f"name: {name}"),
-                     ("max_iter: 1000", f"max_iter: {max_iter}"), ("hessian: exact", f"hessian: {hessian}")):
+                     ("max_iter: 1000", f"max_iter: {max_iter}"), ("hessian: exact", f"hessian: {hessian}"),
+                     ("offset: [0, 0, -0.4]", f"offset: [0, 0, -{shin}]")):
         assert old in text, old
         text = text.replace(old, new)
     path = os.path.join(directory, f"{name}-{max_iter}.yaml")
@@ -193,7 +196,8 @@ def test_an_interrupted_build_leaves_results_and_the_next_build_picks_up(work):
     out, build = work / "interrupted", work / "build"
     shutil.copytree(work / "good", out)
     before = _contents(out)
-    spec = _spec(str(work), "rabbit_interrupted")  # not compiled yet (a build directory of its own)
+    spec = _spec(str(work), "rabbit_interrupted", shin="0.4001")  # code not compiled yet
+    libraries = {n for n in os.listdir(build) if n.endswith(".so")}
 
     # SIGINT (Ctrl-C) while compiling: exit 130, one line, results untouched
     proc = _start(spec, out, build)
@@ -213,7 +217,7 @@ def test_an_interrupted_build_leaves_results_and_the_next_build_picks_up(work):
             assert (obj_dir / name).read_bytes()[:4] == b"\x7fELF", name
         else:
             assert re.search(r"\.o\.tmp\d+-", name), name
-    assert not [n for n in os.listdir(build / "rabbit_interrupted") if n.endswith(".so")]  # never linked
+    assert {n for n in os.listdir(build) if n.endswith(".so")} == libraries  # never linked
     # a half-written object as a killed compiler leaves it: under a temporary name, which no build reads
     (obj_dir / f"bundle00-0123456789abcdef0123.o.tmp{proc.pid}-0badc0de").write_bytes(b"\x7fELF\x02")
 
@@ -233,12 +237,15 @@ def test_an_interrupted_build_leaves_results_and_the_next_build_picks_up(work):
 
 def test_two_builds_at_once_share_a_build_directory(work):
     build = work / "build"
-    specs = [_spec(str(work), name, hessian="limited-memory") for name in ("rabbit_left", "rabbit_right")]
+    specs = [_spec(str(work), name, hessian="limited-memory", shin=shin)
+             for name, shin in (("rabbit_left", "0.4002"), ("rabbit_right", "0.4003"))]
     procs = [_start(spec, work / f"parallel{k}", build) for k, spec in enumerate(specs)]
     outputs = [p.communicate(timeout=300) for p in procs]
     for k, (p, (stdout, stderr)) in enumerate(zip(procs, outputs)):
         assert p.returncode == 0, stderr
-        assert re.search(r"\[  compile\] +[0-9.]+ s  libhybridc-\w+\.so \((\d+) of \1 translation units", stdout)
+        # the units of code both specs have may be compiled by either build; their own code by each
+        m = re.search(r"\[  compile\] +[0-9.]+ s  libhybridc-\w+\.so \((\d+) of (\d+) translation units", stdout)
+        assert m and 0 < int(m[1]) <= int(m[2]), stdout
         summary = json.loads((work / f"parallel{k}" / "summary.json").read_text())
         assert summary["success"] is True and summary["spec"] == specs[k]
         assert RESULT_FILES <= set(os.listdir(work / f"parallel{k}"))

@@ -84,8 +84,15 @@ def test_a_point_on_a_flat_foot_lands_on_its_sole():
     found = {e.name: landing(system, e) for e in system.edges}
     toe, heel = found["toe_strike"], found["heel_strike"]
     target = system.domains[system.edges[[e.name for e in system.edges].index("toe_strike")].target]
-    assert target.contacts[toe.contact].name == "stance_foot" and not toe.own_point and not toe.exact
-    assert heel.own_point and heel.exact
+    assert target.contacts[toe.contact].name == "stance_foot" and not toe.own_point
+    assert heel.own_point
+    # the heel is down already and the toe strikes: the flat foot's height is given, but not by the guard alone;
+    # and the toe that stood on the ground stands on it still (through the relabelling)
+    assert landed_rows(system, target) == set(target.ground_rows) and not landed_rows(system, target, exact=True)
+    assert [target.eta_names[r] for r in target.ground_rows] == ["stance_foot.z", "swing_toe.z"]
+    heel_target = system.domains[system.edges[[e.name for e in system.edges].index("heel_strike")].target]
+    heel_row = heel_target.ground_rows[heel.contact]
+    assert heel_row in landed_rows(system, heel_target, exact=True)
     assert found["toe_lift_off"] is None and found["heel_lift_off"] is None  # force guards strike nothing
 
 

@@ -218,7 +218,7 @@ def test_rows_agree_with_the_generated_constraints(request, system_name, scale):
     assert rep.unverified_rows == 0
     assert rep.unmatched == []
     # and the heights of the contacts that the guards land, which the NLP leaves to the guards
-    landed = sum(len(landed_rows(built.system, dom)) for dom in built.system.domains)
+    landed = sum(len(landed_rows(built.system, dom, exact=True)) for dom in built.system.domains)
     assert rep.n_rows == p.n_g + int((np.isfinite(p.x_lb) | np.isfinite(p.x_ub)).sum()) + landed
     assert violation < 1e-8, violation
     assert value < 1e-8, value

@@ -410,8 +410,8 @@ def continued_from(mech, dom) -> tuple:
     phase variable, the velocity of new constraints that the predecessor's constraints imply, and outputs that
     they fix. Across an impact that keeps the positions: the positions of the shared constraints and outputs.
     Across any edge: the positions of fixed outputs that prev's fixed outputs give through the reset, and the
-    ground row of the contact that a height guard's point lands as (`landed_rows`, checked apart:
-    `landed_contacts`)."""
+    ground rows that the guard and prev's ground rows give (`landed_rows`; those of the guard alone are checked
+    apart, the rest are in the drift)."""
     system = mech.system
     doms = system.domains
     prev = doms[(dom.index - 1) % len(doms)]
@@ -451,7 +451,7 @@ def initial_conditions(mech, problem, x, dom, st: State, label) -> list:
         values = np.append(values, st.theta[0] - st.nd.theta_plus)
         names.append("phase_start")
     blocks = [_equal("initial_conditions", f"initial_{dom.name}", label, names, values)]
-    landed = sorted(landed_rows(mech.system, dom))
+    landed = sorted(landed_rows(mech.system, dom, exact=True))  # the rest: in the drift (`invariant_drift`)
     if landed:
         blocks.append(_equal("initial_conditions", None, label, [f"landed[{dom.eta_names[i]}]" for i in landed],
                              h.eta[landed]))

@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import SpecError
 from ..model.mirror import mirror_problem, robot_size
 from ..model.numeric import PinocchioModel
-from .numeric import central_jacobian, holonomic_values, in_row_space, linear_value
+from .numeric import central_jacobian, holonomic_jacobian, holonomic_values, in_row_space, linear_value
 from .system import nominal_configuration, posed_configuration
 
 
@@ -28,7 +28,7 @@ def check_system(system) -> None:
 
 
 # How closely the point that strikes must land on a contact's link: the mirror check's 1 % of the robot's size
-# (model/mirror.py) for the spec check; to rounding for the landing to replace the contact's ground row.
+# (model/mirror.py) for the spec check. A free coordinate of the reset moves a ground row beyond rounding.
 LANDING_TOL = 0.01
 EXACT_TOL = 1e-9
 
@@ -36,13 +36,10 @@ EXACT_TOL = 1e-9
 @dataclass(frozen=True)
 class Landing:
     """Where the point of an edge's height guard lands in the target domain: the target contact whose link it
-    is on after the reset (index into target.contacts, or None), whether it is that contact's own point, and
-    whether the guard then gives that contact's ground row at the first node exactly (H_e(q-) = 0 with
-    q+ = R q-: the row η(q0) = 0 imposed again would be a dependent row)."""
+    is on after the reset (index into target.contacts, or None), and whether it is that contact's own point."""
 
     contact: int | None
     own_point: bool = False
-    exact: bool = False
 
 
 def landing(system, edge) -> Landing | None:
@@ -57,8 +54,7 @@ def landing(system, edge) -> Landing | None:
     target = system.domains[edge.target]
     R = edge.relabel
     mirror = np.diag([1.0, -1.0, 1.0]) if not np.array_equal(R, np.eye(mb.n)) else np.eye(3)
-    q1 = posed_configuration(mb, system.spec)
-    configurations = [q1, q1 + 0.05 * np.sin(1.0 + np.arange(mb.n))]
+    configurations = _configurations(system)
     size = max(1e-3, robot_size(mb))
     point = edge.guard_point
     best = None
@@ -72,29 +68,19 @@ def landing(system, edge) -> Landing | None:
         spread = float(np.linalg.norm(local[0] - local[1]))
         if spread > LANDING_TOL * size:
             continue
-        miss = float(np.linalg.norm(local[0] - np.asarray(c.point.offset)))
-        own = miss <= LANDING_TOL * size
-        exact = own and spread <= EXACT_TOL * size and miss <= EXACT_TOL * size and not _free_moves_height(
-            num, c, edge, configurations)
+        own = float(np.linalg.norm(local[0] - np.asarray(c.point.offset))) <= LANDING_TOL * size
         if own or c.type in ("line", "planar"):  # a point of a toe line, or of a flat foot's sole, is held too
-            found = Landing(k, own, exact)
+            found = Landing(k, own)
             if best is None or (found.own_point and not best.own_point):
                 best = found
     return best or Landing(None)
 
 
-def _free_moves_height(num, contact, edge, configurations) -> bool:
-    """Whether a coordinate the reset leaves free moves the contact's height above the ground (BasePosX on a
-    slope): then the guard does not give the landed contact's ground row."""
-    if not edge.free:
-        return False
-    for q in configurations:
-        qp = edge.relabel @ q
-        grad = central_jacobian(lambda x: [contact.ground.height_of(
-            num.point(x, contact.point.link, contact.point.offset))], qp)[0]
-        if np.abs(grad[edge.free]).max() > EXACT_TOL * max(1.0, np.abs(grad).max()):
-            return True
-    return False
+def _configurations(system) -> list:
+    """The configurations the kinematic checks compare at: the nominal one with the posture, and a perturbed one
+    (a coincidence of one configuration is not a property of the model)."""
+    q1 = posed_configuration(system.model, system.spec)
+    return [q1, q1 + 0.05 * np.sin(1.0 + np.arange(system.model.n))]
 
 
 def _check_landings(system) -> None:
@@ -198,11 +184,39 @@ def _check_phase_moves(system) -> None:
                                 "undefined", "build θ(q) from coordinates the domain moves, e.g. the stance leg's angle")
 
 
-def landed_rows(system, dom) -> set:
-    """Indices into η of `dom` whose initial condition η(q0) = 0 the entering edge's guard gives already: the
-    ground row of the contact that the point that struck lands as, exactly (`Landing.exact`)."""
-    edge = system.edge_from((dom.index - 1) % len(system.domains))
-    found = landing(system, edge) if edge.target == dom.index else None
-    if found is None or not found.exact:
+def landed_rows(system, dom, exact: bool = False) -> set:
+    """Indices into η of `dom`'s ground rows whose initial condition η(q0) = 0 the entering edge gives already:
+    imposed again, each would be a dependent row of the constraint Jacobian. With q+ = R q-, such a row's
+    gradient lies, at every configuration compared, in the span of the gradients at q- of
+    - the height guard: the point that struck lands as the contact's own point, exactly (`exact=True` returns
+      only these; the verification checks them apart);
+    - and of the source's own ground rows: a heel that is already down and the toe that strikes give the flat
+      foot's height, up to the collocation drift of the heel's, which the verification reports as drift.
+    A coordinate the reset leaves free that moves the row (BasePosX on a slope) keeps it."""
+    k = dom.index
+    edge = system.edge_from((k - 1) % len(system.domains))
+    if edge.target != k or not dom.contacts or system.model.base == "fixed":
         return set()
-    return {dom.ground_rows[found.contact]}
+    src = system.domains[edge.source]
+    num = PinocchioModel(system.model, system.gravity)
+    R = edge.relabel
+    point = edge.guard_point if edge.guard_axis == 2 else None
+    rows = None
+    for q in _configurations(system):
+        basis = []
+        if point is not None:
+            basis.append(central_jacobian(
+                lambda x: [system.ground.height_of(num.point(x, point.link, point.offset))], q)[0])
+        if not exact and src.contacts:
+            basis.extend(holonomic_jacobian(num, src, q)[src.ground_rows])
+        if not basis:
+            return set()
+        T = holonomic_jacobian(num, dom, R @ q)
+        here = set()
+        for r in dom.ground_rows:
+            if edge.free and np.abs(T[r][edge.free]).max() > EXACT_TOL * max(1.0, np.abs(T[r]).max()):
+                continue
+            if in_row_space(np.array(basis), T[r] @ R)[0]:
+                here.add(r)
+        rows = here if rows is None else rows & here
+    return rows

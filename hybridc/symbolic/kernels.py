@@ -411,8 +411,8 @@ def continued_from(system, dom) -> Continued:
     positions of the shared constraints and outputs only; the velocities jump, and J q̇+ = 0, ẏ2+ = 0 are the
     conditions of the impact (hybrid invariance). Across any edge: the positions of outputs with fixed
     coefficients that the predecessor's fixed outputs give through the position reset. The shared values stay
-    tied by eqs. (39)-(40). Across an edge whose guard is a point's height: the ground row of the contact that
-    point lands as (hybrid/checks.py, `landed_rows`), which the guard and the position reset give."""
+    tied by eqs. (39)-(40). Across any edge: the ground rows that the guard and the source's ground rows give
+    through the position reset (hybrid/checks.py, `landed_rows`): the contact the striking point lands as."""
     k = dom.index
     prev = system.domains[(k - 1) % len(system.domains)]
     edge = system.edge_from(prev.index)
