@@ -90,6 +90,9 @@ def test_a_point_on_a_flat_foot_lands_on_its_sole():
     # and the toe that stood on the ground stands on it still (through the relabelling)
     assert landed_rows(system, target) == set(target.ground_rows) and not landed_rows(system, target, exact=True)
     assert [target.eta_names[r] for r in target.ground_rows] == ["stance_foot.z", "swing_toe.z"]
+    # that toe, carried through the flat-footed domains, is on the ground when the heel lifts and the foot pivots
+    heel_lift = next(d for d in system.domains if d.name == "heel_lift")
+    assert landed_rows(system, heel_lift) == set(heel_lift.ground_rows)
     heel_target = system.domains[system.edges[[e.name for e in system.edges].index("heel_strike")].target]
     heel_row = heel_target.ground_rows[heel.contact]
     assert heel_row in landed_rows(system, heel_target, exact=True)

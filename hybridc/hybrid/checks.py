@@ -185,38 +185,90 @@ def _check_phase_moves(system) -> None:
 
 
 def landed_rows(system, dom, exact: bool = False) -> set:
-    """Indices into η of `dom`'s ground rows whose initial condition η(q0) = 0 the entering edge gives already:
-    imposed again, each would be a dependent row of the constraint Jacobian. With q+ = R q-, such a row's
-    gradient lies, at every configuration compared, in the span of the gradients at q- of
-    - the height guard: the point that struck lands as the contact's own point, exactly (`exact=True` returns
-      only these; the verification checks them apart);
-    - and of the source's own ground rows: a heel that is already down and the toe that strikes give the flat
-      foot's height, up to the collocation drift of the heel's, which the verification reports as drift.
-    A coordinate the reset leaves free that moves the row (BasePosX on a slope) keeps it."""
-    k = dom.index
-    edge = system.edge_from((k - 1) % len(system.domains))
-    if edge.target != k or not dom.contacts or system.model.base == "fixed":
-        return set()
-    src = system.domains[edge.source]
+    """Indices into η of `dom`'s ground rows whose initial condition η(q0) = 0 the cycle's guards give already:
+    imposed again, each would be a (nearly) dependent row of the constraint Jacobian. `exact=True`: only those
+    that the entering edge's height guard gives alone, through q+ = R q- (the point that struck lands as the
+    contact's own point); the verification checks them apart, and the rest with the holonomic drift. See
+    `_grounded`."""
+    cache = system.__dict__.setdefault("_grounded", {})
+    if "rows" not in cache:
+        cache["rows"] = _grounded(system)
+    return set(cache["rows"][dom.index][1 if exact else 0])
+
+
+def _grounded(system) -> list:
+    """Per domain (landed, exact): the ground rows at its first node known to be 0 from the height guards.
+
+    A height guard H(q-) = 0 is an imposed row at the source's last node: the point that struck is on the ground.
+    Such knowledge, a function f(q) known to be 0, crosses an edge through q+ = R q- (not when a coordinate the
+    reset leaves free moves it: BasePosX on a slope) and lasts through a domain while the domain's holonomic
+    constraints hold f constant (∂f/∂q in the span of their gradients: a toe on a foot that stays flat), up to
+    the collocation drift. A ground row whose gradient lies in the span of what is known at the domain's start
+    is left out: a heel that is down and the toe that strikes give the flat foot's height; that toe, carried
+    through the flat-footed domains, gives the stance toe's height when the heel lifts. Only guards seed the
+    knowledge, never a ground row imposed somewhere else, so a dropped row never rests on itself. Decided at two
+    configurations (`_configurations`), twice around the cycle so that what the last domains know reaches the
+    first."""
+    n_dom = len(system.domains)
+    result = [(set(), set()) for _ in range(n_dom)]
+    if system.model.base == "fixed":
+        return result
     num = PinocchioModel(system.model, system.gravity)
-    R = edge.relabel
-    point = edge.guard_point if edge.guard_axis == 2 else None
-    rows = None
-    for q in _configurations(system):
-        basis = []
-        if point is not None:
-            basis.append(central_jacobian(
-                lambda x: [system.ground.height_of(num.point(x, point.link, point.offset))], q)[0])
-        if not exact and src.contacts:
-            basis.extend(holonomic_jacobian(num, src, q)[src.ground_rows])
-        if not basis:
-            return set()
-        T = holonomic_jacobian(num, dom, R @ q)
-        here = set()
+    configurations = _configurations(system)
+    n = system.model.n
+
+    def guard(edge):
+        point = edge.guard_point if edge.guard_axis == 2 else None
+        if point is None:
+            return None
+        return lambda q: system.ground.height_of(num.point(q, point.link, point.offset))
+
+    def gradients(fs, q):
+        return np.array([central_jacobian(lambda x: [f(x)], q)[0] for f in fs]).reshape(len(fs), n)
+
+    def spans(fs, g, q):
+        return bool(fs) and in_row_space(gradients(fs, q), g)[0]
+
+    def across(edge, f):
+        """f known at q- as a function of q+, or None if a free coordinate of the reset moves it."""
+        R_inv = np.linalg.inv(edge.relabel)
+        g = lambda q, f=f: f(R_inv @ q)  # noqa: E731
+        for q in configurations:
+            grad = central_jacobian(lambda x: [g(x)], q)[0]
+            if edge.free and np.abs(grad[edge.free]).max() > EXACT_TOL * max(1.0, np.abs(grad).max()):
+                return None
+        return g
+
+    def add(known, f):
+        """known + f, unless f's gradient is in the span of known's already (at every configuration)."""
+        if not all(spans(known, central_jacobian(lambda x: [f(x)], q)[0], q) for q in configurations):
+            known.append(f)
+
+    held = [[holonomic_jacobian(num, dom, q) for q in configurations] if dom.n_eta else None
+            for dom in system.domains]
+    known_at_start = [[] for _ in range(n_dom)]
+    order = [0]
+    while len(order) < n_dom:
+        order.append(system.edge_from(order[-1]).target)
+    for _ in range(2):
+        for k in order:
+            carried = [f for f in known_at_start[k] if held[k] is not None and all(  # held constant to the end
+                in_row_space(J, central_jacobian(lambda x: [f(x)], q)[0])[0] for J, q in zip(held[k], configurations))]
+            edge = system.edge_from(k)
+            ends = carried + ([guard(edge)] if guard(edge) else [])
+            nxt = known_at_start[edge.target] = []
+            for f in ends:
+                g = across(edge, f)
+                if g is not None:
+                    add(nxt, g)
+    for k, dom in enumerate(system.domains):
+        entering = next(e for e in system.edges if e.target == k)
+        exact = [across(entering, guard(entering))] if guard(entering) else []
+        exact = [f for f in exact if f is not None]
         for r in dom.ground_rows:
-            if edge.free and np.abs(T[r][edge.free]).max() > EXACT_TOL * max(1.0, np.abs(T[r]).max()):
-                continue
-            if in_row_space(np.array(basis), T[r] @ R)[0]:
-                here.add(r)
-        rows = here if rows is None else rows & here
-    return rows
+            rows = [J[r] for J in held[k]]
+            if all(spans(known_at_start[k], g, q) for g, q in zip(rows, configurations)):
+                result[k][0].add(r)
+            if all(spans(exact, g, q) for g, q in zip(rows, configurations)):
+                result[k][1].add(r)
+    return result

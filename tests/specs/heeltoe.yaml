@@ -123,12 +123,12 @@ edges:
   - name: heel_strike
     source: heel_lift
     target: heel_strike
-    guard: {point: left_heel, axis: z, direction: falling}
+    guard: {point: left_heel, axis: z, direction: falling, min_speed: 0.05}
     reset: {impact: plastic}
   - name: toe_strike
     source: heel_strike
     target: toe_strike
-    guard: {point: left_toe, axis: z, direction: falling}
+    guard: {point: left_toe, axis: z, direction: falling, min_speed: 0.05}
     reset:
       impact: plastic
       relabel:
