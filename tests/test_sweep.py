@@ -398,6 +398,36 @@ def test_ctrl_c_keeps_finished_points_and_the_rerun_continues(work, scheduler, c
     assert len([ln for ln in lines if ln.startswith("[    sweep]")]) == count - len(finished)
 
 
+def test_sigterm_stops_a_sweep_in_this_process_and_the_rerun_continues(work, capsys):
+    """`timeout` or a batch scheduler sends SIGTERM: the sweep without workers stops as after Ctrl-C (it used to
+    record the point being solved as failed, retry it and go on)."""
+    out = work.root / "terminated"
+    count = 16
+    args = [work.spec, "--vary", f"constraints[0].value=0.7:0.85:{count}", "--out", str(out), "--build-dir",
+            work.build, "--no-stability", "--workers", "0"]
+    proc = subprocess.Popen([sys.executable, "-m", "hybridc.cli", "sweep", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        first = [proc.stdout.readline(), proc.stdout.readline()]
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert all("solved" in ln for ln in first), first
+    assert proc.returncode == 143 and err.strip().startswith("hybridc: terminated (SIGTERM); every finished"), err
+    assert "Traceback" not in err and "retrying" not in err, err
+    finished = sorted(n for n in os.listdir(out / "points") if not n.startswith(".") and n[:3].isdigit()
+                      and not n.endswith(".failed"))
+    assert 2 <= len(finished) < count and not (out / "library.yaml").exists()
+
+    code, lines, err = _sweep(capsys, *args)
+    assert code == 0, err
+    entries = yaml.safe_load((out / "library.yaml").read_text())["points"]
+    assert sum(e["start"] == "kept from an earlier run" for e in entries) == len(finished)
+    assert all(e["status"] == "solved" for e in entries)
+
+
 @pytest.fixture(scope="module")
 def grid(work):
     """RABBIT at 0.7 and 0.8 m/s with the swing foot at least 0, 0.01 and 0.02 m above the ground, in this

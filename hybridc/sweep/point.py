@@ -52,6 +52,11 @@ def prepare(job: dict) -> str:
     return compiled(job).pipeline.key
 
 
+class SweepTerminated(Exception):
+    """SIGTERM (`timeout`, a batch scheduler) stopped the sweep: the finished points are kept, and the same command
+    continues. An Exception, not a KeyboardInterrupt, so that a Dask worker hands it back like any other."""
+
+
 def solve_point(job: dict, name: str, overrides: list, start: dict | None) -> dict:
     """Solve, verify and write one point into <out>/points/<name>; then simulate it (stability). `start`: the
     neighbour's x (and lam_x, lam_g for a primal-dual warm start), or None for the spec's initial guess.
@@ -70,6 +75,8 @@ def solve_point(job: dict, name: str, overrides: list, start: dict | None) -> di
     # what an earlier run left at this point is not a result of these values (a kept point is not solved
     # again): the solved or failed one goes
     shutil.rmtree(target if not result.success else target + ".failed", ignore_errors=True)
+    if result.solution.stopped_by == "SIGTERM":  # the solve's last iterate is kept as a failed point
+        raise SweepTerminated(name)
     if result.success:
         if job["stability"]:
             _analyse(result)

@@ -9,13 +9,17 @@ library (library.py) and its report (report.py) are written at the end.
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from ..errors import BuildError, HybridcError, SpecError
 from .grid import Grid, parse_vary, with_spec_values
 from .plan import COLD, Plan
+from .point import SweepTerminated
 from .progress import Progress
 
 
@@ -96,12 +100,13 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
     runner = _runner(scheduler, workers) if not plan.finished else None  # all kept: no cluster to start
     tasks = []
     try:
-        if runner is not None:
-            runner.run_everywhere(prepare, job)
-        times["start_workers_s"] = time.perf_counter() - t1
-        t2 = time.perf_counter()
-        if runner is not None:
-            tasks = _solve_points(plan, runner, job, rows, progress)
+        with _terminate_between_solves():
+            if runner is not None:
+                runner.run_everywhere(prepare, job)
+            times["start_workers_s"] = time.perf_counter() - t1
+            t2 = time.perf_counter()
+            if runner is not None:
+                tasks = _solve_points(plan, runner, job, rows, progress)
     finally:
         progress.close()
         where = runner.where() if runner is not None else "without workers (every point was kept)"
@@ -111,6 +116,25 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
     library = Library(grid, rows, out, times, where, tasks)
     write_library(library, compiled, job)
     return library
+
+
+@contextmanager
+def _terminate_between_solves():
+    """SIGTERM stops the sweep as Ctrl-C does: between solves here (a solve in this process stops at its next
+    iteration and raises SweepTerminated from solve_point), and while this process waits for Dask workers."""
+    main = threading.current_thread() is threading.main_thread()
+    if not main or signal.getsignal(signal.SIGTERM) is signal.SIG_IGN:
+        yield
+        return
+
+    def terminated(signum, frame):
+        raise SweepTerminated("SIGTERM")
+
+    previous = signal.signal(signal.SIGTERM, terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _solve_points(plan: Plan, runner, job: dict, rows: dict, progress: Progress) -> list:
@@ -225,6 +249,10 @@ def cmd_sweep(args) -> int:
         print("hybridc: interrupted; every finished point is kept under its points/ directory, and the same "
               "command continues the sweep", file=sys.stderr, flush=True)
         return 130
+    except SweepTerminated:
+        print("hybridc: terminated (SIGTERM); every finished point is kept under its points/ directory, and the "
+              "same command continues the sweep", file=sys.stderr, flush=True)
+        return 143
     n, failed = len(library.grid), library.failed
     t = library.times
     print(f"{n - len(failed)} of {n} gaits in {t['points_s']:.1f} s {library.where} (compile "
