@@ -44,6 +44,12 @@ class DaskRunner:
                 if main:
                     signal.signal(signal.SIGINT, previous)
             self.client = Client(self.cluster)
+        # Ctrl-C or SIGTERM in a wait on the client raises in its event loop's callback too, which tornado would
+        # log as an error with a traceback above the sweep's one line; any other failure reaches the sweep as
+        # the task's exception
+        self._tornado = logging.getLogger("tornado.application")
+        self._tornado_level = self._tornado.level
+        self._tornado.setLevel(logging.CRITICAL)
         self.completed = as_completed()
 
     @property
@@ -74,6 +80,7 @@ class DaskRunner:
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+        self._tornado.setLevel(self._tornado_level)
 
 
 class SerialRunner:
