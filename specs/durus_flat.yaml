@@ -23,10 +23,10 @@
 # δp_hip = -(La + Lc + Lt) θ_ankle - Lt θ_knee (linearised, eq. 48 in this model's conventions) with
 # La = 0.2195 m (sole to ankle), Lc = 0.34 m (calf), Lt = 0.37 m (thigh).
 #
-# NLP size (`hybridc check specs/durus_flat.yaml`): 5486 variables, 6326 constraints, 111847 Jacobian
+# NLP size (`hybridc check specs/durus_flat.yaml`): 5486 variables, 6325 constraints, 111837 Jacobian
 # non-zeros, density 0.322 %, because this spec keeps one block of domain parameters P = (T, α, θ±, v_d, d) per
 # domain (`domain_parameters: per_domain`, at the end). With the paper's layout, `domain_parameters: per_node`
-# (P copied at every node and tied, eqs. 44-45): 9236 variables, 10076 constraints, 119347 non-zeros, density
+# (P copied at every node and tied, eqs. 44-45): 9236 variables, 10075 constraints, 119347 non-zeros, density
 # 0.128 %; the paper reports 8974, 9893 and 0.13 %. Against the paper, the differences come from what is copied
 # besides T and α: θ± of the phase variable, the desired velocity v_d and the distance d of the cost of
 # transport (+4 per node), the impulse δF and η̄ of both domains (but the feet's heights, which the ground holds)

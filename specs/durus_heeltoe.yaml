@@ -37,11 +37,11 @@
 # impact as well. The velocity output y1 = d/dt δp_hip - v_d acts on toe_strike and toe_lift, as in the paper,
 # and on heel_strike (above).
 #
-# NLP size (`hybridc check specs/durus_heeltoe.yaml`): 10677 variables, 11406 constraints, 218460 Jacobian
+# NLP size (`hybridc check specs/durus_heeltoe.yaml`): 10677 variables, 11403 constraints, 218430 Jacobian
 # non-zeros with one parameter block per domain (`domain_parameters: per_domain`, at the end); with the paper's
-# per-node copies (`--set domain_parameters=per_node`) 17279 variables and 18008 constraints; the paper reports
+# per-node copies (`--set domain_parameters=per_node`) 17279 variables and 18005 constraints; the paper reports
 # 21309 and 22721. The node counts are the paper's (10, 15, 20, 12 cardinal nodes: 110 nodes), so the
-# difference, 4030 variables and 4713 constraints (about 37 and 43 per node), is in what the paper copies at
+# difference, 4030 variables and 4716 constraints (about 37 and 43 per node), is in what the paper copies at
 # every node, which it does not list: hybridc copies P = (T, α, v_d, θ±, d) of the domain's own outputs only, and
 # the holonomic constants η̄ (but the contacts' heights, which the ground holds) and the impulses once per domain
 # or edge.

@@ -429,7 +429,7 @@ def continued_from(mech, dom) -> tuple:
     positions, velocities = implied_outputs(mech, prev, dom, edge, exclude=outs)
     if not edge.identity:
         return etas, set(), outs | positions, velocities
-    return etas, shared | implied_constraints(mech, prev, dom, exclude=etas), outs | positions, outs | velocities
+    return etas, shared | implied_constraints(mech, prev, dom, exclude=shared), outs | positions, outs | velocities
 
 
 def initial_conditions(mech, problem, x, dom, st: State, label) -> list:

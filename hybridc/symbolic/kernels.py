@@ -432,7 +432,7 @@ def continued_from(system, dom) -> Continued:
     positions, velocities = implied_outputs(system, prev, dom, edge, exclude=outs)
     if not edge.identity:
         return Continued(frozenset(etas), frozenset(), frozenset(outs | positions), frozenset(velocities))
-    return Continued(frozenset(etas), frozenset(shared | implied_constraints(system, prev, dom, exclude=etas)),
+    return Continued(frozenset(etas), frozenset(shared | implied_constraints(system, prev, dom, exclude=shared)),
                      frozenset(outs | positions), frozenset(outs | velocities))
 
 
