@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import contextlib
 import signal
-import threading
 import time
 from dataclasses import dataclass, field
 
@@ -15,6 +14,7 @@ import casadi as ca
 import numpy as np
 
 from .options import ipopt_options
+from .signals import handling
 
 
 @dataclass
@@ -94,19 +94,12 @@ def _stop_on_signals(callback: _Iterations):
     raise KeyboardInterrupt once the whole solve has returned (minutes for DURUS), and SIGTERM would end the
     process without a word; instead either signal marks the callback, which stops IPOPT at the next iteration,
     and solve() then returns (SIGTERM) or raises SolveInterrupted (SIGINT) with the last iterate. Only the main
-    thread can set handlers, and a signal the process ignores stays ignored."""
-    watched = [s for s in (signal.SIGINT, signal.SIGTERM) if signal.getsignal(s) is not signal.SIG_IGN] \
-        if threading.current_thread() is threading.main_thread() else []
-
+    thread can set handlers, and a signal the process ignores stays ignored (`signals.handling`)."""
     def interrupted(signum, frame):
         callback.interrupted = signal.Signals(signum).name
 
-    previous = {s: signal.signal(s, interrupted) for s in watched}
-    try:
+    with handling((signal.SIGINT, signal.SIGTERM), interrupted):
         yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
 
 
 PROGRESS_INTERVAL_S = 10.0  # seconds between progress reports of a solve

@@ -11,12 +11,12 @@ from __future__ import annotations
 import os
 import signal
 import sys
-import threading
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from ..errors import BuildError, HybridcError, SpecError
+from ..solve.signals import handling
 from .grid import Grid, parse_vary, with_spec_values
 from .plan import COLD, Plan
 from .point import SweepTerminated
@@ -122,19 +122,11 @@ def sweep(spec: str, vary, *, out: str | None = None, sets=(), build_dir: str = 
 def _terminate_between_solves():
     """SIGTERM stops the sweep as Ctrl-C does: between solves here (a solve in this process stops at its next
     iteration and raises SweepTerminated from solve_point), and while this process waits for Dask workers."""
-    main = threading.current_thread() is threading.main_thread()
-    if not main or signal.getsignal(signal.SIGTERM) is signal.SIG_IGN:
-        yield
-        return
-
     def terminated(signum, frame):
         raise SweepTerminated("SIGTERM")
 
-    previous = signal.signal(signal.SIGTERM, terminated)
-    try:
+    with handling((signal.SIGTERM,), terminated):
         yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def _solve_points(plan: Plan, runner, job: dict, rows: dict, progress: Progress) -> list:
