@@ -410,8 +410,8 @@ def continued_from(mech, dom) -> tuple:
     phase variable, the velocity of new constraints that the predecessor's constraints imply, and outputs that
     they fix. Across an impact that keeps the positions: the positions of the shared constraints and outputs.
     Across any edge: the positions of fixed outputs that prev's fixed outputs give through the reset, and the
-    ground rows that the guard and prev's ground rows give (`landed_rows`; those of the guard alone are checked
-    apart, the rest are in the drift)."""
+    ground rows that the cycle's height guards give already (`landed_rows`; those of the entering guard alone
+    are checked apart, the rest are in the drift)."""
     system = mech.system
     doms = system.domains
     prev = doms[(dom.index - 1) % len(doms)]

@@ -215,34 +215,27 @@ def _grounded(system) -> list:
         return result
     num = PinocchioModel(system.model, system.gravity)
     configurations = _configurations(system)
-    n = system.model.n
+    at = range(len(configurations))
+
+    def across(edge, f):
+        """(f as a function of q+, its gradients at the configurations) for f known at q-; None if a coordinate
+        the reset leaves free moves it."""
+        R_inv = np.linalg.inv(edge.relabel)
+        g = lambda q: f(R_inv @ q)  # noqa: E731
+        grads = [central_jacobian(lambda x: [g(x)], q)[0] for q in configurations]
+        if edge.free and any(np.abs(d[edge.free]).max() > EXACT_TOL * max(1.0, np.abs(d).max()) for d in grads):
+            return None
+        return g, grads
 
     def guard(edge):
+        """What the edge's height guard puts on the ground, known at its target's start (None: nothing)."""
         point = edge.guard_point if edge.guard_axis == 2 else None
         if point is None:
             return None
-        return lambda q: system.ground.height_of(num.point(q, point.link, point.offset))
+        return across(edge, lambda q: system.ground.height_of(num.point(q, point.link, point.offset)))
 
-    def gradients(fs, q):
-        return np.array([central_jacobian(lambda x: [f(x)], q)[0] for f in fs]).reshape(len(fs), n)
-
-    def spans(fs, g, q):
-        return bool(fs) and in_row_space(gradients(fs, q), g)[0]
-
-    def across(edge, f):
-        """f known at q- as a function of q+, or None if a free coordinate of the reset moves it."""
-        R_inv = np.linalg.inv(edge.relabel)
-        g = lambda q, f=f: f(R_inv @ q)  # noqa: E731
-        for q in configurations:
-            grad = central_jacobian(lambda x: [g(x)], q)[0]
-            if edge.free and np.abs(grad[edge.free]).max() > EXACT_TOL * max(1.0, np.abs(grad).max()):
-                return None
-        return g
-
-    def add(known, f):
-        """known + f, unless f's gradient is in the span of known's already (at every configuration)."""
-        if not all(spans(known, central_jacobian(lambda x: [f(x)], q)[0], q) for q in configurations):
-            known.append(f)
+    def spans(known, grad, c) -> bool:
+        return bool(known) and in_row_space(np.array([k[1][c] for k in known]), grad)[0]
 
     held = [[holonomic_jacobian(num, dom, q) for q in configurations] if dom.n_eta else None
             for dom in system.domains]
@@ -252,23 +245,20 @@ def _grounded(system) -> list:
         order.append(system.edge_from(order[-1]).target)
     for _ in range(2):
         for k in order:
-            carried = [f for f in known_at_start[k] if held[k] is not None and all(  # held constant to the end
-                in_row_space(J, central_jacobian(lambda x: [f(x)], q)[0])[0] for J, q in zip(held[k], configurations))]
             edge = system.edge_from(k)
-            ends = carried + ([guard(edge)] if guard(edge) else [])
+            ends = [across(edge, f) for f, grads in known_at_start[k]  # held constant to the domain's end
+                    if held[k] is not None and all(in_row_space(held[k][c], grads[c])[0] for c in at)]
+            ends.append(guard(edge))
             nxt = known_at_start[edge.target] = []
-            for f in ends:
-                g = across(edge, f)
-                if g is not None:
-                    add(nxt, g)
+            for e in ends:  # unless the span of what is known has it already
+                if e is not None and not all(spans(nxt, e[1][c], c) for c in at):
+                    nxt.append(e)
     for k, dom in enumerate(system.domains):
-        entering = next(e for e in system.edges if e.target == k)
-        exact = [across(entering, guard(entering))] if guard(entering) else []
-        exact = [f for f in exact if f is not None]
+        entering = guard(next(e for e in system.edges if e.target == k))
+        exact = [entering] if entering is not None else []
         for r in dom.ground_rows:
-            rows = [J[r] for J in held[k]]
-            if all(spans(known_at_start[k], g, q) for g, q in zip(rows, configurations)):
+            if all(spans(known_at_start[k], held[k][c][r], c) for c in at):
                 result[k][0].add(r)
-            if all(spans(exact, g, q) for g, q in zip(rows, configurations)):
+            if all(spans(exact, held[k][c][r], c) for c in at):
                 result[k][1].add(r)
     return result

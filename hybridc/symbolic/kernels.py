@@ -411,8 +411,8 @@ def continued_from(system, dom) -> Continued:
     positions of the shared constraints and outputs only; the velocities jump, and J q̇+ = 0, ẏ2+ = 0 are the
     conditions of the impact (hybrid invariance). Across any edge: the positions of outputs with fixed
     coefficients that the predecessor's fixed outputs give through the position reset. The shared values stay
-    tied by eqs. (39)-(40). Across any edge: the ground rows that the guard and the source's ground rows give
-    through the position reset (hybrid/checks.py, `landed_rows`): the contact the striking point lands as."""
+    tied by eqs. (39)-(40). Across any edge: the ground rows that the cycle's height guards give already, through
+    the resets and the domains whose constraints hold them (hybrid/checks.py, `landed_rows`)."""
     k = dom.index
     prev = system.domains[(k - 1) % len(system.domains)]
     edge = system.edge_from(prev.index)
