@@ -1,7 +1,8 @@
 """Deterministic initial guesses that a user can replace: 'nominal', a seeded 'random' one, or a 'file'.
 
 The nominal guess walks: every domain ramps the phase variable θ(q) forward over the step around the middle
-of the coordinate bounds (moving the base at the required average velocity), so τ is well defined, the
+of the coordinate bounds, with the contact links levelled on the ground and kept level by the ramp (moving the
+base at the required average velocity), so τ is well defined, the
 outputs' Bézier coefficients reproduce the guess exactly, and the contact wrenches, spring deflections and
 torques balance the dynamics as far as the contacts allow.
 """
@@ -15,7 +16,7 @@ import numpy as np
 from ..errors import SpecError
 from ..hybrid.numeric import holonomic_values, linear_gradient, linear_value
 from ..hybrid.system import SOLE_EDGE_ROWS
-from ..model.mechanics import Mechanics
+from ..model.mechanics import Mechanics, contact_constraints_9
 from ..model.numeric import PinocchioModel
 from ..spec.types import AverageVelocity, StepLength
 
@@ -40,6 +41,8 @@ def nominal_guess(system, problem) -> np.ndarray:
     q_mid = np.array([_mid(a, b) for a, b in zip(problem.x_lb[s1["q"]], problem.x_ub[s1["q"]])])
     for name, value in spec.initial_guess.posture.items():  # the user's nominal posture, where given
         q_mid[mb.index(name)] = value
+    q_mid = _level_contacts(system, q_mid, [mb.index(n) for n in spec.initial_guess.posture],
+                            problem.x_lb[s1["q"]], problem.x_ub[s1["q"]])
     durations = []
     for dom in system.domains:
         s = problem.node_slices[(dom.index, 0)]
@@ -61,7 +64,7 @@ def nominal_guess(system, problem) -> np.ndarray:
         drift[mb.index("BasePos" + axis.upper())] = speed
     # the phase variable of the first domain ramps forward by 0.4 over the cycle
     g = linear_gradient(num, system.domains[0].phase, q_mid)
-    delta = system.domains[0].phase_direction * 0.4 * g / float(g @ g)
+    delta = _level_ramp(system, q_mid, g, system.domains[0].phase_direction * 0.4)
 
     def q_at(t):
         return q_mid + (t / period - 0.5) * delta + drift * t
@@ -100,6 +103,58 @@ def nominal_guess(system, problem) -> np.ndarray:
         q0 = x[problem.node_slices[(dom.index, 0)]["q"]]
         x[problem.domain_slices[dom.index]["eta_bar"]] = np.asarray(holonomic_values(num, dom, q0)[0])[dom.eta_bar_rows]
     return x
+
+
+def _contact_rotations(system):
+    """The contacts of every domain that hold orientation components, and a function q -> (their components
+    relative to the ground, their Jacobian): 0 where a contact link stands level."""
+    mech = Mechanics(system)
+    contacts = [c for dom in system.domains for c in dom.contacts if c.rotations]
+
+    def rows(q):
+        kin = mech.kinematics(q)
+        r, J = [], []
+        for c in contacts:
+            eta, _, _, jac = contact_constraints_9(kin, c)
+            r += eta[len(c.axes):]
+            J += jac[len(c.axes):]
+        return np.array(r), np.array(J).reshape(len(r), len(q))
+    return contacts, rows
+
+
+def _level_contacts(system, q, kept, lo, hi, rounds: int = 8) -> np.ndarray:
+    """q with the links of every domain's contacts level on the ground (their held orientation components 0):
+    the middle of a joint's bounds can stand a foot on its edge (DURUS's asymmetric ankle-roll range rolls it by
+    15°), and such a start needs kilonewtons of contact moments to balance. Gauss-Newton steps of least change,
+    in which the user's posture coordinates (`kept`) move a thousand times less than the others; the result is
+    kept inside the coordinate bounds."""
+    contacts, rows = _contact_rotations(system)
+    if not contacts:
+        return q
+    scale = np.ones(len(q))
+    scale[kept] = 1e-3
+    q = q.copy()
+    for _ in range(rounds):
+        r, J = rows(q)
+        if np.max(np.abs(r)) < 1e-12:
+            break
+        step = scale * (J.T @ np.linalg.lstsq((J * scale) @ J.T, -r, rcond=1e-8)[0])
+        q = np.clip(q + step, lo, hi)
+    return q
+
+
+def _level_ramp(system, q, g, change: float) -> np.ndarray:
+    """The least direction δ that moves the phase variable (gradient g) by `change` and leaves the contact links'
+    orientation unchanged, to first order: the hip travels over level feet instead of the whole posture tipping
+    with the phase. Where the contacts leave the phase no room, the phase gradient's own direction."""
+    fallback = change * g / float(g @ g)
+    contacts, rows = _contact_rotations(system)
+    if not contacts:
+        return fallback
+    _, J = rows(q)
+    A = np.vstack([g, J])
+    delta = np.linalg.lstsq(A, np.concatenate([[change], np.zeros(len(J))]), rcond=1e-8)[0]
+    return delta if abs(float(g @ delta) - change) < 1e-6 * abs(change) else fallback
 
 
 def _normal_forces(dom, edge, weight: float, s: float) -> np.ndarray:
