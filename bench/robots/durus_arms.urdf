@@ -257,7 +257,7 @@
     <axis xyz="1 0 0"/>
     <parent link="RightShoulderPitchLink"/>
     <child link="RightShoulderRollLink"/>
-    <limit lower="-1.57079632679" upper="-0.349065850399" effort="150" velocity="10.0"/>
+    <limit lower="-1.57079632679" upper="0.349065850399" effort="150" velocity="10.0"/>
   </joint>
   <link name="RightShoulderRollLink">
     <inertial>
@@ -272,7 +272,7 @@
     <axis xyz="0 0 1"/>
     <parent link="RightShoulderRollLink"/>
     <child link="RightShoulderYawLink"/>
-    <limit lower="-1.0471975512" upper="-1.0471975512" effort="80" velocity="10.0"/>
+    <limit lower="-1.0471975512" upper="1.0471975512" effort="80" velocity="10.0"/>
   </joint>
   <link name="RightShoulderYawLink">
     <inertial>

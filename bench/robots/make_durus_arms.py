@@ -66,7 +66,7 @@ def arm(side: str) -> str:
     out = [f"  <!-- {side.lower()} arm -->"]
     for (joint, axis, origin, (lo, hi), effort, what), link in zip(JOINTS, LINKS):
         if side == "Right" and joint in MIRRORED:
-            lo, hi = -hi, lo
+            lo, hi = -hi, -lo
         x, y, z = origin
         mass, (cx, cy, cz), (ixx, iyy, izz) = LINKS[link]
         out += [
