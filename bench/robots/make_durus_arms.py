@@ -2,7 +2,9 @@
 """Writes bench/robots/durus_arms.urdf: DURUS (specs/robots/durus.urdf: legs, foot springs, waist and torso,
 unchanged) with two arms of four revolute joints each on the torso link WaistPitchLink.
 
-    python bench/robots/make_durus_arms.py
+    python bench/robots/make_durus_arms.py [--print]
+
+(`--print`: write the URDF to stdout instead.)
 
 Each arm: shoulder pitch (about +y), shoulder roll (about +x), shoulder yaw (about +z), elbow pitch (about +y),
 in that order from the torso, with the conventions of durus.urdf (every frame world-aligned at q = 0, pitch
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import os
 import re
+import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -115,6 +118,9 @@ def main() -> None:
     assert anchor in text
     text = text.replace(anchor, arm("Left") + arm("Right") + anchor, 1)
     assert re.search(r'<link name="RightElbowPitchLink">', text)
+    if "--print" in sys.argv[1:]:
+        sys.stdout.write(text)
+        return
     with open(OUT, "w") as fh:
         fh.write(text)
     print(f"wrote {os.path.relpath(OUT, ROOT)}")
