@@ -65,9 +65,16 @@ outputs:
   waist_pitch: {linear: {WaistPitch: 1.0}}
   waist_yaw: {linear: {WaistYaw: 1.0}}
   swing_knee: {linear: {LeftKneePitch: 1.0}}
-  arms:   # held still, slightly out to the side, elbows a little bent; mirror-symmetric
-    posture: {LeftShoulderPitch: 0.0, LeftShoulderRoll: 0.1, LeftShoulderYaw: 0.0, LeftElbowPitch: -0.3,
-              RightShoulderPitch: 0.0, RightShoulderRoll: -0.1, RightShoulderYaw: 0.0, RightElbowPitch: -0.3}
+  # the arms: one output per joint, the right arm the stance side's (the relabelling swaps the arms with the
+  # legs); free Bézier coefficients, bounded near the posture in bounds.alpha
+  stance_shoulder_pitch: {linear: {RightShoulderPitch: 1.0}}
+  stance_shoulder_roll: {linear: {RightShoulderRoll: 1.0}}
+  stance_shoulder_yaw: {linear: {RightShoulderYaw: 1.0}}
+  stance_elbow: {linear: {RightElbowPitch: 1.0}}
+  swing_shoulder_pitch: {linear: {LeftShoulderPitch: 1.0}}
+  swing_shoulder_roll: {linear: {LeftShoulderRoll: 1.0}}
+  swing_shoulder_yaw: {linear: {LeftShoulderYaw: 1.0}}
+  swing_elbow: {linear: {LeftElbowPitch: 1.0}}
 
 domains:
   double_support:
@@ -83,7 +90,9 @@ domains:
       bezier_order: 4
       velocity: hip_velocity
       position: [stance_knee, stance_torso_pitch, stance_ankle_roll, stance_torso_roll, stance_hip_yaw,
-                 waist_roll, waist_pitch, waist_yaw, swing_knee, arms]
+                 waist_roll, waist_pitch, waist_yaw, swing_knee,
+                 stance_shoulder_pitch, stance_shoulder_roll, stance_shoulder_yaw, stance_elbow,
+                 swing_shoulder_pitch, swing_shoulder_roll, swing_shoulder_yaw, swing_elbow]
 
   single_support:
     cardinal_nodes: 20
@@ -108,7 +117,14 @@ domains:
         - waist_pitch
         - waist_yaw
         - swing_knee
-        - arms
+        - stance_shoulder_pitch
+        - stance_shoulder_roll
+        - stance_shoulder_yaw
+        - stance_elbow
+        - swing_shoulder_pitch
+        - swing_shoulder_roll
+        - swing_shoulder_yaw
+        - swing_elbow
         # nonstance slope: pelvis pitch + swing hip pitch + Lc/(Lc + Lt) swing knee
         - {name: swing_slope, linear: {RightAnklePitch: -1.0, RightKneePitch: -1.0, RightHipPitch: -1.0,
                                        LeftHipPitch: 1.0, LeftKneePitch: 0.4789}}
@@ -176,6 +192,16 @@ bounds:
     swing_foot_roll: [0, 0]
     swing_foot_pitch: [0, 0]
     swing_foot_yaw: [0, 0]
+    # the arms stay near the posture: 0.3 rad of shoulder pitch either way, a little roll outward, the elbows
+    # bent by 0.1 ... 0.7 rad
+    stance_shoulder_pitch: [-0.3, 0.3]
+    swing_shoulder_pitch: [-0.3, 0.3]
+    stance_shoulder_roll: [-0.3, 0.0]
+    swing_shoulder_roll: [0.0, 0.3]
+    stance_shoulder_yaw: [-0.2, 0.2]
+    swing_shoulder_yaw: [-0.2, 0.2]
+    stance_elbow: [-0.7, -0.1]
+    swing_elbow: [-0.7, -0.1]
 
 solver:
   max_iter: 4000
