@@ -18,18 +18,28 @@ from hybridc.pipeline import Pipeline
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SPEC = os.path.join(ROOT, "bench", "specs", "durus_arms.yaml")
+POSTURE_SPEC = os.path.join(ROOT, "bench", "specs", "durus_arms_posture.yaml")
 URDF = os.path.join(ROOT, "bench", "robots", "durus_arms.urdf")
 ARM_JOINTS = [f"{side}{j}" for side in ("Left", "Right")
               for j in ("ShoulderPitch", "ShoulderRoll", "ShoulderYaw", "ElbowPitch")]
-# `hybridc check bench/specs/durus_arms.yaml`
-NLP_SIZE = {"variables": 7422, "constraints": 8229, "jacobian_nnz": 154821}
+# `hybridc check SPEC`: variables, constraints, Jacobian non-zeros
+NLP_SIZE = {SPEC: (7422, 8237, 154901), POSTURE_SPEC: (7422, 8229, 154821)}
+
+
+def _checked(spec):
+    """The spec through every check, up to the NLP's layout (no Hessians: the check does not need them)."""
+    system, _, _, problem = Pipeline(spec, quiet=True).problem(hessian=False)
+    return system, problem
 
 
 @pytest.fixture(scope="module")
 def checked():
-    """The spec through every check, up to the NLP's layout (no Hessians: the check does not need them)."""
-    system, _, _, problem = Pipeline(SPEC, quiet=True).problem(hessian=False)
-    return system, problem
+    return _checked(SPEC)
+
+
+@pytest.fixture(scope="module")
+def posture_checked():
+    return _checked(POSTURE_SPEC)
 
 
 def test_the_urdf_is_the_generators_output():
@@ -73,14 +83,34 @@ def test_the_check_rejects_a_relabelling_without_the_arms():
         Pipeline(SPEC, quiet=True, overrides=[f"edges[1].reset.relabel.negate={negate}"]).problem(hessian=False)
 
 
-def test_the_nlp_has_the_stated_size(checked):
-    _, problem = checked
-    assert (problem.n_x, problem.n_g, problem.jacobian_nnz) == tuple(NLP_SIZE.values())
+def test_the_nlps_have_the_stated_sizes(checked, posture_checked):
+    for spec, (_, problem) in ((SPEC, checked), (POSTURE_SPEC, posture_checked)):
+        assert (problem.n_x, problem.n_g, problem.jacobian_nnz) == NLP_SIZE[spec], spec
 
 
-def test_the_posture_output_fixes_every_arm_coefficient(checked):
+def test_the_arm_outputs_have_bounded_free_coefficients(checked):
+    """The shipped variant: one output per arm joint, the right arm on the stance side, every coefficient between
+    its bounds.alpha, which are mirror images of the other side's."""
     system, problem = checked
     with open(SPEC) as fh:
+        alpha = yaml.safe_load(fh)["bounds"]["alpha"]
+    index = {n: k for k, n in enumerate(problem.x_names)}
+    for dom in system.domains:
+        names = {o.name for o in dom.outputs}
+        for part in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow"):
+            for side in ("stance", "swing"):
+                name = f"{side}_{part}"
+                assert name in names
+                lo, hi = alpha[name]
+                i = index[f"{dom.name}[0].alpha[{name}][2]"]
+                assert (problem.x_lb[i], problem.x_ub[i]) == (lo, hi) and lo < hi
+            a, b = alpha[f"stance_{part}"], alpha[f"swing_{part}"]
+            assert a == b if part in ("shoulder_pitch", "elbow") else a == [-b[1], -b[0]]
+
+
+def test_the_posture_output_fixes_every_arm_coefficient(posture_checked):
+    system, problem = posture_checked
+    with open(POSTURE_SPEC) as fh:
         posture = yaml.safe_load(fh)["outputs"]["arms"]["posture"]
     assert sorted(posture) == sorted(ARM_JOINTS)
     index = {n: k for k, n in enumerate(problem.x_names)}
