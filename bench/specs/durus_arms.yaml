@@ -211,14 +211,16 @@ solver:
   hessian: exact
 
 # A seeded random start: the nominal walking ramp with node-by-node noise at 0.2 of the default amplitudes. The
-# posture gives the ankle rolls and the arm joints their values (see the header).
+# posture gives the ankle rolls and the arm joints their values (see the header), and leans both legs by 0.18 rad
+# (hip roll +0.18, ankle roll -0.18: pelvis and feet level), which puts the centre of mass over the stance foot
+# (right) in both domains; with straight legs it is 10.7 cm to the side of it, half the hip width.
 initial_guess:
   type: random
   seed: 1
   noise: 0.2
   posture: {BasePosZ: 0.93, RightKneePitch: 0.3, LeftKneePitch: 0.3, RightHipPitch: -0.15,
             LeftHipPitch: -0.15, RightAnklePitch: -0.15, LeftAnklePitch: -0.15, BasePosY: 0.1,
-            RightHipRoll: 0.0, LeftHipRoll: 0.0, RightAnkleRoll: 0.0, LeftAnkleRoll: 0.0,
+            RightHipRoll: 0.18, LeftHipRoll: 0.18, RightAnkleRoll: -0.18, LeftAnkleRoll: -0.18,
             LeftShoulderPitch: 0.0, LeftShoulderRoll: 0.1, LeftShoulderYaw: 0.0, LeftElbowPitch: -0.3,
             RightShoulderPitch: 0.0, RightShoulderRoll: -0.1, RightShoulderYaw: 0.0, RightElbowPitch: -0.3}
 
