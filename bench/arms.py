@@ -45,17 +45,22 @@ def build(spec: str, out: str, build_dir: str, sets: list) -> dict:
     proc = subprocess.run(cmd, cwd=os.path.dirname(out), capture_output=True, text=True)
     wall = time.perf_counter() - t0
     path = out if proc.returncode == 0 else out + ".failed"
-    summary = os.path.join(path, "summary.json")
-    if not os.path.exists(summary):
+    if not os.path.exists(os.path.join(path, "summary.json")):
         raise SystemExit(f"bench: hybridc build failed (exit {proc.returncode}):\n{proc.stderr.strip()}")
-    with open(summary) as fh:
+    return figures(path, sets, proc.returncode, proc.stderr.strip().splitlines()[-1] if proc.returncode else None,
+                   wall)
+
+
+def figures(path: str, sets: list, exit_code: int, error, wall) -> dict:
+    """The figures of the result directory `path` (a build's summary.json)."""
+    with open(os.path.join(path, "summary.json")) as fh:
         s = json.load(fh)
     solve = s.get("solve", {})
     return {
         "overrides": sets,
-        "exit_code": proc.returncode,
-        "error": proc.stderr.strip().splitlines()[-1] if proc.returncode else None,
-        "process_wall_s": wall,
+        "exit_code": exit_code,
+        "error": error,
+        "process_wall_s": wall if wall is not None else s.get("wall_time_s"),
         "stage_times_s": s.get("stage_times_s") or {},
         "status": s.get("status"),
         "success": s.get("success"),
@@ -96,6 +101,30 @@ def run(tmp: str, index: int, build_dir: str, args) -> dict:
             "max_constraint_violation": last["max_constraint_violation"]}
 
 
+def record(args) -> int:
+    solves = []
+    for k, path in enumerate(args.record):
+        failed = path.rstrip("/").endswith(".failed")
+        stage = "full" if k == len(args.record) - 1 else f"stage{k + 1}"
+        solves.append(dict(figures(path, [], 1 if failed else 0, None, None), stage=stage))
+    for s in solves:
+        s.pop("result")
+    last = solves[-1]
+    r = {"solves": solves, "total_wall_s": sum(s["process_wall_s"] or 0.0 for s in solves),
+         "total_solve_s": sum(s["solve_wall_time_s"] or 0.0 for s in solves),
+         "total_iterations": sum(s["iterations"] or 0 for s in solves),
+         "verified": last["exit_code"] == 0 and bool(last["success"]),
+         "max_constraint_violation": last["max_constraint_violation"]}
+    report = {"spec": os.path.relpath(SPEC, ROOT), "recorded": True, "note": args.note, "runs": [r],
+              "verified_runs": int(r["verified"])}
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    with open(args.out, "w") as fh:
+        json.dump(report, fh, indent=1, default=str)
+    print(f"recorded {len(solves)} solve(s): {'verified' if r['verified'] else 'NOT verified'}, "
+          f"{r['total_iterations']} iterations, solve {r['total_solve_s']:.1f} s, whole {r['total_wall_s']:.1f} s")
+    return 0 if r["verified"] else 1
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=1, help="runs; the first is cold, the others use its cache")
@@ -109,8 +138,15 @@ def main() -> int:
                     help="start the full solve from the coarse solve's last iterate even if it failed")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="an override of every solve")
     ap.add_argument("--build-dir", default=None, help="reuse this build directory (default: a fresh one)")
+    ap.add_argument("--record", nargs="+", default=None, metavar="RESULT",
+                    help="instead of building: record the result directories of builds already run (in stage "
+                         "order; a failed one as RESULT.failed), as one run; process_wall_s is then the "
+                         "summary's wall_time_s")
+    ap.add_argument("--note", default=None, help="a note kept in the JSON (how a recorded run was made)")
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results", "arms.json"))
     args = ap.parse_args()
+    if args.record:
+        return record(args)
 
     tmp = tempfile.mkdtemp(prefix="hybridc-bench-arms-")
     build_dir = args.build_dir or os.path.join(tmp, "build")
