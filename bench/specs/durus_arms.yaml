@@ -7,18 +7,20 @@
 # joints; m = 23 actuators.
 #
 # Everything but the arms is specs/durus_flat.yaml (its header explains the outputs, phase variable and
-# constraints). The arms are held by one posture output (`arms`, declared once at the top level and used by both
-# domains): eight outputs y = q_joint whose Bézier coefficients are all fixed at the posture's values, so the arms
-# add 8 outputs to each domain (eq. 16: 9 + 8 = 17 in double support, 14 + 8 = 22 in single support) and no free
-# coefficient. The posture is mirror-symmetric (left roll = - right roll), as the relabelling at the strike needs:
-# the fixed values after the reset are the mirrored ones before it.
+# constraints). The outputs that both domains share are declared once at the top level; the arms have one output
+# per joint (the right arm on the stance side: the relabelling swaps the arms with the legs) with free Bézier
+# coefficients, bounded near a posture in bounds.alpha. That adds 8 outputs to each domain (eq. 16: 9 + 8 = 17 in
+# double support, 14 + 8 = 22 in single support). bench/specs/durus_arms_posture.yaml holds the arms with one
+# posture output (fixed α) instead; across the plastic strike that asks the impact to leave the torso's twist
+# unchanged, and two of its rows are dependent (bench/README.md, "DURUS with arms").
 #
 # The start (`initial_guess.posture`) gives every coordinate whose bounds are not symmetric about the posture a
-# value: the ankle rolls (the middle of their bounds is ±0.26 rad, 15° of foot roll and ~650 N of lateral
-# residual in the start's dynamics rows) and every arm joint (the middle of the shoulder roll's bounds is ±0.61
-# rad, and of the elbow's -1.18 rad).
+# value: the ankle rolls (the middle of their bounds is ±0.26 rad, 15° of foot roll) and every arm joint (the
+# middle of the shoulder roll's bounds is ±0.61 rad, and of the elbow's -1.18 rad).
 #
-# NLP size (`hybridc check bench/specs/durus_arms.yaml`): see bench/README.md, "DURUS with arms".
+# NLP size (`hybridc check bench/specs/durus_arms.yaml`): 7422 variables, 8237 constraints, 154901 Jacobian
+# non-zeros (density 0.253 %). Seed 1 converges and verifies: 1642 IPOPT iterations, verified to 6.4e-9
+# (bench/results/arms.json).
 hybridc: 1
 name: durus_arms
 

@@ -1,5 +1,8 @@
-# DURUS with arms: 3-D flat-footed walking of a 31-coordinate humanoid, double support -> single support ->
-# (impact, relabel) -> ...; the benchmark of a large robot (bench/arms.py, bench/README.md "DURUS with arms").
+# DURUS with arms, the arms held by one posture output (fixed α): the variant of bench/specs/durus_arms.yaml that
+# does not solve. With every arm coefficient fixed the arms are locked to the torso, and the post-impact condition
+# ẏ2+ = 0 at the strike asks the impact (which gives the arms no impulse) to leave the torso's twist unchanged:
+# eight rows on six components, two of them dependent (singular values 5e-12 and 2.5e-8 on 3 + 4 cardinal
+# nodes); IPOPT took 40-110 s per iteration (bench/README.md, "DURUS with arms"). Kept for that measurement.
 #
 # Model: bench/robots/durus_arms.urdf (written by bench/robots/make_durus_arms.py): specs/robots/durus.urdf's
 # legs, foot springs, waist and torso unchanged, and two arms of four joints each on the torso (shoulder pitch,
@@ -18,7 +21,8 @@
 # residual in the start's dynamics rows) and every arm joint (the middle of the shoulder roll's bounds is ±0.61
 # rad, and of the elbow's -1.18 rad).
 #
-# NLP size (`hybridc check bench/specs/durus_arms.yaml`): see bench/README.md, "DURUS with arms".
+# NLP size (`hybridc check bench/specs/durus_arms_posture.yaml`): 7422 variables, 8229 constraints, 154821
+# Jacobian non-zeros.
 hybridc: 1
 name: durus_arms_posture
 
