@@ -17,8 +17,7 @@
 # the fixed values after the reset are the mirrored ones before it.
 #
 # The start (`initial_guess.posture`) gives every coordinate whose bounds are not symmetric about the posture a
-# value: the ankle rolls (the middle of their bounds is ±0.26 rad, 15° of foot roll and ~650 N of lateral
-# residual in the start's dynamics rows) and every arm joint (the middle of the shoulder roll's bounds is ±0.61
+# value: the ankle rolls (the middle of their bounds is ±0.26 rad, 15° of foot roll) and every arm joint (the middle of the shoulder roll's bounds is ±0.61
 # rad, and of the elbow's -1.18 rad).
 #
 # NLP size (`hybridc check bench/specs/durus_arms_posture.yaml`): 7422 variables, 8229 constraints, 154821
