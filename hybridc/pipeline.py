@@ -22,7 +22,7 @@ from .model.limits import placeholder_limits, robot_length
 from .model.multibody import load_multibody
 from .hybrid.system import build_hybrid_system
 from .symbolic.build import build_kernels, derive_kernels
-from .symbolic.kernels import continued_from
+from .symbolic.kernels import continued_from, nearly_implied_velocities
 from .symbolic.info import KernelInfo
 from .symbolic.model_kernels import model_kernels
 from .nlp.problem import build_problem, check_size
@@ -83,6 +83,28 @@ def placeholder_warnings(spec, mb) -> list:
     found = placeholder_limits(spec.robot.urdf, mb.total_mass, spec.robot.gravity, length, skip_range, skip_effort)
     urdf = spec.robot.urdf
     return [f"{loc_str(urdf.loc)}: URDF '{urdf.written}' line {line}: {message}" for line, message in found]
+
+
+_WARNED: set = set()
+
+
+def conditioning_warnings(system) -> list:
+    """A line for each fixed output whose ẏ2+ = 0 after an impact is nearly dependent on the other constraints
+    (symbolic/kernels.py `nearly_implied_velocities`): a spec that is correct but that IPOPT solves badly."""
+    found = {}
+    for edge, dom, o, residual in nearly_implied_velocities(system):
+        edges, worst = found.get(o.name, ([], 0.0))
+        found[o.name] = (edges + [edge.name], max(worst, residual))
+    lines = []
+    for name, (edges, residual) in found.items():
+        b = system.spec.bounds.alpha[name]
+        at = ", ".join(f"'{e}'" for e in edges)
+        lines.append(f"{loc_str(b.loc)}: output '{name}' has fixed coefficients, and its velocity condition "
+                     f"dy/dt = 0 after the impact of edge{'s' if len(edges) > 1 else ''} {at} is nearly implied "
+                     f"by the other constraints (relative residual up to {residual:.1e}): nearly dependent rows, "
+                     f"which IPOPT regularises at every iteration; bound its coefficients instead of fixing "
+                     f"them, e.g. [{b.lower - 0.05:g}, {b.upper + 0.05:g}]")
+    return lines
 
 
 CACHE_FORMAT = 1  # of the build cache's nlp-<key>.json
@@ -183,6 +205,10 @@ class Pipeline:
         system = build_hybrid_system(spec, mb)
         check_system(system)
         check_solver_options(spec.solver)
+        for line in conditioning_warnings(system):
+            if line not in _WARNED:  # once per process: a sweep checks the spec again at every point
+                _WARNED.add(line)
+                print(f"hybridc: warning: {line}", file=sys.stderr)
         return system
 
     def problem(self, hessian: bool | None = None):

@@ -48,7 +48,17 @@
 #
 # Gait: the paper's 0.36 m step at 0.35 m/s, imposed (`step_length`, `average_velocity`); Table I's torso and
 # impact-velocity bounds, the latter at both strikes (eq. 51): the swing heel at heel strike, the swing toe at
-# toe strike. The roll and yaw outputs' desired values are 0 through their α bounds (a planar gait).
+# toe strike. The swing leg's roll and yaw outputs (nslr, nsfr, nsfy) have desired values 0 through their α
+# bounds, as in the paper. The waist's roll and yaw (wr, wy) are bounded to ±0.05 rad instead of pinned:
+# DURUS's legs are not symmetric about their own planes (the mass matrix couples each leg's roll and yaw to its
+# pitch by up to 0.69 of 90), so a strike moves the waist's roll and yaw a little even in a planar gait, and
+# with pinned coefficients their ẏ2+ = 0 after each impact (eq. 28) is nearly implied by the other rows
+# (relative residual 5e-3 and 6e-4; `hybridc check --set bounds.alpha.waist_roll=[0,0]` warns). Those nearly
+# dependent rows left IPOPT regularising with δ_w up to 1e13 and drove the impulses to 0.
+# Impulses (`impulse: free` at both strikes): eq. (38) alone, as in the paper. The optimum makes the strikes
+# nearly soft, and a zero impulse in a friction pyramid has all of its rows active on three components; with
+# them, the full-size solve's dual infeasibility grew to 1e11 at μ = 0.1. summary.json lists the impulses
+# (`gait.impacts`).
 #
 # Assumptions (values not published): the boom's mass, 10 kg moving with t_s along x (a few metres of
 # aluminium tube and its carriage); the foot springs as in specs/durus_flat.yaml (50 kN/m, 400 N s/m).
@@ -186,13 +196,14 @@ edges:
     source: heel_lift
     target: heel_strike
     guard: {point: left_heel, axis: z, direction: falling}            # p_nsh^z = 0
-    reset: {impact: plastic}
+    reset: {impact: plastic, impulse: free}
   - name: toe_strike
     source: heel_strike
     target: toe_strike
     guard: {point: left_toe, axis: z, direction: falling}             # p_nst^z = 0
     reset:
       impact: plastic
+      impulse: free
       relabel:   # left <-> right, and the mirror y -> -y flips roll, yaw and the lateral base position
         swap: [[LeftHipYaw, RightHipYaw], [LeftHipRoll, RightHipRoll], [LeftHipPitch, RightHipPitch],
                [LeftKneePitch, RightKneePitch], [LeftAnklePitch, RightAnklePitch],
@@ -227,9 +238,9 @@ bounds:
     LeftKneePitch: [0.0, 1.5]
   velocities: {all: [-10, 10]}
   desired_velocity: [0.1, 0.8]
-  alpha:   # planar motion: the roll and yaw outputs' desired values are 0
-    waist_roll: [0, 0]
-    waist_yaw: [0, 0]
+  alpha:   # planar motion: the swing leg's roll and yaw outputs' desired values are 0, the waist's near 0
+    waist_roll: [-0.05, 0.05]
+    waist_yaw: [-0.05, 0.05]
     swing_leg_roll: [0, 0]
     swing_foot_roll: [0, 0]
     swing_foot_yaw: [0, 0]

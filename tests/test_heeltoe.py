@@ -158,8 +158,18 @@ def test_heel_lift_guard_is_the_heels_force(heeltoe, kernels):
         assert kernels.eval("terminal_toe_lift", z)[row] == pytest.approx((0.2 * fz + my) / 0.3, abs=1e-12)
 
 
-def test_fixed_outputs_carry_through_the_resets(heeltoe):
-    """The waist's roll and yaw, fixed at 0 in every domain, end heel_lift and heel_strike at 0, and the
+def _pinned_system():
+    """The spec's hybrid system with the waist's roll and yaw coefficients fixed at 0 as the paper pins them (no
+    kernels: continued_from and the warnings need the model only)."""
+    from hybridc.pipeline import Pipeline
+    pipe = Pipeline(os.path.join(ROOT, "specs", "durus_heeltoe.yaml"), quiet=True,
+                    overrides=["bounds.alpha.waist_roll=[0,0]", "bounds.alpha.waist_yaw=[0,0]"])
+    spec, mb = pipe.front()
+    return pipe.system(spec, mb)
+
+
+def test_fixed_outputs_carry_through_the_resets():
+    """With the waist's roll and yaw fixed at 0 in every domain, they end heel_lift and heel_strike at 0, and the
     position reset (identity at the heel strike, the mirror at the toe strike) gives them 0 again: their position
     rows at the start of heel_strike and toe_strike would repeat that (dependent rows). The velocities jump at
     the impacts and stay imposed. The verifier, with its own Jacobians, leaves out the same rows."""
@@ -167,7 +177,7 @@ def test_fixed_outputs_carry_through_the_resets(heeltoe):
     from hybridc.model.mechanics import Mechanics
     from hybridc.symbolic.kernels import continued_from
 
-    system = heeltoe.system
+    system = _pinned_system()
     mech = Mechanics(system)
     for dom in system.domains:
         c = continued_from(system, dom)
@@ -177,6 +187,22 @@ def test_fixed_outputs_carry_through_the_resets(heeltoe):
             assert not {dom.outputs[i].name for i in c.output_velocity} & {"waist_roll", "waist_yaw"}
         assert tuple(map(set, verifier_continued(mech, dom))) == (set(c.eta), set(c.eta_velocity), set(c.outputs),
                                                                  set(c.output_velocity))
+
+
+def test_pinned_waist_is_nearly_dependent_after_the_impacts(heeltoe):
+    """DURUS's legs are not symmetric about their own planes, so the mass matrix couples each leg's roll and yaw to
+    its pitch: a strike moves the waist's roll and yaw a little even in a planar gait. With their coefficients
+    fixed, dy/dt = 0 after each impact is then nearly implied by the other rows (relative residual 5e-3 and 6e-4
+    of the span test) and the constraint Jacobian nearly singular: a warning names both outputs, at their
+    bounds.alpha lines, and both strikes. The shipped spec bounds them instead and is not warned about."""
+    from hybridc.pipeline import conditioning_warnings
+
+    lines = conditioning_warnings(_pinned_system())
+    assert len(lines) == 2
+    for line, name in zip(lines, ("waist_roll", "waist_yaw")):
+        assert f"bounds.alpha.{name}:" in line and f"output '{name}' has fixed coefficients" in line
+        assert "'heel_strike', 'toe_strike'" in line
+    assert conditioning_warnings(heeltoe.system) == []
 
 
 def test_no_tie_between_fixed_variables(heeltoe):

@@ -136,3 +136,28 @@ def test_reset_kernel_vanishes_at_impact(rabbit, case):
     print(f"\nreset kernel at the impact solution: max |impact rows| {worst:.2e}, "
           f"max |position_reset rows| {worst_pos:.2e}")
     assert worst <= TOL and worst_pos <= TOL
+
+
+def test_free_impulse_is_eq_38_alone(rabbit, tmp_path):
+    """`impulse: free` leaves out the impulse's normal and friction rows (the paper's eq. 38 alone), in the
+    reset kernel and in the verifier. RABBIT's strike has a compressive impulse well inside its pyramid, so
+    both forms give the same gait; `gait.impacts` reports the impulse either way, with the friction it needs."""
+    import hybridc
+
+    admissible = [n.split(":")[-1] for n in rabbit.problem.g_names if ":impulse." in n]
+    assert admissible == ["impulse.stance_foot.normal_force", "impulse.stance_foot.friction[0]+",
+                          "impulse.stance_foot.friction[0]-"]
+    spec = rabbit.system.spec.file
+    free = hybridc.compile(spec, {"edges[0].reset.impulse": "free"}, build_dir=str(tmp_path))
+    assert not [n for n in free.problem.g_names if ":impulse." in n]
+    base = hybridc.compile(spec, build_dir=str(tmp_path))
+    assert len(base.problem.g_names) - len(free.problem.g_names) == len(admissible)
+    results = [p.solve() for p in (base, free)]
+    for r in results:
+        assert r.success  # IPOPT converged and the independent verification passed
+        impact, = r.gait["impacts"]
+        foot = impact["contacts"]["stance_foot"]
+        assert foot["normal_Ns"] > 0 and 0 <= foot["friction_needed"] < foot["friction"]
+    assert results[0].gait["impacts"][0]["impulse_rows"] == "admissible"
+    assert results[1].gait["impacts"][0]["impulse_rows"] == "free"
+    assert results[1].solution.objective == pytest.approx(results[0].solution.objective, rel=1e-5)

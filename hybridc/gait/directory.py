@@ -32,7 +32,7 @@ SCHEMA_VERSION = 1
 GAIT_FILES = ("gait.yaml", "trajectories.npz", "solution.npz", "summary.json")
 ANALYSIS_FILES = ("report.html", "animation.gif", "simulation.npz", "mujoco.npz")
 GAIT_FIGURES = ("period_s", "step_length_m", "speed_mps", "step_width_m", "feet_crossed", "footsteps",
-                "desired_velocity_mps", "mechanical_cot")
+                "desired_velocity_mps", "mechanical_cot", "impacts")
 
 
 def summary(system, problem, solution, report, gait: dict, failure: dict | None = None) -> dict:

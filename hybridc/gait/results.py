@@ -101,6 +101,7 @@ def gait_description(system, problem, x) -> dict:
             # the plane the contacts stand on and the guards' heights are measured from (hybrid/ground.py)
             "ground": {"height": system.ground.height, "slope": system.ground.slope},
             "edges": [edge_description(system, e) for e in system.edges],
+            "impacts": _impacts(system, problem, x),
             "controller": {
                 "coordinates": list(mb.coordinates), "base": mb.base,
                 "law": "u = -A^-1 (L_f^2 y + 2 eps L_f y + eps^2 y), y = y^a(q) - B(tau(q), alpha) (Hereid et al. "
@@ -134,6 +135,32 @@ def _value(mb, expr, q) -> float:
     return v
 
 
+def _impacts(system, problem, x) -> list:
+    """Per plastic impact, each target contact's impulse: its normal component and the friction it asks for
+    (|tangential| / normal against μ), whether the NLP kept it admissible (`impulse: admissible`) or not."""
+    out = []
+    for e in system.edges:
+        if not e.impact:
+            continue
+        target = system.domains[e.target]
+        impulse = x[problem.domain_slices[e.source]["impulse"]]
+        contacts, off = {}, 0
+        for c in target.contacts:
+            f = impulse[off:off + c.size]
+            normal = float(f[c.normal])
+            tangential = max((abs(float(f[k])) for k in range(len(c.axes)) if k != c.normal), default=0.0)
+            contacts[c.name] = {"normal_Ns": normal,
+                                # None: a tangential impulse with no normal one, which no friction gives
+                                "friction_needed": tangential / normal if normal > 0 else (0.0 if tangential == 0
+                                                                                           else None),
+                                "friction": float(c.friction)}
+            off += c.size
+        out.append({"edge": e.name, "impulse_rows": "admissible" if e.impulse_admissible else "free",
+                    "contacts": contacts,
+                    "impulse": {n: float(v) for n, v in zip(target.eta_names, impulse)}})
+    return out
+
+
 def edge_description(system, e) -> dict:
     """An edge for a controller: its guard (what crosses zero, in which direction) and its reset."""
     mb = system.model
@@ -155,6 +182,7 @@ def edge_description(system, e) -> dict:
             relabel[c] = ("-" if R[i, j] < 0 else "") + mb.coordinates[j]
     return {"name": e.name, "source": src.name, "target": system.domains[e.target].name, "guard": guard,
             "reset": {"impact": "plastic" if e.impact else "none",
+                      **({"impulse": "admissible" if e.impulse_admissible else "free"} if e.impact else {}),
                       "relabel": relabel,  # new value of a coordinate = (minus) the old value of another
                       "free": [mb.coordinates[i] for i in e.free]}}
 

@@ -531,7 +531,7 @@ def impact(mech, problem, x, edge, minus: Node, plus: State) -> list:
     impulse = x[problem.domain_slices[edge.source]["impulse"]]
     J = plus.hol.J  # the first node of the target domain: its η at q+
     residual = mech.mass_matrix(plus.nd.q) @ (plus.nd.dq - edge.relabel @ minus.dq) - J.T @ impulse
-    rows, names = impulse_admissibility(target, impulse)
+    rows, names = impulse_admissibility(target, impulse) if edge.impulse_admissible else ([], [])
     kernel = f"reset_{edge.name}"
     family = "reset_plastic_impact.impact"
     return [_equal(family, kernel, edge.name, [f"impact[{c}]" for c in system.model.coordinates], residual),

@@ -50,6 +50,7 @@ HELD_COMPONENTS = ("x", "y", "z", "roll", "pitch", "yaw")
 SOLE_EDGES = ("heel", "toe", "left", "right")
 PHASE_DIRECTIONS = ("increasing", "decreasing")
 IMPACTS = ("plastic", "none")
+IMPULSES = ("admissible", "free")
 COST_TYPES = ("torque_squared", "cost_of_transport")
 CONSTRAINT_TYPES = ("average_velocity", "step_length", "orientation", "point_velocity", "point_position", "output")
 # the components of a path constraint's min and max, by type ('output' has one, unnamed)
@@ -728,12 +729,19 @@ def _relabel(n: _Node) -> Relabel:
 
 
 def _reset(n: _Node) -> Reset:
-    f = _Fields(n, "impact", "relabel free")
+    f = _Fields(n, "impact", "relabel free impulse")
+    impact = get_enum(f["impact"], IMPACTS)
+    impulse = "admissible"
+    if "impulse" in f:
+        if impact != "plastic":
+            raise f.entries["impulse"].error("'impulse' applies to plastic impacts only (impact: plastic)")
+        impulse = get_enum(f.entries["impulse"], IMPULSES)
     return Reset(
-        impact=get_enum(f["impact"], IMPACTS),
+        impact=impact,
         relabel=_relabel(f.section("relabel")),
         free=[get_str(item) for item in f.items("free")],
         loc=n.loc,
+        impulse=impulse,
     )
 
 

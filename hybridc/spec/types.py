@@ -237,6 +237,7 @@ class Reset:
     relabel: Relabel
     free: list  # coordinates the position reset leaves free (translation invariance, e.g. BasePosX)
     loc: Loc
+    impulse: str = "admissible"  # 'admissible' (compressive, in the friction pyramid) | 'free' (eq. 38 alone)
 
 
 @dataclass

@@ -468,28 +468,17 @@ def implied_outputs(system, prev, dom, edge, exclude=()) -> tuple:
     Decided numerically at the nominal configuration (pinocchio; no solve-time numerics)."""
     fixed = fixed_outputs(system)
     targets = [i for i, o in enumerate(dom.outputs) if i not in exclude and o.name in fixed]
-    sources = [o for o in prev.outputs if o.name in fixed]
-    constrained = bool(prev.held_frames or prev.holonomic_coordinates)
-    if not targets or not (sources or constrained):
+    sw = _switch(system, prev, dom, edge, fixed) if targets else None
+    if sw is None:
         return set(), set()
-    mech = Mechanics(system)
-    num = mech.pin
-    q0 = posed_configuration(system.model, system.spec)
-    G = [hn.linear_gradient(num, o.expr, q0) for o in sources]
-    J = list(hn.holonomic_jacobian(num, prev, q0)) if constrained else []
-    R = edge.relabel
-    q_plus = R @ q0
-    velocity_map = R
-    if edge.impact and dom.n_eta:
-        D, Jt = mech.mass_matrix(q_plus), hn.holonomic_jacobian(num, dom, q_plus)
-        DJt = np.linalg.solve(D, Jt.T)
-        velocity_map = (np.eye(len(q0)) - DJt @ np.linalg.pinv(Jt @ DJt) @ Jt) @ R
+    sources, G, J, R, q_plus = sw.sources, sw.G, sw.J, edge.relabel, sw.q_plus
+    num = sw.num
     position_rows = G + (J if edge.identity else [])
     positions, velocities = set(), set()
     for i in targets:
         o = dom.outputs[i]
         g = hn.linear_gradient(num, o.expr, q_plus)
-        if hn.in_row_space(np.array(G + J), g @ velocity_map)[0]:
+        if hn.in_row_space(np.array(G + J), g @ sw.velocity_map)[0]:
             velocities.add(i)
         if edge.free and np.abs(g[edge.free]).max() > 1e-9 * np.abs(g).max():
             continue  # the reset leaves a coordinate of the output free
@@ -507,6 +496,69 @@ def implied_outputs(system, prev, dom, edge, exclude=()) -> tuple:
                                 hint="fix the coefficients of both domains' outputs consistently with the "
                                      "relabelling (a negated coordinate flips the sign)")
     return positions, velocities
+
+
+@dataclass
+class _Switch:
+    """What the predecessor fixes at a switch (see `implied_outputs`), at the nominal configuration."""
+    num: object
+    sources: list  # prev's fixed outputs
+    G: list  # their gradients
+    J: list  # prev's holonomic gradients
+    q_plus: np.ndarray
+    velocity_map: np.ndarray  # q̇- -> q̇+ (Δ R)
+
+
+def _switch(system, prev, dom, edge, fixed) -> "_Switch | None":
+    sources = [o for o in prev.outputs if o.name in fixed]
+    constrained = bool(prev.held_frames or prev.holonomic_coordinates)
+    if not (sources or constrained):
+        return None
+    mech = Mechanics(system)
+    num = mech.pin
+    q0 = posed_configuration(system.model, system.spec)
+    G = [hn.linear_gradient(num, o.expr, q0) for o in sources]
+    J = list(hn.holonomic_jacobian(num, prev, q0)) if constrained else []
+    R = edge.relabel
+    q_plus = R @ q0
+    velocity_map = R
+    if edge.impact and dom.n_eta:
+        D, Jt = mech.mass_matrix(q_plus), hn.holonomic_jacobian(num, dom, q_plus)
+        DJt = np.linalg.solve(D, Jt.T)
+        velocity_map = (np.eye(len(q0)) - DJt @ np.linalg.pinv(Jt @ DJt) @ Jt) @ R
+    return _Switch(num, sources, G, J, q_plus, velocity_map)
+
+
+# a fixed output's ẏ2+ = 0 this close to implied (relative residual of the span test) is nearly dependent
+NEARLY_IMPLIED = 0.05
+
+
+def nearly_implied_velocities(system) -> list:
+    """(edge, domain, output, residual) for each output with fixed Bézier coefficients whose velocity after a
+    plastic impact, ẏ2+ = 0 (eq. 28), is almost but not exactly what the predecessor already fixes: a model whose
+    links are not quite symmetric about the plane of the motion (DURUS's legs) couples the lateral coordinates to
+    the sagittal ones, so the impact moves an output that a planar gait pins, a little. The condition is then
+    nearly dependent on the others (singular values of 1e-7 in the constraint Jacobian), which leaves IPOPT
+    regularising every iteration; bounding the output's coefficients, rather than fixing them, lets it start on
+    its own polynomial."""
+    fixed = fixed_outputs(system)
+    found = []
+    for edge in system.edges:
+        if not edge.impact:
+            continue
+        prev, dom = system.domains[edge.source], system.domains[edge.target]
+        targets = [o for o in dom.outputs if o.name in fixed]
+        sw = _switch(system, prev, dom, edge, fixed) if targets else None
+        if sw is None or not (sw.G or sw.J):
+            continue
+        A = np.array(sw.G + sw.J)
+        for o in targets:
+            g = hn.linear_gradient(sw.num, o.expr, sw.q_plus) @ sw.velocity_map
+            y = np.linalg.lstsq(A.T, g, rcond=None)[0]
+            residual = float(np.linalg.norm(A.T @ y - g) / max(np.linalg.norm(g), 1e-12))
+            if 1e-6 < residual <= NEARLY_IMPLIED:
+                found.append((edge, dom, o, residual))
+    return found
 
 
 def initial_kernel(system, dom, ds: DomainSymbols) -> Kernel:
@@ -623,7 +675,7 @@ def reset_kernel(system, edge, target) -> Kernel:
         lower += [0.0] * len(outs)
         upper += [0.0] * len(outs)
         off = 0
-        for c in target.contacts:
+        for c in (target.contacts if edge.impulse_admissible else []):  # `impulse: free`: eq. (38) alone
             normal = impulse[off + c.normal]
             outs.append(normal)  # a compressive impulse; its friction as for forces (pyramid in every case)
             names.append(f"impulse.{c.name}.normal_force")
@@ -644,6 +696,8 @@ def reset_kernel(system, edge, target) -> Kernel:
     coords = mb.coordinates
     relabelled = any(R[i][j] != (i == j) for i in range(n) for j in range(n))
     detail = ["with relabelling R" if relabelled else "no relabelling, R = I"]
+    if edge.impact and not edge.impulse_admissible:
+        detail.append("the impulse free in sign and friction (eq. 38 alone)")
     if edge.free:
         detail.append("q+ free in " + ", ".join(coords[i] for i in edge.free))
     labels = {"q_minus": coords, "dq_minus": coords, "q_plus": coords, "dq_plus": coords,
