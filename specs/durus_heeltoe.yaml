@@ -37,11 +37,11 @@
 # impact as well. The velocity output y1 = d/dt δp_hip - v_d acts on toe_strike and toe_lift, as in the paper,
 # and on heel_strike (above).
 #
-# NLP size (`hybridc check specs/durus_heeltoe.yaml`): 10677 variables, 11403 constraints, 218430 Jacobian
+# NLP size (`hybridc check specs/durus_heeltoe.yaml`): 10677 variables, 11387 constraints, 218444 Jacobian
 # non-zeros with one parameter block per domain (`domain_parameters: per_domain`, at the end); with the paper's
-# per-node copies (`--set domain_parameters=per_node`) 17279 variables and 18005 constraints; the paper reports
+# per-node copies (`--set domain_parameters=per_node`) 17279 variables and 17989 constraints; the paper reports
 # 21309 and 22721. The node counts are the paper's (10, 15, 20, 12 cardinal nodes: 110 nodes), so the
-# difference, 4030 variables and 4716 constraints (about 37 and 43 per node), is in what the paper copies at
+# difference, 4030 variables and 4732 constraints (about 37 and 43 per node), is in what the paper copies at
 # every node, which it does not list: hybridc copies P = (T, α, v_d, θ±, d) of the domain's own outputs only, and
 # the holonomic constants η̄ (but the contacts' heights, which the ground holds) and the impulses once per domain
 # or edge.
@@ -55,10 +55,12 @@
 # with pinned coefficients their ẏ2+ = 0 after each impact (eq. 28) is nearly implied by the other rows
 # (relative residual 5e-3 and 6e-4; `hybridc check --set bounds.alpha.waist_roll=[0,0]` warns). Those nearly
 # dependent rows left IPOPT regularising with δ_w up to 1e13 and drove the impulses to 0.
-# Impulses (`impulse: free` at both strikes): eq. (38) alone, as in the paper. The optimum makes the strikes
-# nearly soft, and a zero impulse in a friction pyramid has all of its rows active on three components; with
-# them, the full-size solve's dual infeasibility grew to 1e11 at μ = 0.1. summary.json lists the impulses
-# (`gait.impacts`).
+# Impulses (`impulse: landing` at both strikes): the contact that lands (the swing heel, the foot that goes
+# flat) keeps a compressive impulse in its friction pyramid, and `min_speed` keeps it off the pyramid's apex; the
+# contact that stays down (the stance toe) takes what the impact gives, as in the paper's eq. (38). The optimum
+# unloads that toe at both strikes, and a zero impulse in a pyramid has all five rows active on three
+# components: with every impulse constrained, the full-size solve's dual infeasibility grew to 1e11 at μ = 0.1.
+# summary.json lists every impulse (`gait.impacts`).
 #
 # Assumptions (values not published): the boom's mass, 10 kg moving with t_s along x (a few metres of
 # aluminium tube and its carriage); the foot springs as in specs/durus_flat.yaml (50 kN/m, 400 N s/m).
@@ -196,14 +198,14 @@ edges:
     source: heel_lift
     target: heel_strike
     guard: {point: left_heel, axis: z, direction: falling}            # p_nsh^z = 0
-    reset: {impact: plastic, impulse: free}
+    reset: {impact: plastic, impulse: landing}
   - name: toe_strike
     source: heel_strike
     target: toe_strike
     guard: {point: left_toe, axis: z, direction: falling}             # p_nst^z = 0
     reset:
       impact: plastic
-      impulse: free
+      impulse: landing
       relabel:   # left <-> right, and the mirror y -> -y flips roll, yaw and the lateral base position
         swap: [[LeftHipYaw, RightHipYaw], [LeftHipRoll, RightHipRoll], [LeftHipPitch, RightHipPitch],
                [LeftKneePitch, RightKneePitch], [LeftAnklePitch, RightAnklePitch],

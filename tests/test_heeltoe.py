@@ -220,3 +220,15 @@ def test_no_tie_between_fixed_variables(heeltoe):
             carried += int((fixed[a] & ~fixed[b] & np.isfinite(prob.x_lb[a])).sum())
     assert carried > 0  # the fixed roll and yaw coefficients do reach the next domains through ties
 
+
+
+def test_only_the_landing_contacts_impulses_are_constrained(heeltoe):
+    """`impulse: landing` at both strikes: the swing heel's impulse at heel strike and the flat foot's at toe
+    strike are compressive and in their pyramids; the stance toe, which stays down, takes what the impact gives
+    (eq. 38), so that a strike that unloads it does not put a pyramid's five rows on its apex."""
+    rows = {}
+    for name in heeltoe.problem.g_names:
+        kernel, label, row = name.split(":")
+        if row.startswith("impulse."):
+            rows.setdefault(label, set()).add(row.split(".")[1])
+    assert rows == {"heel_strike": {"swing_heel"}, "toe_strike": {"stance_foot"}}

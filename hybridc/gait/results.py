@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..hybrid.checks import impulse_contacts
 from ..model.numeric import PinocchioModel
 from ..nlp.problem import simpson_weight
 from .footsteps import figures as footstep_figures, footsteps
@@ -144,8 +145,8 @@ def _impacts(system, problem, x) -> list:
             continue
         target = system.domains[e.target]
         impulse = x[problem.domain_slices[e.source]["impulse"]]
-        contacts, off = {}, 0
-        for c in target.contacts:
+        contacts, off, kept = {}, 0, impulse_contacts(system, e)
+        for j, c in enumerate(target.contacts):
             f = impulse[off:off + c.size]
             normal = float(f[c.normal])
             tangential = max((abs(float(f[k])) for k in range(len(c.axes)) if k != c.normal), default=0.0)
@@ -153,9 +154,9 @@ def _impacts(system, problem, x) -> list:
                                 # None: a tangential impulse with no normal one, which no friction gives
                                 "friction_needed": tangential / normal if normal > 0 else (0.0 if tangential == 0
                                                                                            else None),
-                                "friction": float(c.friction)}
+                                "friction": float(c.friction), "constrained": j in kept}
             off += c.size
-        out.append({"edge": e.name, "impulse_rows": "admissible" if e.impulse_admissible else "free",
+        out.append({"edge": e.name, "impulse_rows": e.impulse,
                     "contacts": contacts,
                     "impulse": {n: float(v) for n, v in zip(target.eta_names, impulse)}})
     return out
@@ -182,7 +183,7 @@ def edge_description(system, e) -> dict:
             relabel[c] = ("-" if R[i, j] < 0 else "") + mb.coordinates[j]
     return {"name": e.name, "source": src.name, "target": system.domains[e.target].name, "guard": guard,
             "reset": {"impact": "plastic" if e.impact else "none",
-                      **({"impulse": "admissible" if e.impulse_admissible else "free"} if e.impact else {}),
+                      **({"impulse": e.impulse} if e.impact else {}),
                       "relabel": relabel,  # new value of a coordinate = (minus) the old value of another
                       "free": [mb.coordinates[i] for i in e.free]}}
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..hybrid.checks import landed_rows
+from ..hybrid.checks import impulse_contacts, landed_rows
 from ..hybrid.numeric import in_row_space
 from ..hybrid.system import posed_configuration
 from ..model.mechanics import (
@@ -239,11 +239,14 @@ def _contact_wrenches(dom, lam) -> tuple:
     return rows, names
 
 
-def impulse_admissibility(target, impulse) -> tuple:
-    """ν δF >= 0 of an impact into `target`: per contact a compressive normal impulse and the friction pyramid
-    on every tangential axis (k = the axis' index in the contact)."""
+def impulse_admissibility(target, impulse, kept) -> tuple:
+    """ν δF >= 0 of an impact into `target`: per contact in `kept` (indices) a compressive normal impulse and the
+    friction pyramid on every tangential axis (k = the axis' index in the contact)."""
     rows, names, off = [], [], 0
-    for c in target.contacts:
+    for j, c in enumerate(target.contacts):
+        if j not in kept:
+            off += c.size
+            continue
         normal, mu = impulse[off + c.normal], c.design_friction
         rows.append(normal)
         names.append(f"impulse.{c.name}.normal_force")
@@ -531,7 +534,7 @@ def impact(mech, problem, x, edge, minus: Node, plus: State) -> list:
     impulse = x[problem.domain_slices[edge.source]["impulse"]]
     J = plus.hol.J  # the first node of the target domain: its η at q+
     residual = mech.mass_matrix(plus.nd.q) @ (plus.nd.dq - edge.relabel @ minus.dq) - J.T @ impulse
-    rows, names = impulse_admissibility(target, impulse) if edge.impulse_admissible else ([], [])
+    rows, names = impulse_admissibility(target, impulse, impulse_contacts(system, edge))
     kernel = f"reset_{edge.name}"
     family = "reset_plastic_impact.impact"
     return [_equal(family, kernel, edge.name, [f"impact[{c}]" for c in system.model.coordinates], residual),

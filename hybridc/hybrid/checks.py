@@ -25,6 +25,8 @@ def check_system(system) -> None:
     _check_relabel_mirrors(system.spec, system.model)
     _check_landings(system)
     _check_phase_moves(system)
+    for edge in system.edges:
+        impulse_contacts(system, edge)  # `impulse: landing` needs a contact that lands
 
 
 # How closely the point that strikes must land on a contact's link: the mirror check's 1 % of the robot's size
@@ -74,6 +76,26 @@ def landing(system, edge) -> Landing | None:
             if best is None or (found.own_point and not best.own_point):
                 best = found
     return best or Landing(None)
+
+
+def impulse_contacts(system, edge) -> list:
+    """Indices of the target's contacts whose impulse at a plastic impact is kept compressive and in its friction
+    pyramid: every contact (`impulse: admissible`), the one that the guard's point lands on (`landing`: the
+    contacts that stay on the ground keep whatever impulse the impact gives them), or none (`free`)."""
+    target = system.domains[edge.target]
+    if not edge.impact or edge.impulse == "free":
+        return []
+    if edge.impulse == "admissible":
+        return list(range(len(target.contacts)))
+    land = landing(system, edge)
+    if land is None or land.contact is None:
+        why = ("its guard is not a point's height" if land is None
+               else f"its guard's point lands on no contact of domain '{target.name}'")
+        reset = next(e.reset for e in system.spec.edges if e.name == edge.name)
+        raise SpecError(reset.loc, f"edge '{edge.name}': 'impulse: landing' keeps the impulse of the contact "
+                                   f"that lands admissible, but {why}",
+                        hint="use 'impulse: admissible' or 'impulse: free'")
+    return [land.contact]
 
 
 def _configurations(system) -> list:

@@ -216,7 +216,7 @@ class EdgeModel:
     free: list  # coordinate indices left free by the position reset
     loc: object = None
     guard_edge: str | None = None  # with guard_contact: the sole's edge whose normal force is the guard
-    impulse_admissible: bool = True  # the impulse's normal and friction rows (`impulse: admissible`)
+    impulse: str = "admissible"  # whose impulses are kept admissible: hybrid/checks.py `impulse_contacts`
 
     @property
     def identity(self) -> bool:
@@ -390,7 +390,7 @@ def build_hybrid_system(spec, mb: Multibody) -> HybridSystem:
             guard_direction=-1 if e.guard.direction == "falling" else 1,
             guard_min_speed=e.guard.min_speed, impact=e.reset.impact == "plastic", relabel=r,
             free=[mb.index(f) for f in e.reset.free], loc=e.loc, guard_edge=e.guard.edge,
-            impulse_admissible=e.reset.impulse == "admissible"))
+            impulse=e.reset.impulse))
 
     _phase_groups(domains, spec)
     added = [AddedMassModel(a.name, points[a.point], a.mass, [AXES[x] for x in a.axes], a.weight)

@@ -237,7 +237,8 @@ class Reset:
     relabel: Relabel
     free: list  # coordinates the position reset leaves free (translation invariance, e.g. BasePosX)
     loc: Loc
-    impulse: str = "admissible"  # 'admissible' (compressive, in the friction pyramid) | 'free' (eq. 38 alone)
+    impulse: str = "admissible"  # whose impulse is compressive and in its pyramid: 'admissible' (every contact's),
+    # 'landing' (the contact that the guard's point lands on), 'free' (none: eq. 38 alone)
 
 
 @dataclass

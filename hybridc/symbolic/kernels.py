@@ -17,7 +17,7 @@ import symengine as se
 
 from ..errors import SpecError
 from ..hybrid import numeric as hn
-from ..hybrid.checks import landed_rows
+from ..hybrid.checks import impulse_contacts, landed_rows
 from ..hybrid.system import posed_configuration
 from ..model.mechanics import Mechanics
 from ..model.numeric import PinocchioModel
@@ -674,8 +674,11 @@ def reset_kernel(system, edge, target) -> Kernel:
             names.append(f"impact[{mb.coordinates[i]}]")
         lower += [0.0] * len(outs)
         upper += [0.0] * len(outs)
-        off = 0
-        for c in (target.contacts if edge.impulse_admissible else []):  # `impulse: free`: eq. (38) alone
+        off, kept = 0, impulse_contacts(system, edge)
+        for k_c, c in enumerate(target.contacts):
+            if k_c not in kept:  # `impulse: free`, or a contact that stays down under `landing`: eq. (38) alone
+                off += c.size
+                continue
             normal = impulse[off + c.normal]
             outs.append(normal)  # a compressive impulse; its friction as for forces (pyramid in every case)
             names.append(f"impulse.{c.name}.normal_force")
@@ -696,8 +699,9 @@ def reset_kernel(system, edge, target) -> Kernel:
     coords = mb.coordinates
     relabelled = any(R[i][j] != (i == j) for i in range(n) for j in range(n))
     detail = ["with relabelling R" if relabelled else "no relabelling, R = I"]
-    if edge.impact and not edge.impulse_admissible:
-        detail.append("the impulse free in sign and friction (eq. 38 alone)")
+    if edge.impact and edge.impulse != "admissible":
+        detail.append(f"impulse: {edge.impulse} (admissible only for "
+                      f"{', '.join(target.contacts[k].name for k in impulse_contacts(system, edge)) or 'no contact'})")
     if edge.free:
         detail.append("q+ free in " + ", ".join(coords[i] for i in edge.free))
     labels = {"q_minus": coords, "dq_minus": coords, "q_plus": coords, "dq_plus": coords,

@@ -1,4 +1,4 @@
-# expect: impulse_misspelt.yaml:41: edges[0].reset.impulse: expected 'admissible' or 'free', got 'fre'; did you mean 'free'?
+# expect: impulse_misspelt.yaml:41: edges[0].reset.impulse: expected 'admissible', 'landing' or 'free', got 'fre'; did you mean 'free'?
 # a misspelt impulse choice of a plastic impact
 hybridc: 1
 name: bad_rabbit
