@@ -37,11 +37,11 @@
 # impact as well. The velocity output y1 = d/dt δp_hip - v_d acts on toe_strike and toe_lift, as in the paper,
 # and on heel_strike (above).
 #
-# NLP size (`hybridc check specs/durus_heeltoe.yaml`): 10677 variables, 11387 constraints, 218444 Jacobian
+# NLP size (`hybridc check specs/durus_heeltoe.yaml`): 10677 variables, 11392 constraints, 218453 Jacobian
 # non-zeros with one parameter block per domain (`domain_parameters: per_domain`, at the end); with the paper's
-# per-node copies (`--set domain_parameters=per_node`) 17279 variables and 17989 constraints; the paper reports
+# per-node copies (`--set domain_parameters=per_node`) 17279 variables and 17999 constraints; the paper reports
 # 21309 and 22721. The node counts are the paper's (10, 15, 20, 12 cardinal nodes: 110 nodes), so the
-# difference, 4030 variables and 4732 constraints (about 37 and 43 per node), is in what the paper copies at
+# difference, 4030 variables and 4722 constraints (about 37 and 43 per node), is in what the paper copies at
 # every node, which it does not list: hybridc copies P = (T, α, v_d, θ±, d) of the domain's own outputs only, and
 # the holonomic constants η̄ (but the contacts' heights, which the ground holds) and the impulses once per domain
 # or edge.
@@ -56,11 +56,11 @@
 # (relative residual 5e-3 and 6e-4; `hybridc check --set bounds.alpha.waist_roll=[0,0]` warns). Those nearly
 # dependent rows left IPOPT regularising with δ_w up to 1e13 and drove the impulses to 0.
 # Impulses (`impulse: landing` at both strikes): the contact that lands (the swing heel, the foot that goes
-# flat) keeps a compressive impulse in its friction pyramid, and `min_speed` keeps it off the pyramid's apex; the
-# contact that stays down (the stance toe) takes what the impact gives, as in the paper's eq. (38). The optimum
-# unloads that toe at both strikes, and a zero impulse in a pyramid has all five rows active on three
-# components: with every impulse constrained, the full-size solve's dual infeasibility grew to 1e11 at μ = 0.1.
-# summary.json lists every impulse (`gait.impacts`).
+# flat) keeps a compressive impulse in its friction pyramid; the stance toe, which stays down, takes what the
+# impact gives, as in the paper's eq. (38). The optimum unloads that toe at both strikes, and a zero impulse in a
+# pyramid has all five rows active on three components: with every impulse constrained, the full-size solve's
+# dual infeasibility grew to 2e11 at μ = 0.1 (bench/README.md, Heel-toe). summary.json lists every impulse
+# (`gait.impacts`).
 #
 # Assumptions (values not published): the boom's mass, 10 kg moving with t_s along x (a few metres of
 # aluminium tube and its carriage); the foot springs as in specs/durus_flat.yaml (50 kN/m, 400 N s/m).
