@@ -205,6 +205,8 @@ class Pipeline:
         system = build_hybrid_system(spec, mb)
         check_system(system)
         check_solver_options(spec.solver)
+        for dom in system.domains:
+            continued_from(system, dom)  # its errors (fixed outputs that disagree) before any warning
         for line in conditioning_warnings(system):
             if line not in _WARNED:  # once per process: a sweep checks the spec again at every point
                 _WARNED.add(line)
