@@ -351,7 +351,7 @@ def test_a_build_killed_anywhere_loses_nothing_and_the_next_one_succeeds(faults)
         assert started, f"{target}: {victim.stdout}{victim.stderr}"
         if target == "compile":
             victim.wait_until(lambda: _compilers_running(victim.pid))
-            delay = rng.uniform(0.0, 0.2)
+            delay = rng.uniform(0.0, 0.02)  # a small unit compiles and links in about 0.1 s on a quiet machine
         elif target == "write":  # the write lasts a few ms: from the moment its temporary directory appears
             victim.wait_until(lambda: [n for n in os.listdir(out.parent) if n.startswith(f".killed.tmp{victim.pid}-")])
             delay = rng.uniform(0.0, times["write"])
