@@ -53,7 +53,13 @@ def central_jacobian(f, q, h: float = 1e-6) -> np.ndarray:
     return np.array(cols).T
 
 
+def row_space_residual(J: np.ndarray, g: np.ndarray) -> tuple:
+    """(relative residual, coefficients) of the least-squares combination of the rows of J closest to g."""
+    y = np.linalg.lstsq(J.T, g, rcond=None)[0]
+    return float(np.linalg.norm(J.T @ y - g) / max(np.linalg.norm(g), 1e-12)), y
+
+
 def in_row_space(J: np.ndarray, g: np.ndarray, rtol: float = 1e-6) -> tuple:
     """Whether g is a combination of the rows of J (relative residual <= rtol), and the coefficients."""
-    y = np.linalg.lstsq(J.T, g, rcond=None)[0]
-    return bool(np.linalg.norm(J.T @ y - g) <= rtol * max(np.linalg.norm(g), 1e-12)), y
+    residual, y = row_space_residual(J, g)
+    return residual <= rtol, y

@@ -553,9 +553,7 @@ def nearly_implied_velocities(system) -> list:
             continue
         A = np.array(sw.G + sw.J)
         for o in targets:
-            g = hn.linear_gradient(sw.num, o.expr, sw.q_plus) @ sw.velocity_map
-            y = np.linalg.lstsq(A.T, g, rcond=None)[0]
-            residual = float(np.linalg.norm(A.T @ y - g) / max(np.linalg.norm(g), 1e-12))
+            residual, _ = hn.row_space_residual(A, hn.linear_gradient(sw.num, o.expr, sw.q_plus) @ sw.velocity_map)
             if 1e-6 < residual <= NEARLY_IMPLIED:
                 found.append((edge, dom, o, residual))
     return found
@@ -701,7 +699,7 @@ def reset_kernel(system, edge, target) -> Kernel:
     detail = ["with relabelling R" if relabelled else "no relabelling, R = I"]
     if edge.impact and edge.impulse != "admissible":
         detail.append(f"impulse: {edge.impulse} (admissible only for "
-                      f"{', '.join(target.contacts[k].name for k in impulse_contacts(system, edge)) or 'no contact'})")
+                      f"{', '.join(target.contacts[k].name for k in kept) or 'no contact'})")
     if edge.free:
         detail.append("q+ free in " + ", ".join(coords[i] for i in edge.free))
     labels = {"q_minus": coords, "dq_minus": coords, "q_plus": coords, "dq_plus": coords,
