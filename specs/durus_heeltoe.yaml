@@ -55,12 +55,20 @@
 # with pinned coefficients their ẏ2+ = 0 after each impact (eq. 28) is nearly implied by the other rows
 # (relative residual 5e-3 and 6e-4; `hybridc check --set bounds.alpha.waist_roll=[0,0]` warns). Those nearly
 # dependent rows left IPOPT regularising with δ_w up to 1e13 and drove the impulses to 0.
-# Impulses (`impulse: landing` at both strikes): the contact that lands (the swing heel, the foot that goes
-# flat) keeps a compressive impulse in its friction pyramid; the stance toe, which stays down, takes what the
-# impact gives, as in the paper's eq. (38). The optimum unloads that toe at both strikes, and a zero impulse in a
-# pyramid has all five rows active on three components: with every impulse constrained, the full-size solve's
-# dual infeasibility grew to 2e11 at μ = 0.1 (bench/README.md, Heel-toe). summary.json lists every impulse
-# (`gait.impacts`).
+# Impulses: at heel strike (`impulse: landing`) the swing heel's impulse is compressive and in its friction
+# pyramid; the stance toe, which stays down, takes what the impact gives. At toe strike (`impulse: free`) both
+# take what the impact gives, as in the paper's eq. (38). The optimum lands the toe softly: a landing pyramid
+# there holds a zero impulse with all five rows active on three components (two exact dependencies at the
+# optimum), and from the seeded start IPOPT's iterations stalled with dual infeasibilities of 1e3 there; with
+# the paper's eq. (38) alone the same start converges (bench/README.md, Heel-toe). summary.json lists every
+# impulse and the friction it needs (`gait.impacts`): the toe strike's is small (about 0.1 N s against 80 kg).
+# Cost of transport: |u q̇| smoothed with s = 0.1 W (the flat gait's 0.01 W leaves IPOPT creeping among the
+# kinks of the ankles' powers that cross 0 in heel_lift, dual infeasibility stuck at 2e-2 for 2000
+# iterations; from the same iterate s = 0.1 W converges in 85). The smoothed objective is below the true CoT by
+# at most 14 s / (m g d) over the cycle, and summary.json reports the unsmoothed mechanical CoT.
+# Barrier: IPOPT's adaptive μ (`mu_strategy: adaptive`). With the monotone default the cost of transport
+# (about 0.07) is small beside the barrier terms of some 4000 inequality rows at μ = 0.1, and the iterations
+# wander there for hundreds of iterations.
 #
 # Assumptions (values not published): the boom's mass, 10 kg moving with t_s along x (a few metres of
 # aluminium tube and its carriage); the foot springs as in specs/durus_flat.yaml (50 kN/m, 400 N s/m).
@@ -205,7 +213,7 @@ edges:
     guard: {point: left_toe, axis: z, direction: falling}             # p_nst^z = 0
     reset:
       impact: plastic
-      impulse: landing
+      impulse: free                                                    # eq. (38) alone (header)
       relabel:   # left <-> right, and the mirror y -> -y flips roll, yaw and the lateral base position
         swap: [[LeftHipYaw, RightHipYaw], [LeftHipRoll, RightHipRoll], [LeftHipPitch, RightHipPitch],
                [LeftKneePitch, RightKneePitch], [LeftAnklePitch, RightAnklePitch],
@@ -215,7 +223,7 @@ edges:
       free: [BasePosX]
 
 cost:
-  - {type: cost_of_transport, weight: 1.0, distance: BasePosX, smoothing: 0.01}   # eq. (49)
+  - {type: cost_of_transport, weight: 1.0, distance: BasePosX, smoothing: 0.1}    # eq. (49); s: header
 
 constraints:
   - {type: orientation, link: WaistPitchLink, min: [-0.2, -0.1, -0.1], max: [0.2, 0.4, 0.1]}     # eq. (50)
@@ -253,6 +261,7 @@ solver:
   constr_viol_tol: 1.0e-8
   linear_solver: mumps
   hessian: exact
+  options: {mu_strategy: adaptive}   # header
 
 initial_guess:
   type: random

@@ -223,12 +223,28 @@ def test_no_tie_between_fixed_variables(heeltoe):
 
 
 def test_only_the_landing_contacts_impulses_are_constrained(heeltoe):
-    """`impulse: landing` at both strikes: the swing heel's impulse at heel strike and the flat foot's at toe
-    strike are compressive and in their pyramids; the stance toe, which stays down, takes what the impact gives
-    (eq. 38), so that a strike that unloads it does not put a pyramid's five rows on its apex."""
+    """`impulse: landing` at heel strike: the swing heel's impulse is compressive and in its pyramid, the stance
+    toe, which stays down, takes what the impact gives (eq. 38), so that a strike that unloads it does not put a
+    pyramid's five rows on its apex. `impulse: free` at toe strike: no impulse rows at all."""
     rows = {}
     for name in heeltoe.problem.g_names:
         kernel, label, row = name.split(":")
         if row.startswith("impulse."):
             rows.setdefault(label, set()).add(row.split(".")[1])
-    assert rows == {"heel_strike": {"swing_heel"}, "toe_strike": {"stance_foot"}}
+    assert rows == {"heel_strike": {"swing_heel"}}
+    assert [e.impulse for e in heeltoe.system.edges if e.impact] == ["landing", "free"]
+
+
+def test_touchdown_velocity_limit_implied_by_the_guard_is_dropped(heeltoe):
+    """Eq. (51)'s v_z <= 0 for the landing point at the strike is the falling guard's rate >= min_speed >= 0 again:
+    at a soft touchdown both rows would be active and dependent. The guard keeps it; v_z's lower limit and the
+    other axes stay, and the point's rows elsewhere are untouched."""
+    prob = heeltoe.problem
+    seen = 0
+    for k, name in enumerate(prob.g_names):
+        kernel, label, row = name.split(":")
+        if kernel in ("point_velocity_left_toe", "point_velocity_left_heel"):
+            assert np.isfinite(prob.g_lb[k])  # -0.25 <= v (eq. 51)
+            assert (prob.g_ub[k] == np.inf) == (row == "vz"), name
+            seen += 1
+    assert seen == 6

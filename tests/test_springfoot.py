@@ -105,3 +105,34 @@ def test_closed_loop_follows_the_gait(springfoot):
         assert v.domain == "double_support" and v.row.startswith("swing_foot."), v
         assert not v.row.endswith("normal_force"), v  # the guard is f_z = 0 itself (eq. 46)
         assert v.t > lift_off - 1e-3 and abs(v.worst) < 0.05, v
+
+
+def test_cost_smoothing_is_a_runtime_value(springfoot, request):
+    """The smoothing s of |u q̇| in the cost of transport reaches the compiled objective as a parameter: the
+    objective at the solution for two values of s, with the same library, is the Simpson sum of
+    T Σ_j (√((u_j q̇_j)² + s²) − s) / (m g d) computed here in numpy."""
+    import casadi as ca
+
+    import hybridc
+    from hybridc.nlp.problem import simpson_weight
+
+    root = request.config.cache.mkdir("hybridc-springfoot")
+    compiled = hybridc.compile(springfoot.spec_path, build_dir=str(root))
+    system, x = springfoot.system, springfoot.solution.x
+    f = ca.external("nlp_f", compiled.library)
+    seen = set()
+    for s in (0.01, 0.3):
+        _, problem = compiled.variant({"cost[0].smoothing": s})
+        total = 0.0
+        for dom in system.domains:
+            for i in range(dom.nodes):
+                sl = problem.node_slices[(dom.index, i)]
+                u, dq = x[sl["u"]], x[sl["dq"]][dom.actuated]
+                T, d = x[sl["P"].start + dom.param_index("T")], x[sl["P"].start + dom.param_index("distance")]
+                power = np.sqrt((u * dq) ** 2 + s * s) - s
+                total += simpson_weight(i, dom.intervals) * T * power.sum() / (
+                    system.model.total_mass * system.gravity * d)
+        value = float(f(x, problem.params))
+        assert abs(value - total) <= 1e-10 * abs(total), (s, value, total)
+        seen.add(round(value, 12))
+    assert len(seen) == 2

@@ -13,7 +13,7 @@
 #define SZ_W 5398
 /* the parameter vector p: every kernel instance's parameters (Simpson and cost weights, targets), given at run
    time so that they change no code; kernel k's instances take theirs from p + its offset */
-#define N_P 34
+#define N_P 58
 
 #ifdef _WIN32
 #define EXPORT __declspec(dllexport)
@@ -3576,19 +3576,19 @@ static double eval_f(const double *x, const double *p, double *w)
   hc_int i;
   (void)p;
   for (i = 0; i < 7; ++i) {
-    hc_cost_transport_heel_lift_eval(x, cost_transport_heel_lift_ix + i * 14, p + 10 + i * 1, &v, w);
+    hc_cost_transport_heel_lift_eval(x, cost_transport_heel_lift_ix + i * 14, p + 10 + i * 2, &v, w);
     f += v;
   }
   for (i = 0; i < 5; ++i) {
-    hc_cost_transport_heel_strike_eval(x, cost_transport_heel_strike_ix + i * 14, p + 17 + i * 1, &v, w);
+    hc_cost_transport_heel_strike_eval(x, cost_transport_heel_strike_ix + i * 14, p + 24 + i * 2, &v, w);
     f += v;
   }
   for (i = 0; i < 7; ++i) {
-    hc_cost_transport_toe_lift_eval(x, cost_transport_toe_lift_ix + i * 14, p + 22 + i * 1, &v, w);
+    hc_cost_transport_toe_lift_eval(x, cost_transport_toe_lift_ix + i * 14, p + 34 + i * 2, &v, w);
     f += v;
   }
   for (i = 0; i < 5; ++i) {
-    hc_cost_transport_toe_strike_eval(x, cost_transport_toe_strike_ix + i * 14, p + 29 + i * 1, &v, w);
+    hc_cost_transport_toe_strike_eval(x, cost_transport_toe_strike_ix + i * 14, p + 48 + i * 2, &v, w);
     f += v;
   }
   return f;
@@ -3672,22 +3672,22 @@ static void eval_grad_f(const double *x, const double *p, double *grad, double *
   memset(grad, 0, N_X * sizeof(double));
   for (i = 0; i < 7; ++i) {
     const hc_int *ix = cost_transport_heel_lift_ix + i * 14;
-    hc_cost_transport_heel_lift_jac(x, ix, p + 10 + i * 1, buf, cost_transport_heel_lift_jcol_id, w);
+    hc_cost_transport_heel_lift_jac(x, ix, p + 10 + i * 2, buf, cost_transport_heel_lift_jcol_id, w);
     for (k = 0; k < 14; ++k) grad[ix[cost_transport_heel_lift_jcol[k]]] += buf[k];
   }
   for (i = 0; i < 5; ++i) {
     const hc_int *ix = cost_transport_heel_strike_ix + i * 14;
-    hc_cost_transport_heel_strike_jac(x, ix, p + 17 + i * 1, buf, cost_transport_heel_strike_jcol_id, w);
+    hc_cost_transport_heel_strike_jac(x, ix, p + 24 + i * 2, buf, cost_transport_heel_strike_jcol_id, w);
     for (k = 0; k < 14; ++k) grad[ix[cost_transport_heel_strike_jcol[k]]] += buf[k];
   }
   for (i = 0; i < 7; ++i) {
     const hc_int *ix = cost_transport_toe_lift_ix + i * 14;
-    hc_cost_transport_toe_lift_jac(x, ix, p + 22 + i * 1, buf, cost_transport_toe_lift_jcol_id, w);
+    hc_cost_transport_toe_lift_jac(x, ix, p + 34 + i * 2, buf, cost_transport_toe_lift_jcol_id, w);
     for (k = 0; k < 14; ++k) grad[ix[cost_transport_toe_lift_jcol[k]]] += buf[k];
   }
   for (i = 0; i < 5; ++i) {
     const hc_int *ix = cost_transport_toe_strike_ix + i * 14;
-    hc_cost_transport_toe_strike_jac(x, ix, p + 29 + i * 1, buf, cost_transport_toe_strike_jcol_id, w);
+    hc_cost_transport_toe_strike_jac(x, ix, p + 48 + i * 2, buf, cost_transport_toe_strike_jcol_id, w);
     for (k = 0; k < 14; ++k) grad[ix[cost_transport_toe_strike_jcol[k]]] += buf[k];
   }
 }
@@ -3778,13 +3778,13 @@ static void eval_hess(const double *x, const double *p, double lam_f, const doub
   for (i = 0; i < 10; ++i)
     hc_collocation_hess(x, collocation_ix + i * 82, p + 0 + i * 1, lam_g + collocation_row[i], h, collocation_hmap + i * 55, w);
   for (i = 0; i < 7; ++i)
-    hc_cost_transport_heel_lift_hess(x, cost_transport_heel_lift_ix + i * 14, p + 10 + i * 1, &lam_f, h, cost_transport_heel_lift_hmap + i * 44, w);
+    hc_cost_transport_heel_lift_hess(x, cost_transport_heel_lift_ix + i * 14, p + 10 + i * 2, &lam_f, h, cost_transport_heel_lift_hmap + i * 44, w);
   for (i = 0; i < 5; ++i)
-    hc_cost_transport_heel_strike_hess(x, cost_transport_heel_strike_ix + i * 14, p + 17 + i * 1, &lam_f, h, cost_transport_heel_strike_hmap + i * 44, w);
+    hc_cost_transport_heel_strike_hess(x, cost_transport_heel_strike_ix + i * 14, p + 24 + i * 2, &lam_f, h, cost_transport_heel_strike_hmap + i * 44, w);
   for (i = 0; i < 7; ++i)
-    hc_cost_transport_toe_lift_hess(x, cost_transport_toe_lift_ix + i * 14, p + 22 + i * 1, &lam_f, h, cost_transport_toe_lift_hmap + i * 44, w);
+    hc_cost_transport_toe_lift_hess(x, cost_transport_toe_lift_ix + i * 14, p + 34 + i * 2, &lam_f, h, cost_transport_toe_lift_hmap + i * 44, w);
   for (i = 0; i < 5; ++i)
-    hc_cost_transport_toe_strike_hess(x, cost_transport_toe_strike_ix + i * 14, p + 29 + i * 1, &lam_f, h, cost_transport_toe_strike_hmap + i * 44, w);
+    hc_cost_transport_toe_strike_hess(x, cost_transport_toe_strike_ix + i * 14, p + 48 + i * 2, &lam_f, h, cost_transport_toe_strike_hmap + i * 44, w);
   for (i = 0; i < 7; ++i)
     hc_dynamics_heel_lift_hess(x, dynamics_heel_lift_ix + i * 75, 0, lam_g + dynamics_heel_lift_row[i], h, dynamics_heel_lift_hmap + i * 677, w);
   for (i = 0; i < 5; ++i)

@@ -13,7 +13,7 @@
 #define SZ_W 5514
 /* the parameter vector p: every kernel instance's parameters (Simpson and cost weights, targets), given at run
    time so that they change no code; kernel k's instances take theirs from p + its offset */
-#define N_P 20
+#define N_P 34
 
 #ifdef _WIN32
 #define EXPORT __declspec(dllexport)
@@ -2034,11 +2034,11 @@ static double eval_f(const double *x, const double *p, double *w)
   hc_int i;
   (void)p;
   for (i = 0; i < 5; ++i) {
-    hc_cost_transport_double_support_eval(x, cost_transport_double_support_ix + i * 14, p + 6 + i * 1, &v, w);
+    hc_cost_transport_double_support_eval(x, cost_transport_double_support_ix + i * 14, p + 6 + i * 2, &v, w);
     f += v;
   }
   for (i = 0; i < 9; ++i) {
-    hc_cost_transport_single_support_eval(x, cost_transport_single_support_ix + i * 14, p + 11 + i * 1, &v, w);
+    hc_cost_transport_single_support_eval(x, cost_transport_single_support_ix + i * 14, p + 16 + i * 2, &v, w);
     f += v;
   }
   return f;
@@ -2094,12 +2094,12 @@ static void eval_grad_f(const double *x, const double *p, double *grad, double *
   memset(grad, 0, N_X * sizeof(double));
   for (i = 0; i < 5; ++i) {
     const hc_int *ix = cost_transport_double_support_ix + i * 14;
-    hc_cost_transport_double_support_jac(x, ix, p + 6 + i * 1, buf, cost_transport_double_support_jcol_id, w);
+    hc_cost_transport_double_support_jac(x, ix, p + 6 + i * 2, buf, cost_transport_double_support_jcol_id, w);
     for (k = 0; k < 14; ++k) grad[ix[cost_transport_double_support_jcol[k]]] += buf[k];
   }
   for (i = 0; i < 9; ++i) {
     const hc_int *ix = cost_transport_single_support_ix + i * 14;
-    hc_cost_transport_single_support_jac(x, ix, p + 11 + i * 1, buf, cost_transport_single_support_jcol_id, w);
+    hc_cost_transport_single_support_jac(x, ix, p + 16 + i * 2, buf, cost_transport_single_support_jcol_id, w);
     for (k = 0; k < 14; ++k) grad[ix[cost_transport_single_support_jcol[k]]] += buf[k];
   }
 }
@@ -2156,9 +2156,9 @@ static void eval_hess(const double *x, const double *p, double lam_f, const doub
   for (i = 0; i < 6; ++i)
     hc_collocation_hess(x, collocation_ix + i * 100, p + 0 + i * 1, lam_g + collocation_row[i], h, collocation_hmap + i * 67, w);
   for (i = 0; i < 5; ++i)
-    hc_cost_transport_double_support_hess(x, cost_transport_double_support_ix + i * 14, p + 6 + i * 1, &lam_f, h, cost_transport_double_support_hmap + i * 44, w);
+    hc_cost_transport_double_support_hess(x, cost_transport_double_support_ix + i * 14, p + 6 + i * 2, &lam_f, h, cost_transport_double_support_hmap + i * 44, w);
   for (i = 0; i < 9; ++i)
-    hc_cost_transport_single_support_hess(x, cost_transport_single_support_ix + i * 14, p + 11 + i * 1, &lam_f, h, cost_transport_single_support_hmap + i * 44, w);
+    hc_cost_transport_single_support_hess(x, cost_transport_single_support_ix + i * 14, p + 16 + i * 2, &lam_f, h, cost_transport_single_support_hmap + i * 44, w);
   for (i = 0; i < 5; ++i)
     hc_dynamics_double_support_hess(x, dynamics_double_support_ix + i * 65, 0, lam_g + dynamics_double_support_row[i], h, dynamics_double_support_hmap + i * 365, w);
   for (i = 0; i < 9; ++i)

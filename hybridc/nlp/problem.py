@@ -107,6 +107,22 @@ def _terminal_lower(kernel, edge) -> list:
             for name, v in zip(kernel.output_names, kernel.lower)]
 
 
+def _path_bounds(system, constraint, edge, last: bool) -> tuple:
+    """A path constraint's limits at a node. At the last node, a velocity limit on the guard's own point along the
+    ground's normal that the guard's crossing rate already implies (e.g. eq. 51's v_z <= 0 next to a falling
+    guard's rate >= min_speed >= 0) is dropped: the two rows are the same function, and at a soft touchdown both
+    would be active and the active constraints dependent."""
+    lower, upper = list(constraint.lower), list(constraint.upper)
+    if (last and constraint.type == "point_velocity" and edge.guard_point is not None and edge.guard_axis == 2
+            and not system.ground.slope and constraint.target == edge.guard_point.name):
+        rate = float(edge.guard_min_speed)  # direction * v_z >= rate
+        if edge.guard_direction < 0 and upper[2] >= -rate:
+            upper[2] = INF
+        elif edge.guard_direction > 0 and lower[2] <= rate:
+            lower[2] = -INF
+    return lower, upper
+
+
 def _bound_vector(names, table, default=None):
     """Bounds by name from a spec table (with 'all'); else the per-name `default` (URDF joint limits), else free."""
     lo, hi = [], []
@@ -301,9 +317,10 @@ def build_problem(system, kernels: dict) -> Problem:
                   lower=_admissibility_lower(uses[f"admissibility_{dom.name}"].info, dom, edge, i))
             for constraint in path.get(i, []):
                 keep = constraint.bounded
+                lower, upper = _path_bounds(system, constraint, edge, i == N)
                 place(_path_kernel_name(dom, constraint),
                       _pick(s, "q", "dq") if constraint.type == "point_velocity" else _pick(s, "q"), label,
-                      lower=[constraint.lower[k] for k in keep], upper=[constraint.upper[k] for k in keep])
+                      lower=[lower[k] for k in keep], upper=[upper[k] for k in keep])
             if i % 2 == 1:
                 a, b = node_slices[(d, i - 1)], node_slices[(d, i + 1)]
                 ins = {f"{blk}_{tag}": node[blk] for tag, node in (("a", a), ("m", s), ("b", b))
@@ -320,7 +337,7 @@ def build_problem(system, kernels: dict) -> Problem:
                 elif cost.type == "cost_of_transport":
                     d_index = s["P"].start + dom.param_index("distance")
                     place(f"cost_transport_{dom.name}", {"u": s["u"], "dq": [s["dq"].start + j for j in dom.actuated],
-                                                         "T": T, "d": d_index}, label, params=w)
+                                                         "T": T, "d": d_index}, label, params=w + [cost.smoothing])
             if i == N:
                 place(f"terminal_{dom.name}", _pick(s, "q", "dq", "lambda", "P"), label,
                       lower=_terminal_lower(uses[f"terminal_{dom.name}"].info, edge))

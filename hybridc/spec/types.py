@@ -260,7 +260,7 @@ class CostTerm:
     weight: float = field(metadata=RUNTIME)
     loc: Loc = None
     distance: Optional[str] = None  # cost_of_transport: the coordinate whose displacement is d
-    smoothing: float = 0.01
+    smoothing: float = field(default=0.01, metadata=RUNTIME)
 
 
 @dataclass

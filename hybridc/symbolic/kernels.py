@@ -779,17 +779,16 @@ def torque_cost_kernel(system, dom) -> Kernel:
 def cot_cost_kernel(system, dom, cost) -> Kernel:
     """w_i T Σ_j |u_j dq_j| / (m g d): one node's share of the mechanical cost of transport (eq. 49), with the
     power of every actuator and no regeneration; |x| is smoothed as sqrt(x² + s²) - s. w_i, per node, is the
-    Simpson weight times the cost's weight (a runtime value)."""
+    Simpson weight times the cost's weight; w_i and s are runtime values."""
     u = symbols("u", len(dom.actuated))
     dq = symbols("dq", len(dom.actuated))
-    T, d, w = se.Symbol("T"), se.Symbol("d"), se.Symbol("w")
-    s = M._num(cost.smoothing)
+    T, d, w, s = se.Symbol("T"), se.Symbol("d"), se.Symbol("w"), se.Symbol("s")
     power = sum((se.sqrt((u[k] * dq[k]) ** 2 + s ** 2) - s for k in range(len(u))), se.Integer(0))
     mg = M._num(system.model.total_mass * system.gravity)
     out = w * T * power / (mg * d)
     actuated = [system.model.coordinates[j] for j in dom.actuated]
     return Kernel(f"cost_transport_{dom.name}", [("u", u), ("dq", dq), ("T", [T]), ("d", [d])], [out], [-INF], [INF],
-                  ["cost"], params=[w], objective=True, labels={"u": actuated, "dq": actuated},
+                  ["cost"], params=[w, s], objective=True, labels={"u": actuated, "dq": actuated},
                   **about("cost_of_transport"))
 
 

@@ -12,7 +12,6 @@
 /* constraint or cost values */
 void hc_cost_transport_single_support_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w)
 {
-  (void)w;
   const double v0 = x[ix[0]]; /* u[right_hip] */
   const double v1 = x[ix[1]]; /* u[right_knee] */
   const double v2 = x[ix[2]]; /* u[right_ankle] */
@@ -27,6 +26,7 @@ void hc_cost_transport_single_support_eval(const double *x, const hc_int *ix, co
   const double v11 = x[ix[11]]; /* dq[left_ankle] */
   const double v12 = x[ix[12]]; /* T */
   const double v13 = x[ix[13]]; /* d */
-  out[0] = 0.004633490872022981*(-0.060000000000000005 + sqrt((0.0001 + (v6*v6)*(v0*v0))) + sqrt((0.0001 + (v7*v7)*(v1*v1))) + sqrt((0.0001 + (v8*v8)*(v2*v2))) + sqrt((0.0001 + (v9*v9)*(v3*v3))) + sqrt((0.0001 + (v10*v10)*(v4*v4))) + sqrt((0.0001 + (v11*v11)*(v5*v5))))*v12*(1.0/(v13))*p[0];
+  w[0] = (p[1]*p[1]);
+  out[0] = 0.004633490872022981*(-6.0*p[1] + sqrt(((v6*v6)*(v0*v0) + w[0])) + sqrt(((v7*v7)*(v1*v1) + w[0])) + sqrt(((v8*v8)*(v2*v2) + w[0])) + sqrt(((v9*v9)*(v3*v3) + w[0])) + sqrt(((v10*v10)*(v4*v4) + w[0])) + sqrt(((v11*v11)*(v5*v5) + w[0])))*v12*(1.0/(v13))*p[0];
 }
 
