@@ -77,6 +77,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
     ap.add_argument("--no-cold", action="store_true", help="skip the cold build (stage times)")
+    ap.add_argument("--no-report", action="store_true",
+                    help="the seeds without the closed-loop analysis and report (solve and verification only)")
     ap.add_argument("--max-iter", type=int, default=None)
     ap.add_argument("--nodes", type=int, nargs="+", default=None,
                     help="cardinal nodes per domain instead of the spec's (a smaller problem)")
@@ -114,7 +116,7 @@ def main() -> int:
             if seed in report["seeds"]:
                 continue
             spec = seeded_spec(tmp, seed, args.max_iter, args.nodes, args.noise, source, args.domain_parameters)
-            report["seeds"][seed] = build(spec, os.path.join(tmp, f"seed{seed}"), build_dir)
+            report["seeds"][seed] = build(spec, os.path.join(tmp, f"seed{seed}"), build_dir, not args.no_report)
             r = report["seeds"][seed]
             print(f"seed {seed}: {r['status']}, {r['iterations']} iterations, solve {r['solve_wall_time_s']:.1f} s",
                   file=sys.stderr, flush=True)

@@ -81,8 +81,10 @@ def lbfgs_spec(tmp: str) -> str:
     return path
 
 
-def build(spec: str, out: str, build_dir: str) -> dict:
+def build(spec: str, out: str, build_dir: str, report: bool = True) -> dict:
     cmd = hybridc_command() + ["build", spec, "--out", out, "--build-dir", build_dir, "--quiet"]
+    if not report:
+        cmd.append("--no-report")
     t0 = time.perf_counter()
     # cwd: a directory without a hybridc/ in it, so `python -m` imports the snapshot when there is one
     proc = subprocess.run(cmd, cwd=os.path.dirname(out), capture_output=True, text=True, env=SNAPSHOT["env"])

@@ -248,3 +248,15 @@ def test_touchdown_velocity_limit_implied_by_the_guard_is_dropped(heeltoe):
             assert (prob.g_ub[k] == np.inf) == (row == "vz"), name
             seen += 1
     assert seen == 6
+
+
+def test_the_booms_lateral_hold_stays_in_the_poincare_section(heeltoe, kernels):
+    """The boom holds the torso point's y in every domain and the mirror maps that point onto itself, so its
+    held value is carried from step to step: the section keeps BasePosY (the flat-footed DURUS leaves it out,
+    tests/test_verify.py), for `restrict_to_carried_constants` to find and take out."""
+    from hybridc.simulate.closed_loop import ClosedLoop
+    from hybridc.simulate.poincare import _persistent_lateral_hold, ground_symmetries
+
+    loop = ClosedLoop(heeltoe.system, heeltoe.problem, kernels, heeltoe.x0)
+    assert _persistent_lateral_hold(loop)
+    assert ground_symmetries(loop) == []

@@ -192,3 +192,20 @@ def test_gait_yaml_holds_what_a_controller_needs(rabbit, rabbit_solution):
     assert dom["outputs"]["position"][0]["linear"] == {"right_hip": 1.0}
     assert np.allclose(dom["phase_variable"]["tau_range"], [0.0, 1.0], atol=1e-9)
     assert g["controller"]["coordinates"] == list(rabbit.system.model.coordinates)
+
+
+def test_a_carried_constant_leaves_the_spectrum():
+    """A return map that carries one function of the section up to sign, as a mirror reset carries a boom's held
+    lateral position (y -> -y): `carried_rows` finds that row and not a contracting one, and the eigenvalues on
+    its level set are the map's others, without the -1."""
+    from hybridc.simulate.poincare import carried_rows, restricted_eigenvalues
+
+    J = np.array([[0.5, 0.1, 0.3], [0.0, -0.2, 0.7], [0.0, 0.0, -1.0]])  # (a, b, c): c -> -c
+    T = np.random.default_rng(3).normal(size=(3, 3)) + 3 * np.eye(3)  # the section's coordinates ξ = T (a, b, c)
+    Ti = np.linalg.inv(T)
+    DP = T @ J @ Ti
+    H = np.array([Ti[0], Ti[2]])  # the gradients of a and of c in ξ
+    assert carried_rows(H, DP) == [1]
+    ev, leak = restricted_eigenvalues(DP, H[[1]])
+    assert np.allclose(sorted(abs(ev)), [0.2, 0.5]) and leak < 1e-12
+    assert np.isclose(max(abs(np.linalg.eigvals(DP))), 1.0)

@@ -432,8 +432,11 @@ def test_lateral_position_is_a_ground_symmetry_of_durus_only(durus, walker):
     def loop(built):
         return ClosedLoop(built.system, built.problem, KernelLibrary(built.library, built.kernel_info), built.x0)
 
+    from hybridc.simulate.poincare import _persistent_lateral_hold
+
     d = loop(durus)
     mb = durus.system.model
+    assert not _persistent_lateral_hold(d)  # the stance foot's hold passes to the other foot at the strike
     assert ground_symmetries(d) == [mb.index("BasePosY")]
     assert gait_flow(d)[3] == sorted([mb.index("BasePosX"), mb.index("BasePosY")])
     assert ground_symmetries(loop(walker)) == []

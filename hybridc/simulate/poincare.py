@@ -25,6 +25,7 @@ import os
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import null_space
 
 from ..errors import BuildError
 from .closed_loop import expr_coeffs, expr_points, output_expr
@@ -153,6 +154,7 @@ class Stability(Spectrum):
     step: float
     notes: list = field(default_factory=list)
     chart: GuardChart | None = None  # the section's coordinates ξ (what an event-based law measures)
+    carried: list = field(default_factory=list)  # held values every step carries (`carried_constants`)
 
     def to_dict(self) -> dict:
         ev = self.eigenvalues
@@ -172,6 +174,7 @@ class Stability(Spectrum):
             "newton_iterations": int(self.newton_iterations),
             "return_map_evaluations": int(self.evaluations),
             "difference_step": float(self.step),
+            "carried_constants": list(self.carried),
             "notes": list(self.notes),
         }
 
@@ -278,7 +281,31 @@ def ground_symmetries(loop) -> list:
     for e in loop.system.edges:
         if getattr(e, "guard_point", None) is not None and e.guard_axis == 1:
             return []
+    if _persistent_lateral_hold(loop):
+        return []
     return [iy]
+
+
+def _persistent_lateral_hold(loop) -> bool:
+    """Whether one point's lateral position is held in every domain (a boom) and every reset maps that point onto
+    itself (its mirror under the relabelling): then the held value is carried from step to step, and y is part of
+    what the section needs to see it (`restrict_to_carried_constants` takes it out again). A stance foot's hold
+    does not qualify: the reset hands it to the other foot."""
+    held = None
+    for d in loop.domains:
+        points = {c.point.name: c.point for c in d.dom.held_frames if 1 in c.axes}
+        held = points if held is None else {k: v for k, v in held.items() if k in points}
+    if not held:
+        return False
+    q0 = loop.gait_guard_state()[0]
+    trial = [q0 + 0.05 * np.random.default_rng(k).uniform(-1.0, 1.0, len(q0)) for k in range(2)]
+
+    def mirrored(pt, R) -> bool:  # |p_y(R q)| = |p_y(q)| away from the gait's configuration too
+        def y(q):
+            return loop.pin.point(q, pt.link, pt.offset)[1]
+        return all(abs(abs(y(R @ q)) - abs(y(q))) <= 1e-9 for q in trial)
+
+    return any(all(mirrored(pt, e.R) for e in loop.edges) for pt in held.values())
 
 
 def gait_stability(loop, step: float = 1e-5) -> Stability:
@@ -288,7 +315,51 @@ def gait_stability(loop, step: float = 1e-5) -> Stability:
     if nc:
         st.notes.append(f"the last domain holds {nc} contact constraint(s): the states P reaches satisfy them, "
                         "so some eigenvalues are zero up to the differencing error")
+        restrict_to_carried_constants(loop, st)
     return st
+
+
+def carried_rows(H, jacobian, tol: float = 1e-4) -> list:
+    """Rows r of H (gradients of functions on the section) with H_r DP = ±H_r: functions that the return map
+    carries unchanged up to sign. Rows of (nearly) zero gradient are not counted."""
+    HP = H @ jacobian
+    return [r for r in range(len(H)) if np.linalg.norm(H[r]) > 1e-9 and
+            min(np.linalg.norm(HP[r] - H[r]), np.linalg.norm(HP[r] + H[r])) <= tol * np.linalg.norm(H[r])]
+
+
+def restricted_eigenvalues(jacobian, H) -> tuple:
+    """(eigenvalues, invariance defect) of the return map on the tangent space {H dξ = 0}, which it leaves
+    invariant when the rows of H are carried (`carried_rows`): A = N⁺ DP N for a basis N of the null space."""
+    N = null_space(np.atleast_2d(H))
+    A = np.linalg.pinv(N) @ jacobian @ N
+    leak = np.abs(jacobian @ N - N @ A).max() / max(np.abs(jacobian).max(), 1e-12)
+    return by_magnitude(np.linalg.eigvals(A)), float(leak)
+
+
+def restrict_to_carried_constants(loop, st, h: float = 1e-7) -> None:
+    """Rows of the last domain's holonomic values η(q) that every step carries unchanged up to the reset's sign:
+    a constraint held in every domain and never re-established by an impact, such as a boom's hold of the
+    torso. Their values are constants of the mechanism, not states; on the section they show as eigenvalues ±1
+    that say nothing of the gait's stability, so the eigenvalues reported are those of P where they keep their
+    values at the fixed point. Rows that an impact re-establishes (a landing foot's height or orientation) are
+    not carried."""
+    dom, chart, n = loop.domains[-1].dom, st.chart, loop.n
+    xi = chart.coords(st.fixed_point)
+    H = np.zeros((dom.n_eta, len(xi)))
+    for k in range(len(xi)):
+        e = np.zeros(len(xi))
+        e[k] = h
+        H[:, k] = (holonomic_values(loop, dom, chart.state(xi + e)[:n]) -
+                   holonomic_values(loop, dom, chart.state(xi - e)[:n])) / (2 * h)
+    rows = carried_rows(H, st.jacobian)
+    if not rows:
+        return
+    st.eigenvalues, leak = restricted_eigenvalues(st.jacobian, H[rows])
+    st.carried = [dom.eta_names[r] for r in rows]
+    st.notes.append(f"{', '.join(st.carried)}: held in every domain and carried by each step up to the reset's "
+                    f"sign (eigenvalues ±1), constants of the mechanism rather than states; the eigenvalues are "
+                    f"those of P where they keep their values ({len(rows)} dimensions fewer, invariance "
+                    f"defect {leak:.1e})")
 
 
 def holonomic_values(loop, dom, q) -> np.ndarray:
