@@ -21,7 +21,8 @@ STEP = 1e-6
 JAC_TOL = 1e-6
 HESS_TOL = 1e-5
 N_POINTS = 5
-PARAMS = {"h": 0.1, "w": 0.05, "v": 0.7}  # collocation step, quadrature weight, an average-velocity target
+PARAMS = {"h": 0.1, "w": 0.05, "v": 0.7, "s": 0.02}  # collocation step, quadrature weight, an average-velocity
+# target, the cost of transport's smoothing
 
 
 def rel_err(a, fd) -> float:

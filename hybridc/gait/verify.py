@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..hybrid.checks import impulse_contacts, landed_rows
+from ..hybrid.checks import impulse_contacts, landed_rows, path_limits
 from ..hybrid.numeric import in_row_space
 from ..hybrid.system import posed_configuration
 from ..model.mechanics import (
@@ -588,11 +588,13 @@ def cross_domain_ties(problem, x, dom, nxt, pairs, etas) -> list:
                    [f"tie[{k}]" for k in range(len(values))], values, display)]
 
 
-def _path_block(family, kernel, label, names, values, constraint) -> Block:
-    """The rows of a path constraint: its components with a finite limit (as the NLP has them)."""
+def _path_block(family, kernel, label, names, values, constraint, limits=None) -> Block:
+    """The rows of a path constraint: its components with a finite limit (as the NLP has them), between
+    `limits` (lower, upper) where given, else the constraint's own."""
     keep = constraint.bounded
+    lower, upper = limits or (constraint.lower, constraint.upper)
     return _between(family, kernel, label, [names[k] for k in keep], [values[k] for k in keep],
-                    [constraint.lower[k] for k in keep], [constraint.upper[k] for k in keep])
+                    [lower[k] for k in keep], [upper[k] for k in keep])
 
 
 def orientation(st: State, constraint, label) -> list:
@@ -602,12 +604,13 @@ def orientation(st: State, constraint, label) -> list:
                         euler_zyx(R), constraint)]
 
 
-def point_velocity(system, st: State, constraint, label) -> list:
-    """Eq. 51: v^min <= ṗ(q, q̇) <= v^max, a point's world velocity."""
+def point_velocity(system, st: State, constraint, label, limits) -> list:
+    """Eq. 51: v^min <= ṗ(q, q̇) <= v^max, a point's world velocity; at a strike without the limit that the
+    guard's rate row checks already (`path_limits`)."""
     pt = system.points[constraint.target]
     v = st.kin.point(pt.link, pt.offset)[1]
     return [_path_block("point_velocity", f"point_velocity_{constraint.target}", label, ["vx", "vy", "vz"], v,
-                        constraint)]
+                        constraint, limits)]
 
 
 def point_position(system, st: State, constraint, label) -> list:
@@ -629,13 +632,13 @@ def output_value(dom, st: State, constraint, label) -> list:
                         [linear_motion(o.expr, st.kin)[0]], constraint)]
 
 
-def path_constraints(system, dom, st: State, constraint, label) -> list:
+def path_constraints(system, dom, st: State, constraint, label, edge, last: bool) -> list:
     """Eqs. 50-52: one path constraint at one node, `orientation`, `point_velocity`, `output_value`, or
-    `point_position` (no equation)."""
+    `point_position` (no equation); `last`: the domain's last node, before `edge`."""
     if constraint.type == "orientation":
         return orientation(st, constraint, label)
     if constraint.type == "point_velocity":
-        return point_velocity(system, st, constraint, label)
+        return point_velocity(system, st, constraint, label, path_limits(system, constraint, edge, last))
     if constraint.type == "point_position":
         return point_position(system, st, constraint, label)
     return output_value(dom, st, constraint, label)
@@ -737,7 +740,7 @@ def evaluate(system, problem, x, states=None) -> list:
                 leaving = c.edge_force(edge.guard_edge)[0] if edge.guard_edge else c.name
             blocks += admissibility(mech, dom, st, label, interior=0 < i < N, leaving=leaving)
             for constraint in path.get(i, []):
-                blocks += path_constraints(system, dom, st, constraint, label)
+                blocks += path_constraints(system, dom, st, constraint, label, edge, i == N)
             if i % 2 == 1:
                 blocks += collocation(system, problem, x, dom, i)
             if i > 0 and system.spec.parameter_copies:

@@ -78,6 +78,22 @@ def landing(system, edge) -> Landing | None:
     return best or Landing(None)
 
 
+def path_limits(system, constraint, edge, last: bool) -> tuple:
+    """(lower, upper) of a path constraint at a node. At the last node, a velocity limit on the guard's own point
+    along the ground's normal that the guard's crossing rate already implies (e.g. eq. 51's v_z <= 0 next to a
+    falling guard's rate >= min_speed >= 0) is dropped: the two rows are the same function, and at a soft
+    touchdown both would be active and the active constraints dependent."""
+    lower, upper = list(constraint.lower), list(constraint.upper)
+    if (last and constraint.type == "point_velocity" and edge.guard_point is not None and edge.guard_axis == 2
+            and not system.ground.slope and constraint.target == edge.guard_point.name):
+        rate = float(edge.guard_min_speed)  # direction * v_z >= rate
+        if edge.guard_direction < 0 and upper[2] >= -rate:
+            upper[2] = math.inf
+        elif edge.guard_direction > 0 and lower[2] <= rate:
+            lower[2] = -math.inf
+    return lower, upper
+
+
 def impulse_contacts(system, edge) -> list:
     """Indices of the target's contacts whose impulse at a plastic impact is kept compressive and in its friction
     pyramid: every contact (`impulse: admissible`), the one that the guard's point lands on (`landing`: the

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SpecError
+from ..hybrid.checks import path_limits
 from ..spec.types import AverageVelocity, StepLength
 from ..symbolic.build import cross_domain_ties
 from ..symbolic.info import KernelInfo, point_position_kernel_name
@@ -105,22 +106,6 @@ def _terminal_lower(kernel, edge) -> list:
     """The guard's rows: 'guard_rate' at least the spec's min_speed in the crossing direction (eq. 34f)."""
     return [float(edge.guard_min_speed) if name == "guard_rate" else v
             for name, v in zip(kernel.output_names, kernel.lower)]
-
-
-def _path_bounds(system, constraint, edge, last: bool) -> tuple:
-    """A path constraint's limits at a node. At the last node, a velocity limit on the guard's own point along the
-    ground's normal that the guard's crossing rate already implies (e.g. eq. 51's v_z <= 0 next to a falling
-    guard's rate >= min_speed >= 0) is dropped: the two rows are the same function, and at a soft touchdown both
-    would be active and the active constraints dependent."""
-    lower, upper = list(constraint.lower), list(constraint.upper)
-    if (last and constraint.type == "point_velocity" and edge.guard_point is not None and edge.guard_axis == 2
-            and not system.ground.slope and constraint.target == edge.guard_point.name):
-        rate = float(edge.guard_min_speed)  # direction * v_z >= rate
-        if edge.guard_direction < 0 and upper[2] >= -rate:
-            upper[2] = INF
-        elif edge.guard_direction > 0 and lower[2] <= rate:
-            lower[2] = -INF
-    return lower, upper
 
 
 def _bound_vector(names, table, default=None):
@@ -317,7 +302,7 @@ def build_problem(system, kernels: dict) -> Problem:
                   lower=_admissibility_lower(uses[f"admissibility_{dom.name}"].info, dom, edge, i))
             for constraint in path.get(i, []):
                 keep = constraint.bounded
-                lower, upper = _path_bounds(system, constraint, edge, i == N)
+                lower, upper = path_limits(system, constraint, edge, i == N)
                 place(_path_kernel_name(dom, constraint),
                       _pick(s, "q", "dq") if constraint.type == "point_velocity" else _pick(s, "q"), label,
                       lower=[lower[k] for k in keep], upper=[upper[k] for k in keep])
