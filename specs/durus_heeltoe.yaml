@@ -61,7 +61,8 @@
 # there holds a zero impulse with all five rows active on three components (two exact dependencies at the
 # optimum), and from the seeded start IPOPT's iterations stalled with dual infeasibilities of 1e3 there; with
 # the paper's eq. (38) alone the same start converges (bench/README.md, Heel-toe). summary.json lists every
-# impulse and the friction it needs (`gait.impacts`): the toe strike's is small (about 0.1 N s against 80 kg).
+# impulse and the friction it needs (`gait.impacts`): the toe strike's is small (0.10-0.23 N s against 80 kg)
+# but asks for a friction of about 1.9, which μ = 0.5 does not give, and the rear toe pulls by about 1e-3 N s.
 # Cost of transport: |u q̇| smoothed with s = 0.1 W (the flat gait's 0.01 W leaves IPOPT creeping among the
 # kinks of the ankles' powers that cross 0 in heel_lift, dual infeasibility stuck at 2e-2 for 2000
 # iterations; from the same iterate s = 0.1 W converges in 85). The smoothed objective is below the true CoT by
