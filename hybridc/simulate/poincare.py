@@ -28,6 +28,7 @@ import numpy as np
 from scipy.linalg import null_space
 
 from ..errors import BuildError
+from ..hybrid.numeric import central_jacobian
 from .closed_loop import expr_coeffs, expr_points, output_expr
 
 
@@ -344,13 +345,7 @@ def restrict_to_carried_constants(loop, st, h: float = 1e-7) -> None:
     values at the fixed point. Rows that an impact re-establishes (a landing foot's height or orientation) are
     not carried."""
     dom, chart, n = loop.domains[-1].dom, st.chart, loop.n
-    xi = chart.coords(st.fixed_point)
-    H = np.zeros((dom.n_eta, len(xi)))
-    for k in range(len(xi)):
-        e = np.zeros(len(xi))
-        e[k] = h
-        H[:, k] = (holonomic_values(loop, dom, chart.state(xi + e)[:n]) -
-                   holonomic_values(loop, dom, chart.state(xi - e)[:n])) / (2 * h)
+    H = central_jacobian(lambda xi: holonomic_values(loop, dom, chart.state(xi)[:n]), chart.coords(st.fixed_point), h)
     rows = carried_rows(H, st.jacobian)
     if not rows:
         return
