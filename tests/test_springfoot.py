@@ -107,7 +107,7 @@ def test_closed_loop_follows_the_gait(springfoot):
         assert v.t > lift_off - 1e-3 and abs(v.worst) < 0.05, v
 
 
-def test_cost_smoothing_is_a_runtime_value(springfoot, request):
+def test_cost_smoothing_is_a_runtime_value(springfoot, request, tmp_path):
     """The smoothing s of |u q̇| in the cost of transport reaches the compiled objective as a parameter: the
     objective at the solution for two values of s, with the same library, is the Simpson sum of
     T Σ_j (√((u_j q̇_j)² + s²) − s) / (m g d) computed here in numpy."""
@@ -116,7 +116,8 @@ def test_cost_smoothing_is_a_runtime_value(springfoot, request):
     import hybridc
     from hybridc.nlp.problem import simpson_weight
 
-    root = request.config.cache.mkdir("hybridc-springfoot")
+    cache = getattr(request.config, "cache", None)  # the fixture's library, or a compile of its own without it
+    root = cache.mkdir("hybridc-springfoot") if cache is not None else tmp_path
     compiled = hybridc.compile(springfoot.spec_path, build_dir=str(root))
     system, x = springfoot.system, springfoot.solution.x
     f = ca.external("nlp_f", compiled.library)
