@@ -51,6 +51,35 @@ def test_a_mode_the_parameters_cannot_move_is_named():
     assert stabilizable(np.diag([2.0, 0.5]), np.array([[1.0], [0.0]])) == []
 
 
+def test_the_gain_is_designed_on_the_level_set_of_the_carried_constants():
+    """A map that carries one function h·ξ up to sign (eigenvalue -1, as a mirror reset carries a boom's held
+    roll) beside an unstable mode: no gain on the whole section exists (the parameters cannot move -1), but on
+    h·dξ = 0 the LQR gain makes every remaining eigenvalue stable, ignores a change of h·ξ itself, and equals
+    the plain gain of the map in coordinates along the level set."""
+    from hybridc.simulate.event_law import level_set_gain
+
+    rng = np.random.default_rng(3)
+    T = np.linalg.qr(rng.normal(size=(3, 3)))[0]  # the carried function is h = T[:, 0]ᵀ in ξ
+    J = np.array([[-1.0, 0.0, 0.0], [0.3, 1.6, 0.2], [-0.2, 0.1, 0.4]])  # rows: h carried (h DP = -h)
+    A = T @ J @ T.T  # DP in ξ: h DP = -h
+    h = T[:, 0]
+    assert np.allclose(h @ A, -h)
+    B = T @ np.array([[0.0], [1.0], [0.5]])  # the parameter cannot change h·ξ
+    with pytest.raises(ValueError, match=r"-1 \(\|λ\| >= 1\)"):
+        lqr_gain(A, B, np.eye(3), np.eye(1))
+    K, predicted = level_set_gain(A, B, h[None, :], 1.0, 1.0)
+    assert K.shape == (1, 3) and np.abs(K @ h).max() < 1e-12
+    assert len(predicted) == 2 and np.abs(predicted).max() < 1.0
+    N = T[:, 1:]  # another orthonormal basis of the level set: the same law
+    K_N = lqr_gain(N.T @ A @ N, N.T @ B, np.eye(2), np.eye(1))
+    assert np.allclose(K, K_N @ N.T, atol=1e-10)
+    A2, B2 = np.array([[1.8, 0.3], [-0.4, 0.9]]), np.array([[0.0], [1.0]])  # no constants: the plain gain
+    assert np.allclose(level_set_gain(A2, B2, None, 1.0, 2.0)[0], lqr_gain(A2, B2, np.eye(2), 2.0 * np.eye(1)))
+    # on the whole section the closed loop keeps the constant's -1 and nothing else outside the circle
+    ev = np.linalg.eigvals(A - B @ K)
+    assert np.sort(np.abs(ev))[-1] == pytest.approx(1.0) and np.sort(np.abs(ev))[-2] < 1.0
+
+
 def test_the_spec_section_is_read_and_is_a_runtime_value():
     """specs/pacer.yaml's stabilize: the named outputs, default coefficients 2..M, weights; and the NLP's
     structure (what the build's cache key hashes) does not depend on it."""

@@ -122,3 +122,34 @@ def test_output_dynamics_become_an_objective_when_torques_cannot_follow(rabbit, 
     phys = [k for k in range(len(F)) if k not in d.out_rows]
     assert np.abs(F[phys]).max() < 1e-8
     assert np.abs(F[d.out_rows]).max() > 1.0
+
+
+def test_friction_cones_are_held_exactly_and_the_torques_depend_on_the_state_alone(durus):
+    """DURUS's double support (cones on both feet) at states of its unsolved seeded start, where the cones bind:
+    the QP holds the kernel's own cone rows μ f_n - sqrt(f_t² + ε²) + ε >= 0 as second-order cones, to the
+    solver's tolerance, and returns the same torques whatever the previous control step's λ was (a
+    linearisation there made the closed loop's right-hand side depend on the integrator's history)."""
+    from hybridc.compiler.library import KernelLibrary
+
+    loop = ClosedLoop(durus.system, durus.problem, KernelLibrary(durus.library, durus.kernel_info), durus.x0,
+                      controller="qp")
+    d = next(d for d in loop.domains if d.dom.name == "double_support")
+    qp = d.qp
+    assert [(qp.wrench_names[c.row], c.mu) for c in qp.cones] == \
+        [("stance_foot.friction_cone", 0.5), ("swing_foot.friction_cone", 0.5)]
+    cone_rows = [qp.wrench_rows[c.row] for c in qp.cones]
+    rng = np.random.default_rng(1)
+    binding = 0
+    for q, v in _states(d, rng, 12, dq_scale=0.3):
+        qp.reset()
+        before = dict(qp.stats)
+        z = d.solve(q, v)
+        if qp.stats["io"] != before["io"]:
+            continue
+        lam = z[2]
+        margin = d.admissibility(q, v, lam)[cone_rows] - d.adm_lower[cone_rows]
+        assert margin.min() > -1e-6 * max(1.0, np.abs(lam).max())
+        binding += int(margin.min() < 1e-6 * max(1.0, np.abs(lam).max()))
+        qp.lam_prev = lam + rng.normal(scale=50.0, size=len(lam))  # another history
+        assert np.abs(d.solve(q, v)[1] - z[1]).max() <= 1e-6 * max(1.0, np.abs(z[1]).max())
+    assert binding >= 2, binding  # measured: 4 of these 12 states

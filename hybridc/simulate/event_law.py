@@ -26,7 +26,10 @@ that the law neither sees nor tries to move the lateral position or the position
 closed loop is indifferent), B by the same central differences in δα. K is the discrete LQR gain of (A, B) with
 weights Q = w_state I and R = w_parameters I (scipy.linalg.solve_discrete_are), and the closed loop's return map
 is ξ_{k+1} - ξ* = (A - B K)(ξ_k - ξ*): its eigenvalues are predicted from (A, B, K) and measured again by
-differencing the simulated closed loop, law applied.
+differencing the simulated closed loop, law applied. Where every step carries some held values (a boom's,
+`restrict_to_carried_constants`), A has eigenvalues ±1 that no parameter moves; the law is then designed, and
+its eigenvalues measured, on the level set of those values: A and B in an orthonormal basis N of its tangent
+space, K = K_N Nᵀ.
 """
 from __future__ import annotations
 
@@ -36,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .poincare import Spectrum, Stability, by_magnitude, gait_flow, jacobian, _map
+from .poincare import Spectrum, Stability, by_magnitude, carried_basis, gait_flow, jacobian, restricted_eigenvalues, _map
 
 
 @dataclass
@@ -144,6 +147,17 @@ def lqr_gain(A, B, Q, R) -> np.ndarray:
     return np.linalg.solve(R + B.T @ S @ B, B.T @ S @ A)
 
 
+def level_set_gain(A, B, H, state_weight: float, parameter_weight: float) -> tuple:
+    """(K, eigenvalues of the closed loop by decreasing magnitude): the LQR gain of (A, B) on the level set of
+    the carried constants whose gradients are the rows of H (a boom's held values, which no parameter moves and
+    which A carries with eigenvalues ±1). A and B in an orthonormal basis N of the level set's tangent space,
+    K = K_N Nᵀ: the law ignores a change of the constants themselves. H None: the plain LQR gain."""
+    N = carried_basis(H, len(A))
+    A_N, B_N = N.T @ A @ N, N.T @ B
+    K_N = lqr_gain(A_N, B_N, state_weight * np.eye(N.shape[1]), parameter_weight * np.eye(B.shape[1]))
+    return K_N @ N.T, by_magnitude(np.linalg.eigvals(A_N - B_N @ K_N))
+
+
 @dataclass
 class LawStability(Spectrum):
     """The law, and the return map's eigenvalues with it."""
@@ -205,13 +219,12 @@ def design(loop, stability: Stability, spec: LawSpec, step: float | None = None)
     eye = np.eye(p) * step
     values = _map(stepped, [eye[j] for j in range(p)] + [-eye[j] for j in range(p)])
     B = np.array([(values[j] - values[p + j]) / (2 * step) for j in range(p)]).T.reshape(k, p)
-    A = stability.jacobian
-    law.K = lqr_gain(A, B, spec.state_weight * np.eye(k), spec.parameter_weight * np.eye(p))
-    predicted = by_magnitude(np.linalg.eigvals(A - B @ law.K))
+    H = stability.carried_gradients
+    law.K, predicted = level_set_gain(stability.jacobian, B, H, spec.state_weight, spec.parameter_weight)
 
     def closed(xi):  # the return map with the law applied at the section (simulate does it, from_guard)
         return chart.coords(flow(chart.state(xi)))
 
     jac = jacobian(closed, xi_star, step)
-    ev = by_magnitude(np.linalg.eigvals(jac))
+    ev = by_magnitude(np.linalg.eigvals(jac)) if H is None else restricted_eigenvalues(jac, H)[0]
     return LawStability(spec, law, B, predicted, ev, jac, 2 * p + 2 * k, time.perf_counter() - t0)

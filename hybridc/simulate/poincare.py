@@ -156,6 +156,7 @@ class Stability(Spectrum):
     notes: list = field(default_factory=list)
     chart: GuardChart | None = None  # the section's coordinates ξ (what an event-based law measures)
     carried: list = field(default_factory=list)  # held values every step carries (`carried_constants`)
+    carried_gradients: np.ndarray | None = None  # their gradients in ξ (rows); eigenvalues are on {H dξ = 0}
 
     def to_dict(self) -> dict:
         ev = self.eigenvalues
@@ -328,11 +329,17 @@ def carried_rows(H, jacobian, tol: float = 1e-4) -> list:
             min(np.linalg.norm(HP[r] - H[r]), np.linalg.norm(HP[r] + H[r])) <= tol * np.linalg.norm(H[r])]
 
 
+def carried_basis(H, k: int) -> np.ndarray:
+    """An orthonormal basis N (k x (k - rank H)) of the tangent space {H dξ = 0} of the carried constants' level
+    set; the identity without carried constants."""
+    return np.eye(k) if H is None or not len(H) else null_space(np.atleast_2d(H))
+
+
 def restricted_eigenvalues(jacobian, H) -> tuple:
     """(eigenvalues, invariance defect) of the return map on the tangent space {H dξ = 0}, which it leaves
-    invariant when the rows of H are carried (`carried_rows`): A = N⁺ DP N for a basis N of the null space."""
-    N = null_space(np.atleast_2d(H))
-    A = np.linalg.pinv(N) @ jacobian @ N
+    invariant when the rows of H are carried (`carried_rows`): A = Nᵀ DP N for the orthonormal basis N."""
+    N = carried_basis(H, len(jacobian))
+    A = N.T @ jacobian @ N
     leak = np.abs(jacobian @ N - N @ A).max() / max(np.abs(jacobian).max(), 1e-12)
     return by_magnitude(np.linalg.eigvals(A)), float(leak)
 
@@ -351,6 +358,7 @@ def restrict_to_carried_constants(loop, st, h: float = 1e-7) -> None:
         return
     st.eigenvalues, leak = restricted_eigenvalues(st.jacobian, H[rows])
     st.carried = [dom.eta_names[r] for r in rows]
+    st.carried_gradients = H[rows]
     st.notes.append(f"{', '.join(st.carried)}: held in every domain and carried by each step up to the reset's "
                     f"sign (eigenvalues ±1), constants of the mechanism rather than states; the eigenvalues are "
                     f"those of P where they keep their values ({len(rows)} dimensions fewer, invariance "
