@@ -493,3 +493,37 @@ def test_the_duals_of_a_neighbour_save_iterations(work):
     assert both.solution.iterations < primal.solution.iterations
     assert abs(both.solution.objective - primal.solution.objective) < 1e-6 * abs(primal.solution.objective)
     assert first.solution.lam_x is not None and np.abs(first.solution.lam_x).max() > 0
+
+
+def test_a_neighbour_at_another_speed_starts_from_its_gait_time_scaled(work):
+    """A neighbour that walks faster starts from the solved gait walked faster along the same path (T / s, q̇ s,
+    q̈ s², v_d and impulses s): the defects, guards and impacts still hold and the average velocity is the new
+    one, only the dynamics' inertial part is off. On the small RABBIT, 0.75 -> 0.95 m/s took 33 iterations from
+    the gait as it is and 11 from the time-scaled one (measured); the grid applies it to speed keys only."""
+    from hybridc.gait.verify import verify
+    from hybridc.nlp.initial_guess import time_scaled
+    from hybridc.spec.loader import load_spec
+    from hybridc.sweep.grid import Grid, parse_vary, with_spec_values
+
+    compiled = work.compiled
+    first = compiled.solve({"constraints[0].value": 0.75})
+    x = time_scaled(compiled.problem, first.solution.x, 0.95 / 0.75)
+    system, problem = compiled.variant({"constraints[0].value": 0.95})
+    families = verify(system, problem, x).families
+    for family in ("collocation", "average_velocity", "position_guard", "reset_plastic_impact.impact",
+                   "initial_conditions", "variable_bounds"):
+        assert families[family] < 1e-10, (family, families[family])
+    assert families["dynamics.inverse_dynamics"] > 1.0  # the torques are the slower gait's
+    assert verify(system, problem, first.solution.x).families["average_velocity"] > 0.05  # 0.2 m/s slower
+    plain = compiled.solve({"constraints[0].value": 0.95}, guess=first)
+    scaled = compiled.solve({"constraints[0].value": 0.95}, guess=x)
+    assert plain.success and scaled.success
+    assert scaled.solution.iterations < plain.solution.iterations
+    assert abs(scaled.solution.objective - plain.solution.objective) < 1e-6 * abs(plain.solution.objective)
+    spec = load_spec(work.spec)
+    speed = with_spec_values(parse_vary("constraints[0].value=0.75:0.95:2"), spec)
+    assert speed.speed and Grid([speed]).time_scale((1,), (0,)) == pytest.approx(0.95 / 0.75)
+    other = with_spec_values(parse_vary("bounds.duration.all=1.0:2.0:3"), spec)
+    assert not other.speed and Grid([other]).time_scale((2,), (1,)) == 1.0
+    durus = load_spec(os.path.join(ROOT, "specs", "durus_flat.yaml"))
+    assert with_spec_values(parse_vary("bounds.desired_velocity=0.1:0.4:7"), durus).speed

@@ -308,6 +308,26 @@ def named_guess(system, problem, names, values, what: str, loc=None) -> np.ndarr
     return x
 
 
+def time_scaled(problem, x, factor: float) -> np.ndarray:
+    """x of a gait walked `factor` times as fast along the same path: every duration T / factor, velocities
+    (q̇, the desired velocity v_d, the impact impulses) x factor, accelerations x factor². The Hermite–Simpson
+    defects, the phase variable's range, the outputs (functions of the path) and the step hold as they did; the
+    inertial part of the dynamics does not (torques and wrenches are left as they were). A warm start for a
+    neighbour at another speed: the velocity output y1 = d/dt δp_hip - v_d then starts where the new v_d wants it
+    instead of (new - old) v_d away at every node."""
+    x = np.array(x, dtype=float)
+    if factor == 1.0:
+        return x
+    for k, name in enumerate(problem.x_names):
+        if ".dq[" in name or ".impulse[" in name or re.search(r"\.desired_velocity\[[^\]]*\]$", name):
+            x[k] *= factor
+        elif ".ddq[" in name:
+            x[k] *= factor * factor
+        elif re.search(r"\]\.T$", name):
+            x[k] /= factor
+    return x
+
+
 def initial_guess(system, problem) -> np.ndarray:
     ig = system.spec.initial_guess
     if ig.type == "random":

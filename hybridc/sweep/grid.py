@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import SpecError
 from ..spec.paths import key_parts, value_at
-from ..spec.types import Bound
+from ..spec.types import AverageVelocity, Bound
 
 EXAMPLE = "constraints[0].value=0.5:1.0:21"
 
@@ -27,6 +27,7 @@ class Vary:
     bound: bool = False  # the key is a [lower, upper] bound: each value v is set as [v, v]
     spec_value: tuple | None = None  # the spec's own value(s) of the key
     integer: bool = False  # the spec holds a whole number there: the values are written as such
+    speed: bool = False  # a walking speed (v_d's bound, an average velocity): a neighbour's gait is time-scaled
 
     @property
     def values(self) -> np.ndarray:
@@ -88,15 +89,30 @@ def with_spec_values(vary: Vary, spec) -> Vary:
         own = value_at(spec, vary.key)
     except (KeyError, IndexError, AttributeError, TypeError):
         return vary
+    speed = is_speed(spec, vary.key)
     if isinstance(own, Bound):
-        return Vary(vary.key, vary.start, vary.stop, vary.count, vary.text, True, (own.lower, own.upper))
+        return Vary(vary.key, vary.start, vary.stop, vary.count, vary.text, True, (own.lower, own.upper),
+                    speed=speed)
     if isinstance(own, bool) or not isinstance(own, (int, float)):
         raise _fail(vary.text, f"{vary.key} is not a number or a [lower, upper] bound; a sweep varies numbers")
     integer = isinstance(own, int)
     if integer and not np.allclose(vary.values, np.round(vary.values)):
         raise _fail(vary.text, f"{vary.key} is a whole number; choose START, STOP and COUNT that give whole "
                                "numbers")
-    return Vary(vary.key, vary.start, vary.stop, vary.count, vary.text, False, (float(own),), integer)
+    return Vary(vary.key, vary.start, vary.stop, vary.count, vary.text, False, (float(own),), integer, speed)
+
+
+def is_speed(spec, key: str) -> bool:
+    """Whether the key is a walking speed: the desired velocity's bound, or an average velocity's value."""
+    if key == "bounds.desired_velocity":
+        return True
+    parts = key_parts(key)
+    if len(parts) == 3 and parts[0] == "constraints" and parts[2] == "value":
+        try:
+            return isinstance(value_at(spec, f"constraints[{parts[1]}]"), AverageVelocity)
+        except (KeyError, IndexError, AttributeError, TypeError):
+            return False
+    return False
 
 
 class Grid:
@@ -128,6 +144,15 @@ class Grid:
 
     def values(self, point: tuple) -> dict:
         return {v.key: float(v.values[i]) for v, i in zip(self.varies, point)}
+
+    def time_scale(self, point: tuple, source: tuple) -> float:
+        """How many times faster the point walks than its source: the ratio of their values of the varied speeds
+        (1 where no speed varies, or a speed is 0)."""
+        factor = 1.0
+        for v, i, j in zip(self.varies, point, source):
+            if v.speed and v.values[j] != 0.0 and v.values[i] / v.values[j] > 0.0:
+                factor *= float(v.values[i] / v.values[j])
+        return factor
 
     def overrides(self, point: tuple) -> list:
         return [v.override(v.values[i]) for v, i in zip(self.varies, point)]

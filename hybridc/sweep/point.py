@@ -59,13 +59,16 @@ class SweepTerminated(Exception):
 
 def solve_point(job: dict, name: str, overrides: list, start: dict | None) -> dict:
     """Solve, verify and write one point into <out>/points/<name>; then simulate it (stability). `start`: the
-    neighbour's x (and lam_x, lam_g for a primal-dual warm start), or None for the spec's initial guess.
+    neighbour's x (and lam_x, lam_g for a primal-dual warm start; `time_scale`, how many times faster this point
+    walks), or None for the spec's initial guess.
     Returns the point's row (`read_row`) and, if solved, its start for the next points."""
+    from ..nlp.initial_guess import time_scaled
     problem = compiled(job)
     t0 = time.perf_counter()
     guess = duals = None
     if start is not None:
-        guess = start["x"]
+        # a neighbour at another speed: its gait time-scaled to this point's (its multipliers as they are)
+        guess = time_scaled(problem.problem, start["x"], start.get("time_scale", 1.0))
         if job["duals"] and start.get("lam_x") is not None:
             duals = (start["lam_x"], start["lam_g"])
     result = problem.solve(overrides, guess=guess, duals=duals)

@@ -142,7 +142,7 @@ def _solve_points(plan: Plan, runner, job: dict, rows: dict, progress: Progress)
         else:
             if source not in starts:
                 starts[source] = read_start(os.path.join(job["out"], "points", grid.name(source)))
-            start = starts[source]
+            start = {**starts[source], "time_scale": grid.time_scale(point, source)}
         plan.start(point, source)
         handle = runner.submit(solve_point, job, grid.name(point), grid.overrides(point), start)
         running[handle], submitted[handle] = point, time.perf_counter()
