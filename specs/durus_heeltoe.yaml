@@ -70,6 +70,15 @@
 # Barrier: IPOPT's adaptive μ (`mu_strategy: adaptive`). With the monotone default the cost of transport
 # (about 0.07) is small beside the barrier terms of some 4000 inequality rows at μ = 0.1, and the iterations
 # wander there for hundreds of iterations.
+# Heel-strike friction: the heel's landing impulse rides its pyramid's edge at the optimum (|δF_t| = μ δF_n), so
+# that a step of the closed loop from a perturbed state asked for up to 1.7e-4 N s more friction than μ gives;
+# `friction_margin: 0.05` designs the heel's contact with μ = 0.45 and the closed loop judges it against 0.5.
+# Closed loop: under eq. (19) alone the Poincaré map, without the boom's three held values that every step
+# carries, has an eigenvalue of -1.0004. The paper's swing-leg roll output nslr = φ_rh - φ_lh places the swing
+# foot against the stance leg, and with the torso held by the boom nothing places the feet against the torso:
+# a sideways offset of both feet from the boom is carried from step to step (its eigenvector has both legs' hip
+# and ankle rolls in the same sense), mirrored by the relabelling. The event-based law (`stabilize`, at the end)
+# moves α_4, α_5 of nslr at every toe strike, which places the next foot against that offset.
 #
 # Assumptions (values not published): the boom's mass, 10 kg moving with t_s along x (a few metres of
 # aluminium tube and its carriage); the foot springs as in specs/durus_flat.yaml (50 kN/m, 400 N s/m).
@@ -180,7 +189,8 @@ domains:
     actuated: *actuated
     contacts:
       - *stance_toe
-      - {name: swing_heel, point: left_heel, type: line, friction: 0.5, friction_model: cone}
+      - {name: swing_heel, point: left_heel, type: line, friction: 0.5, friction_model: cone,
+         friction_margin: 0.05}   # the landing impulse rides the friction limit (header)
     holonomic: [*boom]
     unilateral:
       - {name: stance_heel_height, point: right_heel, axis: z}
@@ -266,11 +276,18 @@ solver:
 
 initial_guess:
   type: random
-  seed: 1
+  seed: 3   # header: with the heel's friction margin, seed 1 takes 2416 iterations, seed 3 182
   noise: 0.2
   posture: {BasePosZ: 0.93, RightKneePitch: 0.3, LeftKneePitch: 0.3, RightHipPitch: -0.15,
             LeftHipPitch: -0.15, RightAnklePitch: -0.15, LeftAnklePitch: -0.15, BasePosY: 0.0,
             RightHipRoll: 0.0, LeftHipRoll: 0.0}
+
+# The event-based law of the closed loop (docs/simulation.md, header): at every toe strike, α_4 and α_5 of the
+# swing leg's roll change by δα = -K (ξ - ξ*), K from discrete LQR on the Poincaré map where the boom's held
+# values keep theirs.
+stabilize:
+  outputs: [swing_leg_roll]
+  coefficients: [4, 5]
 
 verify_tolerance: 1.0e-6
 

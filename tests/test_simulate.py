@@ -61,6 +61,30 @@ def test_first_step_reproduces_the_optimised_trajectory(loop, first_step):
     assert first_step.admissible, first_step.violations
 
 
+def test_impact_friction_is_judged_against_mu_not_the_design_friction(loop):
+    """RABBIT's stance foot has μ = 0.6 and friction_margin 0.1: the NLP keeps the impact impulse's friction rows
+    with 0.5, the closed loop judges slipping at the impact against 0.6, as it does the forces in a domain. A
+    tangential impulse of 0.55 δF_n is admissible there, 0.65 δF_n is not."""
+    import copy
+
+    e = loop.edges[0]
+    names = [(e.impulse_names[j], e.impulse_names[k], m) for j, k, m in e.friction_slack]
+    assert names == [("impulse.stance_foot.friction[0]+", "impulse.stance_foot.normal_force", 0.1),
+                     ("impulse.stance_foot.friction[0]-", "impulse.stance_foot.normal_force", 0.1)]
+    step = loop.simulate(*loop.gait_guard_state(), 1, from_guard=True)  # the impact first
+    tr = step.transitions[0]
+    normal = e.impulse_names.index("impulse.stance_foot.normal_force")
+    plus = e.impulse_names.index("impulse.stance_foot.friction[0]+")
+    assert tr.impulse_rows[normal] > 0.0
+    for ratio, admissible in ((0.55, True), (0.65, False)):
+        sim = copy.deepcopy(step)
+        rows = sim.transitions[0].impulse_rows
+        rows[plus] = (0.5 - ratio) * rows[normal]  # (μ - margin) δF_n - δF_t with δF_t = ratio δF_n
+        loop._check(sim)
+        kinds = [v.kind for v in sim.violations]
+        assert ("impact impulse not admissible" not in kinds) is admissible, (ratio, sim.violations)
+
+
 def test_reset_map_matches_the_nlp(loop, rabbit):
     """The simulator's reset of the optimised pre-impact state is the NLP's post-impact state and impulse,
     and the reset kernel's rows vanish there; checked against pinocchio's mass matrix too."""

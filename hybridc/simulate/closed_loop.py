@@ -403,6 +403,14 @@ class Edge:
         self.impulse_names = [names[k] for k in self.impulse_rows]
         lo, hi = _bounds(loop.problem, self.reset_kernel.name, self.impulse_names)
         self.impulse_lower, self.impulse_upper = lo, hi
+        # the impulse's friction rows, like the domains', are designed with μ - margin and judged against μ
+        self.friction_slack = []  # (row, normal row, margin), indices into impulse_names
+        for c in self.target_dom.contacts:
+            normal = f"impulse.{c.name}.normal_force"
+            if c.friction_margin and normal in self.impulse_names:
+                self.friction_slack += [(j, self.impulse_names.index(normal), c.friction_margin)
+                                        for j, nm in enumerate(self.impulse_names)
+                                        if nm.startswith(f"impulse.{c.name}.friction")]
 
     def value(self, q, dq, solution=None) -> float:
         """The guard at (q, dq); `solution`: the source domain's (ddq, u, λ) there, if already solved."""
@@ -769,8 +777,11 @@ class ClosedLoop:
                                          _violated_time(seg.t, excess)))
         for tr in sim.transitions:
             e = self.edges[tr.edge]
+            physical = np.array(tr.impulse_rows, dtype=float)
+            for j, normal, margin in e.friction_slack:
+                physical[j] += margin * tr.impulse_rows[normal]
             for j, name in enumerate(e.impulse_names):
-                v, lo = float(tr.impulse_rows[j]), float(e.impulse_lower[j])
+                v, lo = float(physical[j]), float(e.impulse_lower[j])
                 if v < lo - tol * max(1.0, abs(lo)):
                     out.append(Violation("impact impulse not admissible", name, tr.step, e.edge.name, float(tr.t),
                                          v, lo))
