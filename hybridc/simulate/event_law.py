@@ -39,7 +39,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .poincare import Spectrum, Stability, by_magnitude, carried_basis, gait_flow, jacobian, restricted_eigenvalues, _map
+from .poincare import (Spectrum, Stability, by_magnitude, carried_basis, gait_flow, jacobian,
+                       restricted_eigenvalues, _map)
 
 
 @dataclass
