@@ -73,6 +73,8 @@
 # Heel-strike friction: the heel's landing impulse rides its pyramid's edge at the optimum (|δF_t| = μ δF_n), so
 # that a step of the closed loop from a perturbed state asked for up to 1.7e-4 N s more friction than μ gives;
 # `friction_margin: 0.05` designs the heel's contact with μ = 0.45 and the closed loop judges it against 0.5.
+# With it seeds 1-5 converge in 2416, 317, 182, 263 and 266 iterations (bench/README.md, Heel-toe); seed 1 to
+# another optimum, whose swing heel lands with 1e-5 N. The spec starts from seed 3.
 # Closed loop: under eq. (19) alone the Poincaré map, without the boom's three held values that every step
 # carries, has an eigenvalue of -1.0004. The paper's swing-leg roll output nslr = φ_rh - φ_lh places the swing
 # foot against the stance leg, and with the torso held by the boom nothing places the feet against the torso:
@@ -276,7 +278,7 @@ solver:
 
 initial_guess:
   type: random
-  seed: 3   # header: with the heel's friction margin, seed 1 takes 2416 iterations, seed 3 182
+  seed: 3   # header (heel-strike friction)
   noise: 0.2
   posture: {BasePosZ: 0.93, RightKneePitch: 0.3, LeftKneePitch: 0.3, RightHipPitch: -0.15,
             LeftHipPitch: -0.15, RightAnklePitch: -0.15, LeftAnklePitch: -0.15, BasePosY: 0.0,
