@@ -237,14 +237,7 @@ class Domain:
         self.adm = _Kernel(loop.library, f"admissibility_{dom.name}")
         self.adm_names = self.adm.output_names
         self.adm_lower, self.adm_upper = _bounds(problem, self.adm.name, self.adm_names)
-        # the NLP designs friction rows with μ - margin; slipping is judged against μ itself: add margin·f_n back
-        self.friction_slack = []  # (row, normal-force row, margin)
-        for c in dom.contacts:
-            if c.friction_margin:
-                normal = self.adm_names.index(f"{c.name}.normal_force")
-                for j, nm in enumerate(self.adm_names):
-                    if nm.startswith(f"{c.name}.friction"):
-                        self.friction_slack.append((j, normal, c.friction_margin))
+        self.friction_slack = friction_slack(dom.contacts, self.adm_names)
         self.u_lower = np.array(problem.x_lb[s0["u"]], dtype=float)
         self.u_upper = np.array(problem.x_ub[s0["u"]], dtype=float)
 
@@ -374,6 +367,28 @@ class Domain:
         return jac[np.ix_(rows, k.columns("ddq"))]
 
 
+def friction_slack(contacts, names, prefix: str = "") -> list:
+    """[(row, normal-force row, margin)] of the friction rows among `names` (a domain's wrench rows, or with
+    prefix 'impulse.' an impact's) of contacts with a friction margin: the NLP designs them with μ - margin, and
+    slipping is judged against μ itself (`judged_against_mu`)."""
+    out = []
+    for c in contacts:
+        normal = f"{prefix}{c.name}.normal_force"
+        if c.friction_margin and normal in names:
+            out += [(j, names.index(normal), c.friction_margin) for j, nm in enumerate(names)
+                    if nm.startswith(f"{prefix}{c.name}.friction")]
+    return out
+
+
+def judged_against_mu(rows, slack) -> np.ndarray:
+    """The rows (last axis) with margin · f_n added back to each friction row of `slack`."""
+    rows = np.asarray(rows, dtype=float)
+    physical = rows.copy()
+    for j, normal, margin in slack:
+        physical[..., j] += margin * rows[..., normal]
+    return physical
+
+
 class Edge:
     """A guard (the first row of `terminal_<source>`) and the reset map of `reset_<edge>`."""
 
@@ -403,14 +418,7 @@ class Edge:
         self.impulse_names = [names[k] for k in self.impulse_rows]
         lo, hi = _bounds(loop.problem, self.reset_kernel.name, self.impulse_names)
         self.impulse_lower, self.impulse_upper = lo, hi
-        # the impulse's friction rows, like the domains', are designed with μ - margin and judged against μ
-        self.friction_slack = []  # (row, normal row, margin), indices into impulse_names
-        for c in self.target_dom.contacts:
-            normal = f"impulse.{c.name}.normal_force"
-            if c.friction_margin and normal in self.impulse_names:
-                self.friction_slack += [(j, self.impulse_names.index(normal), c.friction_margin)
-                                        for j, nm in enumerate(self.impulse_names)
-                                        if nm.startswith(f"impulse.{c.name}.friction")]
+        self.friction_slack = friction_slack(self.target_dom.contacts, self.impulse_names, "impulse.")
 
     def value(self, q, dq, solution=None) -> float:
         """The guard at (q, dq); `solution`: the source domain's (ddq, u, λ) there, if already solved."""
@@ -749,9 +757,7 @@ class ClosedLoop:
         out = []
         for seg in sim.segments:
             d = self.domains[seg.domain]
-            physical = seg.admissibility.copy()
-            for j, normal, margin in d.friction_slack:
-                physical[:, j] += margin * seg.admissibility[:, normal]
+            physical = judged_against_mu(seg.admissibility, d.friction_slack)
             for j, name in enumerate(d.adm_names):
                 lo, hi = d.adm_lower[j], d.adm_upper[j]
                 v = physical[:, j]
@@ -777,9 +783,7 @@ class ClosedLoop:
                                          _violated_time(seg.t, excess)))
         for tr in sim.transitions:
             e = self.edges[tr.edge]
-            physical = np.array(tr.impulse_rows, dtype=float)
-            for j, normal, margin in e.friction_slack:
-                physical[j] += margin * tr.impulse_rows[normal]
+            physical = judged_against_mu(tr.impulse_rows, e.friction_slack)
             for j, name in enumerate(e.impulse_names):
                 v, lo = float(physical[j]), float(e.impulse_lower[j])
                 if v < lo - tol * max(1.0, abs(lo)):

@@ -227,5 +227,5 @@ def design(loop, stability: Stability, spec: LawSpec, step: float | None = None)
         return chart.coords(flow(chart.state(xi)))
 
     jac = jacobian(closed, xi_star, step)
-    ev = by_magnitude(np.linalg.eigvals(jac)) if H is None else restricted_eigenvalues(jac, H)[0]
+    ev = restricted_eigenvalues(jac, H)[0]  # all of them without carried constants (N = I)
     return LawStability(spec, law, B, predicted, ev, jac, 2 * p + 2 * k, time.perf_counter() - t0)

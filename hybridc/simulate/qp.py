@@ -75,6 +75,7 @@ class QPController:
         self.adm_lam_cols = adm.columns("lambda") if lam_in else np.zeros(0, dtype=int)
         self.wrench_names = [adm.output_names[k] for k in self.wrench_rows]
         self.cones = friction_cones(d.dom, self.wrench_names)
+        self.conic = np.isin(np.arange(len(self.wrench_rows)), [c.row for c in self.cones])  # held as cones
         self.lower = d.adm_lower[self.wrench_rows]
         self.u_lower, self.u_upper = d.u_lower, d.u_upper
         self.linear_rows = None  # which wrench rows are linear in λ (found at the first call)
@@ -114,7 +115,7 @@ class QPController:
             if u is None:
                 break
             lam = lam0 - lamR @ u
-            if self.linearised.sum() == 0 or self._admissible(lam):
+            if not self.linearised.any() or self._admissible(lam):
                 break
             lin = lam
         if u is None:
@@ -156,11 +157,9 @@ class QPController:
         if self.linear_rows is None:  # a row is linear if it is its own linearisation one unit of λ away
             k.set("lambda", lin + 1.0)
             self.linear_rows = np.abs(k.eval()[self.wrench_rows] - a - W.sum(axis=1)) <= 1e-9 * (1.0 + np.abs(a))
-            conic = np.zeros(len(self.wrench_rows), dtype=bool)
-            conic[[c.row for c in self.cones]] = True
-            self.linearised = ~self.linear_rows & ~conic
+            self.linearised = ~self.linear_rows & ~self.conic
         # a + W (λ(u) - lin) >= lower with λ(u) = lam0 - lamR u; the cones' rows are held as cones instead
-        rows = ~np.isin(np.arange(len(a)), [c.row for c in self.cones])
+        rows = ~self.conic
         return (-W @ lamR)[rows], (self.lower - a - W @ (lam0 - lin))[rows]
 
     def _qp(self, u_ref, O, o, G, g, lam0, lamR) -> tuple:
