@@ -1,6 +1,6 @@
-"""The options handed to CasADi's nlpsol and IPOPT: hybridc's defaults with the spec's `solver.options` on top,
-and the check that IPOPT accepts the spec's options, made with the other checks of the spec, before any
-symbolic work."""
+"""The options handed to IPOPT: hybridc's defaults with the spec's `solver.options` on top, and the check that
+IPOPT accepts the spec's options, made with the other checks of the spec, before any symbolic work (on a
+one-variable problem through CasADi's nlpsol, which drives the same IPOPT)."""
 from __future__ import annotations
 
 import dataclasses
@@ -14,7 +14,7 @@ from ..spec.types import loc_of
 
 
 def ipopt_options(solver) -> dict:
-    """The options of nlpsol and IPOPT for a spec's `solver`: hybridc's defaults, then the spec's own."""
+    """IPOPT's options for a spec's `solver`, as {'ipopt.name': value}: hybridc's defaults, then the spec's own."""
     opts = {
         "ipopt.max_iter": solver.max_iter,
         "ipopt.tol": solver.tol,
@@ -30,10 +30,6 @@ def ipopt_options(solver) -> dict:
         "ipopt.mumps_pivot_order": 5,
         "ipopt.mumps_permuting_scaling": 0,
         "ipopt.mumps_scaling": 0,
-        "print_time": False,
-        "calc_lam_p": False,  # would ask CasADi to differentiate the external functions itself
-        "calc_lam_x": False,
-        "no_nlp_grad": True,
     }
     if solver.linear_solver != "mumps":
         for key in [k for k in opts if k.startswith("ipopt.mumps_")]:
@@ -41,7 +37,7 @@ def ipopt_options(solver) -> dict:
     if solver.hessian == "limited-memory":
         opts["ipopt.hessian_approximation"] = "limited-memory"
     for key, value in solver.options.items():
-        opts[key if "." in key else f"ipopt.{key}"] = value
+        opts[f"ipopt.{key}"] = value
     return opts
 
 
@@ -52,7 +48,7 @@ def _option_problem(opts: dict, key: str, value) -> str | None:
     error = None
     with captured_output(1, 2) as console:  # IPOPT prints the option's documentation on stdout
         try:
-            s = ca.nlpsol("options", "ipopt", {"x": x, "f": x * x}, opts)
+            s = ca.nlpsol("options", "ipopt", {"x": x, "f": x * x}, {"print_time": False, **opts})
             s(x0=1.0)
             if s.stats().get("return_status") == "Invalid_Option":
                 error = "Invalid options were detected by Ipopt."
@@ -63,8 +59,6 @@ def _option_problem(opts: dict, key: str, value) -> str | None:
     name = key.split(".", 1)[1] if key.startswith("ipopt.") else key
     if "No such IPOPT option" in error:
         return f"unknown IPOPT option '{name}'"
-    if "Unknown option" in error:
-        return f"unknown option '{name}' of CasADi's nlpsol (a key with a '.' is passed to nlpsol as it is)"
     if "Invalid options were detected by Ipopt" in error:
         lines = [ln.strip() for ln in console.text.splitlines()]
         if "Valid Settings:" in lines:
@@ -88,7 +82,10 @@ def check_solver_options(solver) -> None:
         return
     base = ipopt_options(dataclasses.replace(solver, options={}))
     for key, value in solver.options.items():
-        full = key if "." in key else f"ipopt.{key}"
+        if "." in key:
+            raise SpecError(loc_of(key, solver.loc), f"'{key}' is not an IPOPT option: hybridc calls IPOPT "
+                                                     "directly, so CasADi's nlpsol options do not apply")
+        full = f"ipopt.{key}"
         problem = _option_problem({**base, full: value}, full, value)
         if problem is not None:
             raise SpecError(loc_of(key, solver.loc), problem)

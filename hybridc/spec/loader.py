@@ -22,9 +22,9 @@ from hybridc.spec.checks import check_cycle
 from hybridc.spec.paths import key_parts
 from hybridc.spec.polygon import convex_hull, polygon_problem
 from hybridc.spec.types import (
-    AddedMass, AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Ground, Guard, Holonomic, InitialGuess, Loc,
-    Name, Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset, Robot, Solver, Spec, SpecPath,
-    Spring, Stabilize, StepLength, Unilateral,
+    HESSIAN_SHIFT, AddedMass, AverageVelocity, Bound, Bounds, Contact, CostTerm, Domain, Edge, Ground, Guard,
+    Holonomic, InitialGuess, Loc, Name, Output, Outputs, PathConstraint, PhaseVariable, Point, Relabel, Reset,
+    Robot, Solver, Spec, SpecPath, Spring, Stabilize, StepLength, Unilateral,
 )
 
 LANGUAGE_VERSION = 1
@@ -865,8 +865,16 @@ def _ground(n: _Node) -> Ground:
     return Ground(height=f.get("height", get_float, 0.0), slope=slope, loc=n.loc)
 
 
+def _hessian_shift(n: _Node) -> float:
+    value = get_float(n, minimum=0.0)
+    if value >= 1.0:
+        raise n.error(f"expected a number in [0, 1), got {n.node.value}",
+                      "the shift shrinks by this factor in every iteration that needs no more; 0 turns it off")
+    return value
+
+
 def _solver(n: _Node) -> Solver:
-    f = _Fields(n, "", "max_iter tol constr_viol_tol linear_solver hessian print_level options")
+    f = _Fields(n, "", "max_iter tol constr_viol_tol linear_solver hessian print_level options hessian_shift")
     options = {}
     for key, child in f.get("options", get_map, {}).items():
         if key in _SOLVER_KEY_OF_OPTION:
@@ -880,6 +888,7 @@ def _solver(n: _Node) -> Solver:
         hessian=f.get("hessian", get_enum, "exact", choices=HESSIANS),
         print_level=f.get("print_level", get_int, 0, minimum=0, maximum=12),
         options=options,
+        hessian_shift=f.get("hessian_shift", _hessian_shift, HESSIAN_SHIFT),
         loc=n.loc,
     )
 

@@ -338,6 +338,9 @@ class Ground:
     loc: Loc = None
 
 
+HESSIAN_SHIFT = 0.7  # the runner's default (bench/README.md, "The Hessian shift")
+
+
 @dataclass
 class Solver:
     max_iter: int = field(metadata=RUNTIME)
@@ -347,6 +350,9 @@ class Solver:
     hessian: str = "exact"  # 'exact' | 'limited-memory': generated Hessians or none
     print_level: int = field(default=0, metadata=RUNTIME)
     options: dict = field(default_factory=dict, metadata=RUNTIME)  # extra IPOPT options, passed verbatim
+    # the runner's Hessian shift (templates/ipopt_runner.c): the factor by which it shrinks in an iteration that
+    # needed no more regularisation; 0 turns it off
+    hessian_shift: float = field(default=HESSIAN_SHIFT, metadata=RUNTIME)
     loc: Loc = None
 
 
