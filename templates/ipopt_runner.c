@@ -168,10 +168,15 @@ static bool intermediate(ipindex mode, ipindex iteration, ipnumber objective, ip
       if (v > violation) violation = v;
     }
   }
-  if (pb->shift_decrease > 0 && iteration > 0) {
-    /* `regularization` is the delta_w IPOPT added on top of sigma for the step that led here */
-    if (regularization > 0) {
-      pb->sigma = fmin(sigma + regularization, pb->shift_max);
+  if (pb->shift_decrease > 0) {
+    /* `regularization` is the delta_w IPOPT added on top of sigma for the step that led here. The restoration
+       phase solves another problem, whose regularisation says nothing about this one's: no shift there. A
+       delta_w beyond shift_max is not curvature that a shift could carry over (IPOPT raises delta_w that far
+       when the constraints' Jacobian is degenerate, with its own delta_c): it is left to IPOPT. */
+    if (mode != 0)
+      pb->sigma = 0.0;
+    else if (regularization > 0) {
+      pb->sigma = sigma + regularization <= pb->shift_max ? sigma + regularization : 0.0;
       pb->shifted_iterations += 1;
     } else {
       pb->sigma = sigma * pb->shift_decrease;

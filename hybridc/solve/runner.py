@@ -40,6 +40,10 @@ STATUS = {0: "Solve_Succeeded", 1: "Solved_To_Acceptable_Level", 2: "Infeasible_
           -13: "Invalid_Number_Detected", -100: "Unrecoverable_Exception", -101: "NonIpopt_Exception_Thrown",
           -102: "Insufficient_Memory", -199: "Internal_Error"}
 SUCCESS = (0, 1)
+# the largest shift the runner carries over (in IPOPT's scaled problem): DURUS's and the test walkers' steps need
+# delta_w <= 0.1; beyond 1 IPOPT is fighting a degenerate Jacobian, and a shift carried from there stalled a
+# test-walker seed (bench/README.md, "The Hessian shift")
+SHIFT_MAX = 1.0
 # the entry points of a generated library that IPOPT needs, in the runner's order
 FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
@@ -143,7 +147,7 @@ class Runner:
         pb.iw = keep["iw"].ctypes.data
         pb.w, pb.g_buf = ptr("w", np.zeros(int(self.sz_w))), ptr("g_buf", np.zeros(max(n_g, 1)))
         pb.shift_decrease = shift if hessian else 0.0
-        pb.shift_max = 1e10
+        pb.shift_max = SHIFT_MAX
 
         raised = []
 
