@@ -35,7 +35,7 @@ def factorisations(path: str) -> int:
 
 def one(compiled, seed: int | None, shift: float, log: str) -> dict:
     spec = compiled.system.spec
-    options = {**spec.solver.options, "output_file": log, "file_print_level": 7}
+    options = {**{str(k): v for k, v in spec.solver.options.items()}, "output_file": log, "file_print_level": 7}
     overrides = {"solver.hessian_shift": shift, "solver.options": options}
     if seed is not None:
         overrides.update({"initial_guess.type": "random", "initial_guess.seed": seed})

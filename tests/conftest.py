@@ -113,12 +113,13 @@ def durus_heeltoe(build_spec):
 
 
 @pytest.fixture(scope="session")
-def rabbit_per_domain(build_spec):
-    """specs/rabbit.yaml with one parameter block per domain instead of tied copies at every node."""
+def rabbit_per_node(build_spec):
+    """specs/rabbit.yaml with the paper's tied copies of the parameter block at every node instead of one block
+    per domain."""
     text = open(RABBIT).read()
     text = text.replace("urdf: robots/rabbit.urdf", f"urdf: {os.path.join(ROOT, 'specs', 'robots', 'rabbit.urdf')}")
     assert "domain_parameters" not in text
-    return build_spec("rabbit_per_domain", text + "\ndomain_parameters: per_domain\n")
+    return build_spec("rabbit_per_node", text + "\ndomain_parameters: per_node\n")
 
 
 def pytest_addoption(parser):

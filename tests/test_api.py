@@ -53,7 +53,7 @@ def test_set_is_checked_like_the_spec(tmp_path):
 def test_set_changes_the_checked_spec(tmp_path):
     proc = _hybridc("check", RABBIT, "--set", "domains.right_stance.cardinal_nodes=7")
     assert proc.returncode == 0, proc.stderr
-    assert "NLP 705 variables" in proc.stdout, proc.stdout
+    assert "NLP 381 variables" in proc.stdout, proc.stdout  # 705 with its 13 nodes
 
 
 def test_overrides_apply_through_anchors_and_includes(tmp_path):

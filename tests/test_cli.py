@@ -41,7 +41,7 @@ def test_rabbit_builds_to_a_verified_gait(tmp_path, capsys, monkeypatch):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "Solve_Succeeded"
     assert summary["verification"]["max_constraint_violation"] <= 1e-6
-    assert summary["nlp"]["variables"] == 1353 and summary["nlp"]["constraints"] == 1466
+    assert summary["nlp"]["variables"] == 705 and summary["nlp"]["constraints"] == 818
     assert set(summary["stage_times_s"]) >= {"parse", "model", "symbolic", "generate", "compile", "solve", "verify"}
     assert abs(summary["gait"]["speed_mps"] - 0.75) < 1e-6
     for name in ("gait.yaml", "trajectories.npz", "solution.npz"):
@@ -134,8 +134,8 @@ def test_spec_error_exits_2_with_one_line_and_writes_nothing(tmp_path):
 def test_check_prints_the_nlp_size(capsys):
     assert main(["check", RABBIT]) == 0
     text = capsys.readouterr().out
-    assert "NLP 1353 variables, 1466 constraints" in text
-    assert "; about 1 MB to lay out, 8 MB to build" in text
+    assert "NLP 705 variables, 818 constraints" in text
+    assert "; about 1 MB to lay out, 4 MB to build" in text
 
 
 def test_max_memory_refuses_a_larger_nlp_in_one_line(capsys):

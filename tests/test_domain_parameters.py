@@ -1,6 +1,6 @@
-"""`domain_parameters: per_domain`: one block P = (T, α, θ±, ...) per domain, which every node of the domain
-refers to, instead of the paper's copies at every node tied by eqs. (44)-(45). The same gait problem with fewer
-variables and constraints: RABBIT solved both ways reaches the same optimum."""
+"""`domain_parameters`: one block P = (T, α, θ±, ...) per domain, which every node of the domain refers to (the
+default), or the paper's copies at every node tied by eqs. (44)-(45). The same gait problem, with fewer variables
+and constraints in the first: RABBIT solved both ways reaches the same optimum."""
 from __future__ import annotations
 
 import numpy as np
@@ -10,13 +10,13 @@ from hybridc.hybrid.checks import landed_rows
 from hybridc.solve.ipopt import solve
 
 
-def test_layout_drops_the_copies_and_their_ties(rabbit, rabbit_per_domain):
-    per_node, per_domain = rabbit.problem, rabbit_per_domain.problem
+def test_layout_drops_the_copies_and_their_ties(rabbit, rabbit_per_node):
+    per_node, per_domain = rabbit_per_node.problem, rabbit.problem
     dropped = sum((dom.nodes - 1) * len(dom.param_names) for dom in rabbit.system.domains)
     assert dropped > 0
     assert per_node.n_x - per_domain.n_x == dropped
     assert per_node.n_g - per_domain.n_g == dropped  # one tie row per copied value
-    for dom in rabbit_per_domain.system.domains:
+    for dom in rabbit.system.domains:
         first = per_domain.node_slices[(dom.index, 0)]["P"]
         assert all(per_domain.node_slices[(dom.index, i)]["P"] == first for i in range(dom.nodes))
     # ties left would be those between domains (eqs. 39-40; RABBIT has one domain), none from node to node
@@ -25,8 +25,8 @@ def test_layout_drops_the_copies_and_their_ties(rabbit, rabbit_per_domain):
     assert any(n.startswith("tie") and "->" not in n.split(":")[1] for n in per_node.g_names)
 
 
-def test_same_optimum_as_the_tied_copies(rabbit, rabbit_solution, rabbit_per_domain):
-    built = rabbit_per_domain
+def test_same_optimum_as_the_tied_copies(rabbit, rabbit_solution, rabbit_per_node):
+    built = rabbit_per_node
     sol = solve(built.problem, built.library, built.system.spec.solver, built.x0)
     assert sol.success, sol.status
     rep = verify(built.system, built.problem, sol.x)

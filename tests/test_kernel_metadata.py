@@ -43,10 +43,12 @@ def test_reset_and_guard_say_which_kind(springfoot_kernels):
     assert springfoot_kernels["terminal_single_support"].equations == "34e-f (12, 47)"
 
 
-def test_ties_say_what_they_tie(rabbit, springfoot_kernels):
-    assert rabbit.derived["tie27"].kernel.equations == "44-45"  # one domain: node-to-node copies only
+def test_ties_say_what_they_tie(rabbit, rabbit_per_node, springfoot_kernels):
+    assert not [n for n in rabbit.derived if n.startswith("tie")]  # one domain, one block: nothing to tie
+    kinds = {k.equations for n, k in rabbit_per_node.kernel_info.items() if n.startswith("tie")}
+    assert kinds == {"44-45"}  # one domain: node-to-node copies only
     kinds = {k.equations for n, k in springfoot_kernels.items() if n.startswith("tie")}
-    assert kinds == {"44-45", "39-40"}
+    assert kinds == {"39-40"}  # two domains, one block each: the ties between domains
 
 
 def test_generated_c_names_every_input(rabbit):

@@ -54,7 +54,7 @@ def test_the_strider_spec(tmp_path, capsys):
                  "guard: {point: left_foot, axis: z, direction: falling, min_speed: 0.1}",
                  "swap: [[right_hip, left_hip], [right_knee, left_knee]]",
                  "linear: {BaseRotY: 1.0, right_hip: 1.0, right_knee: 0.5}",
-                 "BasePosZ: [0.45, 0.95]", "torque: {all: [-60, 60]}", "domain_parameters: per_node"):
+                 "BasePosZ: [0.45, 0.95]", "torque: {all: [-60, 60]}", "domain_parameters: per_domain"):
         assert line in text, line
 
 

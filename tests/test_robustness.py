@@ -121,8 +121,9 @@ def test_rabbit_plant_variations(rabbit_trials):
         mujoco.mj_kinematics(m, d)
         landed.append(max(min(d.geom_xpos[g][2] for g, b in up.geom_body.items() if b == body)
                           for body in set(up.geom_body.values())))
-    assert landed[0] == pytest.approx(0.0, abs=1.5e-3)
-    assert landed[1:] == pytest.approx([0.005] * (len(landed) - 1), abs=1.5e-3)
+    # which level a foot landed on: MuJoCo's soft contact lets it sink in by a millimetre or two
+    assert landed[0] == pytest.approx(0.0, abs=2.5e-3)
+    assert landed[1:] == pytest.approx([0.005] * (len(landed) - 1), abs=2.5e-3)
     heavy = trials.model(Disturbance(mass=50.0))
     base = walk.nominal.body_of_joint[trials.torso]
     assert heavy.model.body_mass[base] == pytest.approx(1.5 * walk.nominal.model.body_mass[base])

@@ -57,8 +57,8 @@ def test_solves_from_its_random_start_and_verifies(springfoot):
     assert {"admissibility", "collocation", "cross_domain_ties", "distance", "dynamics.inverse_dynamics",
             "dynamics.holonomic_acceleration", "reset_plastic_impact.impact", "initial_conditions",
             "dynamics.output_dynamics", "orientation", "point_velocity", "output_value",
-            "reset_plastic_impact.position_reset", "reset_no_impact", "force_guard", "position_guard",
-            "parameter_ties"} <= set(rep.families)
+            "reset_plastic_impact.position_reset", "reset_no_impact", "force_guard",
+            "position_guard"} <= set(rep.families)
 
 
 def test_gait_is_a_walk_on_loaded_springs(springfoot):

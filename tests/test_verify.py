@@ -28,8 +28,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 RABBIT_FAMILIES = {"collocation", "dynamics.inverse_dynamics", "dynamics.holonomic_acceleration",
                    "dynamics.output_dynamics", "admissibility", "initial_conditions", "position_guard",
-                   "reset_plastic_impact.position_reset", "reset_plastic_impact.impact", "parameter_ties",
-                   "average_velocity", "variable_bounds"}
+                   "reset_plastic_impact.position_reset", "reset_plastic_impact.impact", "average_velocity",
+                   "variable_bounds"}
 
 
 def _g_violation(rabbit, x) -> np.ndarray:
@@ -132,9 +132,11 @@ NODE_FAMILIES = {"collocation", "dynamics.inverse_dynamics", "dynamics.holonomic
     # a q at an interior node breaks the collocation defects around it and the dynamics at the node
     ("q", lambda r: _slot(r, 5, "q", 2), 1e-2, {"collocation", "dynamics.inverse_dynamics"}, NODE_FAMILIES),
     ("u", lambda r: _slot(r, 4, "u", 1), 1.0, {"dynamics.inverse_dynamics"}, {"dynamics.inverse_dynamics"}),
-    ("alpha", lambda r: _slot(r, 4, "P", 3), 1e-2, {"parameter_ties", "dynamics.output_dynamics"},
-     {"parameter_ties", "dynamics.output_dynamics"}),
-    ("T", lambda r: _slot(r, 7, "P", 0), 1e-2, {"parameter_ties", "collocation"}, {"parameter_ties", "collocation"}),
+    # one block P per domain (the default): α enters the output dynamics of every node, T every collocation
+    # defect and the average velocity; the copies of `per_node` are tied (test_per_node_copies_...)
+    ("alpha", lambda r: _slot(r, 4, "P", 3), 1e-2, {"dynamics.output_dynamics"}, {"dynamics.output_dynamics"}),
+    ("T", lambda r: _slot(r, 7, "P", 0), 1e-2, {"collocation", "average_velocity"},
+     {"collocation", "average_velocity"}),
     ("impulse", lambda r: _impulse(r, 1), 1e-1, {"reset_plastic_impact.impact"}, {"reset_plastic_impact.impact"}),
     ("eta_bar", lambda r: _eta_bar(r, 0), 1e-2, {"initial_conditions"}, {"initial_conditions"}),
     ("u beyond its limit", lambda r: _slot(r, 4, "u", 0), 250.0, {"variable_bounds", "dynamics.inverse_dynamics"},
@@ -184,9 +186,9 @@ def walker(build_spec):
 
 
 @pytest.fixture(scope="module")
-def walker_per_domain(build_spec):
-    """The walker with one parameter block per domain (`domain_parameters: per_domain`)."""
-    return build_spec("walker_per_domain", _walker_text() + "\ndomain_parameters: per_domain\n")
+def walker_per_node(build_spec):
+    """The walker with the parameter block copied at every node and tied (`domain_parameters: per_node`)."""
+    return build_spec("walker_per_node", _walker_text() + "\ndomain_parameters: per_node\n")
 
 
 def _g(built, x) -> np.ndarray:
@@ -207,7 +209,7 @@ def _agreement(built, x) -> tuple:
     return float(violation.max()), float(value.max()), rep, from_g
 
 
-@pytest.mark.parametrize("system_name", ["walker", "walker_per_domain", "durus"])
+@pytest.mark.parametrize("system_name", ["walker", "walker_per_node", "durus"])
 @pytest.mark.parametrize("scale", [0.0, 1e-3, 3e-2])
 def test_rows_agree_with_the_generated_constraints(request, system_name, scale):
     """Every row of g(x), violation and value, at the initial guess and at random perturbations of it."""
@@ -440,3 +442,20 @@ def test_lateral_position_is_a_ground_symmetry_of_durus_only(durus, walker):
     assert ground_symmetries(d) == [mb.index("BasePosY")]
     assert gait_flow(d)[3] == sorted([mb.index("BasePosX"), mb.index("BasePosY")])
     assert ground_symmetries(loop(walker)) == []
+
+
+@pytest.mark.parametrize("what, index, expected", [
+    ("alpha", lambda r: _slot(r, 4, "P", 3), {"parameter_ties", "dynamics.output_dynamics"}),
+    ("T", lambda r: _slot(r, 7, "P", 0), {"parameter_ties", "collocation"}),
+])
+def test_per_node_copies_of_the_parameters_are_reported_by_their_ties(rabbit_per_node, what, index, expected):
+    """With `domain_parameters: per_node`, one node's copy of α or T breaks its ties (eqs. 44-45) and that node's
+    own rows only."""
+    from hybridc.solve.ipopt import solve
+
+    built = rabbit_per_node
+    sol = solve(built.problem, built.library, built.system.spec.solver, built.x0)
+    assert sol.success and "parameter_ties" in verify(built.system, built.problem, sol.x).families
+    rep = _perturbed(built, sol, index(built), 1e-2)
+    moved = {fam for fam, v in rep.families.items() if v > 1e-6}
+    assert moved == expected, (what, rep.families)

@@ -99,27 +99,15 @@ void hc_terminal_toe_lift_hess(const double *x, const hc_int *ix, const double *
 void hc_terminal_toe_strike_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_terminal_toe_strike_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
 void hc_terminal_toe_strike_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
-void hc_tie21_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
-void hc_tie21_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
-void hc_tie21_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
-void hc_tie23_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
-void hc_tie23_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
-void hc_tie23_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 void hc_tie24_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_tie24_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
 void hc_tie24_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 void hc_tie33_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_tie33_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
 void hc_tie33_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
-void hc_tie35_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
-void hc_tie35_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
-void hc_tie35_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 void hc_tie4_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_tie4_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
 void hc_tie4_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
-void hc_tie40_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
-void hc_tie40_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
-void hc_tie40_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 
 void hc_model_bias_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_model_bias_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);

@@ -36,9 +36,6 @@ void hc_reset_left_strike_hess(const double *x, const hc_int *ix, const double *
 void hc_terminal_right_stance_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_terminal_right_stance_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
 void hc_terminal_right_stance_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
-void hc_tie27_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
-void hc_tie27_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
-void hc_tie27_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 
 void hc_model_bias_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_model_bias_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);

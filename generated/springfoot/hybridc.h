@@ -63,15 +63,9 @@ void hc_terminal_double_support_hess(const double *x, const hc_int *ix, const do
 void hc_terminal_single_support_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_terminal_single_support_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
 void hc_terminal_single_support_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
-void hc_tie20_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
-void hc_tie20_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
-void hc_tie20_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 void hc_tie21_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_tie21_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
 void hc_tie21_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
-void hc_tie30_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
-void hc_tie30_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
-void hc_tie30_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 
 void hc_model_bias_eval(const double *x, const hc_int *ix, const double *p, double *out, double *w);
 void hc_model_bias_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);

@@ -9,6 +9,7 @@ import os
 import casadi as ca
 import numpy as np
 
+from ..codegen.emit import TEMPLATES
 from ..compiler.build import _digest, _remove, _run, _temporary, compiler
 from ..errors import BuildError
 from ..fileio import captured_output
@@ -55,14 +56,13 @@ def _ipopt_dir() -> str:
 def runner_library(build_dir: str) -> str:
     """The compiled runner in `build_dir`, compiled now if it is not there (by its source, the compiler and the
     IPOPT it links against)."""
-    from .. import templates
-    src = os.path.join(os.path.dirname(templates.__file__), "ipopt_runner.c")
+    src = os.path.join(TEMPLATES, "ipopt_runner.c")
     with open(src) as fh:
         text = fh.read()
     lib_dir = _ipopt_dir()
     include = os.path.join(lib_dir, "include", "coin-or")
     cc = compiler()
-    lib = os.path.join(build_dir, f"libhybridc-ipopt-{_digest(cc, text, os.path.realpath(lib_dir))}.so")
+    lib = os.path.join(build_dir, f"ipopt-runner-{_digest(cc, text, os.path.realpath(lib_dir))}.so")
     if os.path.exists(lib):
         return lib
     if not os.path.exists(os.path.join(include, "IpStdCInterface.h")):

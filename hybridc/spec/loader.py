@@ -991,7 +991,7 @@ def _spec(root: _Node, overrides=()) -> Spec:
         verify_tolerance=f.get("verify_tolerance", get_float, 1e-6, positive=True),
         loc=root.loc,
         phase_variables=shared,
-        domain_parameters=f.get("domain_parameters", lambda n: get_enum(n, DOMAIN_PARAMETERS), "per_node"),
+        domain_parameters=f.get("domain_parameters", lambda n: get_enum(n, DOMAIN_PARAMETERS), "per_domain"),
         stabilize=f.get("stabilize", _stabilize, None, domains=domains, scope=scope),
         ground=_ground(f.section("ground")),
     )

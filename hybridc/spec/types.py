@@ -394,8 +394,8 @@ class Spec:
     verify_tolerance: float = field(default=1e-6, metadata=RUNTIME)
     loc: Loc = field(default=None)
     phase_variables: dict = field(default_factory=dict)  # name -> PhaseVariable shared by several domains
-    # P = (T, α, ...) at every node, tied node to node (eqs. 44-45), or one block per domain
-    domain_parameters: str = "per_node"
+    # P = (T, α, ...) in one block per domain, or at every node, tied node to node (eqs. 44-45)
+    domain_parameters: str = "per_domain"
     overrides: list = field(default_factory=list, metadata=RUNTIME)  # 'KEY=VALUE' entries applied to the file
     # the closed loop's event-based law; the NLP does not depend on it
     stabilize: Optional[Stabilize] = field(default=None, metadata=RUNTIME)
