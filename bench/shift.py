@@ -23,7 +23,6 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 import hybridc  # noqa: E402
-from hybridc.spec.types import HESSIAN_SHIFT  # noqa: E402
 
 FACTORISATION = "Calling MUMPS-2 for numerical factorization"
 
@@ -56,7 +55,7 @@ def main() -> int:
     ap.add_argument("--spec", default=os.path.join(ROOT, "specs", "durus_flat.yaml"))
     ap.add_argument("--seeds", type=int, nargs="*", default=None,
                     help="random initial guesses (default: the spec's own guess)")
-    ap.add_argument("--shifts", type=float, nargs="+", default=[0.0, HESSIAN_SHIFT])
+    ap.add_argument("--shifts", type=float, nargs="+", default=[0.0, 0.7])
     ap.add_argument("--build-dir", default=os.path.join(tempfile.gettempdir(), "hybridc-bench-build"))
     ap.add_argument("--out")
     args = ap.parse_args()

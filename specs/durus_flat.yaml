@@ -187,6 +187,9 @@ solver:
   constr_viol_tol: 1.0e-8
   linear_solver: mumps
   hessian: exact
+  # the runner's Hessian shift (docs/spec.md): from the seeded start 736 iterations instead of 2758, 1.22
+  # factorisations of the KKT matrix per iteration instead of 2.17 (bench/README.md, "The Hessian shift")
+  hessian_shift: 0.7
 
 # A seeded random start (Table II): the nominal walking ramp (balanced contact forces, springs and torques) with
 # node-by-node noise at 0.2 of the default amplitudes.

@@ -338,7 +338,10 @@ class Ground:
     loc: Loc = None
 
 
-HESSIAN_SHIFT = 0.7  # the runner's default (bench/README.md, "The Hessian shift")
+# the runner's Hessian shift is off unless a spec asks for it: it saves DURUS flat three quarters of its
+# iterations, but took RABBIT's seed 2 to an infeasible point and DURUS heel-toe to 344 iterations from 182
+# (bench/README.md, "The Hessian shift")
+HESSIAN_SHIFT = 0.0
 
 
 @dataclass
