@@ -54,9 +54,11 @@ class CFunction:
     prototypes: tuple = ()
 
 
-# gcc's time grows faster than linearly with the length of one function: a 12,000-statement Jacobian takes
-# 18.7 s at -O0 as one function and 7.1 s as six; the parts also compile in parallel, one file each
-CHUNK = 2000
+# gcc's time grows faster than linearly with the length of one function (at -O0 mostly in the register
+# allocator): a 12,000-statement Jacobian takes 18.7 s as one function and 7.1 s as six, and DURUS flat's whole
+# library 93 s of CPU in parts of 2000 statements, 80 s in parts of 1000, 71 s of 500 and 66 s of 250; the
+# parts also compile in parallel, one file each
+CHUNK = 250
 _ARGS = {"eval": "x, ix, p, out, w", "jac": "x, ix, p, out, m, w", "hess": "x, ix, p, lam, out, m, w"}
 _ARG_NAMES = {"eval": ["x", "ix", "p", "out", "w"], "jac": ["x", "ix", "p", "out", "m", "w"],
               "hess": ["x", "ix", "p", "lam", "out", "m", "w"]}

@@ -12,6 +12,27 @@ void hc_dynamics_heel_lift_hess_part0(const double *x, const hc_int *ix, const d
 void hc_dynamics_heel_lift_hess_part1(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 void hc_dynamics_heel_lift_hess_part2(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 void hc_dynamics_heel_lift_hess_part3(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part4(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part5(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part6(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part7(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part8(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part9(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part10(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part11(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part12(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part13(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part14(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part15(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part16(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part17(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part18(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part19(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part20(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part21(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part22(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part23(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_dynamics_heel_lift_hess_part24(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 
 /* upper Hessian of sum_k lam[k] out[k]: 677 entries */
 void hc_dynamics_heel_lift_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w)
@@ -20,5 +41,26 @@ void hc_dynamics_heel_lift_hess(const double *x, const hc_int *ix, const double 
   hc_dynamics_heel_lift_hess_part1(x, ix, p, lam, out, m, w);
   hc_dynamics_heel_lift_hess_part2(x, ix, p, lam, out, m, w);
   hc_dynamics_heel_lift_hess_part3(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part4(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part5(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part6(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part7(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part8(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part9(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part10(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part11(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part12(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part13(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part14(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part15(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part16(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part17(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part18(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part19(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part20(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part21(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part22(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part23(x, ix, p, lam, out, m, w);
+  hc_dynamics_heel_lift_hess_part24(x, ix, p, lam, out, m, w);
 }
 

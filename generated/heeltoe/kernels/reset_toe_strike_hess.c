@@ -11,11 +11,25 @@
 
 void hc_reset_toe_strike_hess_part0(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 void hc_reset_toe_strike_hess_part1(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_reset_toe_strike_hess_part2(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_reset_toe_strike_hess_part3(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_reset_toe_strike_hess_part4(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_reset_toe_strike_hess_part5(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_reset_toe_strike_hess_part6(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_reset_toe_strike_hess_part7(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
+void hc_reset_toe_strike_hess_part8(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w);
 
 /* upper Hessian of sum_k lam[k] out[k]: 129 entries */
 void hc_reset_toe_strike_hess(const double *x, const hc_int *ix, const double *p, const double *lam, double *out, const hc_int *m, double *w)
 {
   hc_reset_toe_strike_hess_part0(x, ix, p, lam, out, m, w);
   hc_reset_toe_strike_hess_part1(x, ix, p, lam, out, m, w);
+  hc_reset_toe_strike_hess_part2(x, ix, p, lam, out, m, w);
+  hc_reset_toe_strike_hess_part3(x, ix, p, lam, out, m, w);
+  hc_reset_toe_strike_hess_part4(x, ix, p, lam, out, m, w);
+  hc_reset_toe_strike_hess_part5(x, ix, p, lam, out, m, w);
+  hc_reset_toe_strike_hess_part6(x, ix, p, lam, out, m, w);
+  hc_reset_toe_strike_hess_part7(x, ix, p, lam, out, m, w);
+  hc_reset_toe_strike_hess_part8(x, ix, p, lam, out, m, w);
 }
 

@@ -10,11 +10,25 @@
 
 void hc_dynamics_single_support_jac_part0(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
 void hc_dynamics_single_support_jac_part1(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
+void hc_dynamics_single_support_jac_part2(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
+void hc_dynamics_single_support_jac_part3(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
+void hc_dynamics_single_support_jac_part4(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
+void hc_dynamics_single_support_jac_part5(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
+void hc_dynamics_single_support_jac_part6(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
+void hc_dynamics_single_support_jac_part7(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
+void hc_dynamics_single_support_jac_part8(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w);
 
 /* Jacobian non-zeros (output, input): 416 entries */
 void hc_dynamics_single_support_jac(const double *x, const hc_int *ix, const double *p, double *out, const hc_int *m, double *w)
 {
   hc_dynamics_single_support_jac_part0(x, ix, p, out, m, w);
   hc_dynamics_single_support_jac_part1(x, ix, p, out, m, w);
+  hc_dynamics_single_support_jac_part2(x, ix, p, out, m, w);
+  hc_dynamics_single_support_jac_part3(x, ix, p, out, m, w);
+  hc_dynamics_single_support_jac_part4(x, ix, p, out, m, w);
+  hc_dynamics_single_support_jac_part5(x, ix, p, out, m, w);
+  hc_dynamics_single_support_jac_part6(x, ix, p, out, m, w);
+  hc_dynamics_single_support_jac_part7(x, ix, p, out, m, w);
+  hc_dynamics_single_support_jac_part8(x, ix, p, out, m, w);
 }
 
