@@ -26,7 +26,7 @@ typedef int (*hc_report)(int iteration, double objective, double violation, doub
                          double regularization, double shift, int restoration);
 
 typedef struct {
-  int n_x, n_g, n_p;
+  int n_x, n_g;
   hc_fn f, g, grad_f, jac_g, hess_l;
   const hc_int *jac_sp, *hess_sp; /* CasADi CCS: nrow, ncol, colind[ncol + 1], row[nnz] */
   const double *p;                /* the runtime parameters */

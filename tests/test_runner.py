@@ -103,3 +103,15 @@ def test_an_integer_given_for_a_number_option_is_taken_as_the_number(tmp_path, v
     out = Runner(library, str(tmp_path)).solve(problem, {**OPTIONS, "ipopt.acceptable_tol": value}, x0)
     assert out["status"] == "Solve_Succeeded"
     assert "acceptable_tol" not in capfd.readouterr().out  # IPOPT's complaint about the type stays unseen
+
+
+def test_without_the_hessian_ipopt_approximates_it_and_no_shift_is_added(tmp_path):
+    """`hessian: limited-memory`: IPOPT's L-BFGS never calls the generated Hessian, and a shift asked for is not
+    applied (the runner has no Hessian to add it to)."""
+    from hybridc.solve.runner import Runner
+
+    problem, library, _, x0 = _double_well(tmp_path)
+    opts = {**OPTIONS, "ipopt.hessian_approximation": "limited-memory"}
+    out = Runner(library, str(tmp_path)).solve(problem, opts, x0, hessian=False, shift=0.7)
+    assert out["status"] == "Solve_Succeeded"
+    assert out["evaluations"][4] == 0 and out["shifted_iterations"] == 0

@@ -21,7 +21,8 @@ _FN = ctypes.c_void_p
 
 
 class _Problem(ctypes.Structure):
-    _fields_ = [("n_x", ctypes.c_int), ("n_g", ctypes.c_int), ("n_p", ctypes.c_int),
+    """hc_problem of ipopt_runner.c, field for field."""
+    _fields_ = [("n_x", ctypes.c_int), ("n_g", ctypes.c_int),
                 ("f", _FN), ("g", _FN), ("grad_f", _FN), ("jac_g", _FN), ("hess_l", _FN),
                 ("jac_sp", ctypes.c_void_p), ("hess_sp", ctypes.c_void_p), ("p", _D),
                 ("g_lb", _D), ("g_ub", _D), ("arg", ctypes.c_void_p), ("res", ctypes.c_void_p),
@@ -135,7 +136,7 @@ class Runner:
             return a.ctypes.data_as(_D)
 
         pb = _Problem()
-        pb.n_x, pb.n_g, pb.n_p = n_x, n_g, len(problem.params)
+        pb.n_x, pb.n_g = n_x, n_g
         pb.f, pb.g, pb.grad_f, pb.jac_g, pb.hess_l = (self.fn(n) for n in FUNCTIONS)
         pb.jac_sp = self.lib.nlp_jac_g_sparsity_out(1)
         pb.hess_sp = self.lib.nlp_hess_l_sparsity_out(0)
