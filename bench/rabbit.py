@@ -426,7 +426,7 @@ def main() -> int:
                     "measured": cached["process_wall_s"]["median"]},
         "solve": {"what": "solve (IPOPT call)", "goal": 0.2,
                   "measured": res["hybridc"]["exact_solve"]["solve_wall_time_s"]["median"]},
-        "solve_stage": {"what": "solve stage (incl. loading, nlpsol creation)", "goal": 0.2,
+        "solve_stage": {"what": "solve stage (incl. loading the libraries)", "goal": 0.2,
                         "measured": cached["stages"]["solve"]["median"]},
     }
     for item in res["goals"].values():
