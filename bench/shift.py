@@ -22,6 +22,8 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
+for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):  # as the command line does (hybridc/cli.py)
+    os.environ.setdefault(var, "1")
 import hybridc  # noqa: E402
 
 FACTORISATION = "Calling MUMPS-2 for numerical factorization"
