@@ -114,4 +114,4 @@ def test_without_the_hessian_ipopt_approximates_it_and_no_shift_is_added(tmp_pat
     opts = {**OPTIONS, "ipopt.hessian_approximation": "limited-memory"}
     out = Runner(library, str(tmp_path)).solve(problem, opts, x0, hessian=False, shift=0.7)
     assert out["status"] == "Solve_Succeeded"
-    assert out["evaluations"][4] == 0 and out["shifted_iterations"] == 0
+    assert out["evaluations"]["nlp_hess_l"] == 0 and out["shifted_iterations"] == 0

@@ -125,8 +125,8 @@ def solve(problem, library: str, solver, x0: np.ndarray, warm_start: bool = Fals
         out = runner.solve(problem, opts, x0, duals, callback, hessian=solver.hessian == "exact",
                            shift=solver.hessian_shift)
     wall = time.perf_counter() - callback.t0
-    stats = {k: out[k] for k in ("status", "iterations", "shifted_iterations")}
-    stats.update({f"evaluations_{n}": v for n, v in zip(("f", "g", "grad_f", "jac_g", "hess_l"), out["evaluations"])})
+    stats = {"shifted_iterations": out["shifted_iterations"],
+             **{f"evaluations_{name}": n for name, n in out["evaluations"].items()}}
     # a stopped solve's x is IPOPT's last iterate
     sol = Solution(
         x=out["x"], lam_g=out["lam_g"], status=out["status"], success=out["success"] and callback.interrupted is None,

@@ -185,4 +185,4 @@ class Runner:
         return {"x": x, "g": g[:n_g], "f": obj.value, "lam_g": mult_g[:n_g], "lam_x": z_u - z_l,
                 "status": STATUS.get(status, f"status {status}"), "success": status in SUCCESS,
                 "iterations": pb.iterations, "function_time_s": pb.function_time_s,
-                "evaluations": list(pb.evaluations), "shifted_iterations": pb.shifted_iterations}
+                "evaluations": dict(zip(FUNCTIONS, pb.evaluations)), "shifted_iterations": pb.shifted_iterations}
