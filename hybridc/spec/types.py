@@ -339,7 +339,7 @@ class Ground:
 
 
 # the runner's Hessian shift is off unless a spec asks for it: it saves DURUS flat three quarters of its
-# iterations, but took RABBIT's seed 2 to an infeasible point and DURUS heel-toe to 344 iterations from 182
+# iterations, but took RABBIT's seed 2 to an infeasible point and DURUS heel-toe to 344 iterations from 210
 # (bench/README.md, "The Hessian shift")
 HESSIAN_SHIFT = 0.0
 
