@@ -25,14 +25,7 @@ sys.path.insert(0, ROOT)
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):  # as the command line does (hybridc/cli.py)
     os.environ.setdefault(var, "1")
 import hybridc  # noqa: E402
-
-FACTORISATION = "Calling MUMPS-2 for numerical factorization"
-
-
-def factorisations(path: str) -> int:
-    with open(path, errors="replace") as fh:
-        return sum(1 for line in fh if line.startswith(FACTORISATION))
-
+from hybridc.solve.runner import factorisations  # noqa: E402
 
 def one(compiled, seed: int | None, shift: float, log: str) -> dict:
     spec = compiled.system.spec

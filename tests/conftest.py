@@ -122,6 +122,15 @@ def rabbit_per_node(build_spec):
     return build_spec("rabbit_per_node", text + "\ndomain_parameters: per_node\n")
 
 
+@pytest.fixture(scope="session")
+def rabbit_per_node_solution(rabbit_per_node):
+    """The RABBIT gait solved with the per-node copies (IPOPT's report)."""
+    from hybridc.solve.ipopt import solve
+
+    built = rabbit_per_node
+    return solve(built.problem, built.library, built.system.spec.solver, built.x0)
+
+
 def pytest_addoption(parser):
     parser.addoption("--update-golden", action="store_true", default=False,
                      help="rewrite the golden generated code under generated/ instead of comparing with it")

@@ -7,7 +7,6 @@ import numpy as np
 
 from hybridc.gait.verify import verify
 from hybridc.hybrid.checks import landed_rows
-from hybridc.solve.ipopt import solve
 
 
 def test_layout_drops_the_copies_and_their_ties(rabbit, rabbit_per_node):
@@ -25,9 +24,8 @@ def test_layout_drops_the_copies_and_their_ties(rabbit, rabbit_per_node):
     assert any(n.startswith("tie") and "->" not in n.split(":")[1] for n in per_node.g_names)
 
 
-def test_same_optimum_as_the_tied_copies(rabbit, rabbit_solution, rabbit_per_node):
-    built = rabbit_per_node
-    sol = solve(built.problem, built.library, built.system.spec.solver, built.x0)
+def test_same_optimum_as_the_tied_copies(rabbit, rabbit_solution, rabbit_per_node, rabbit_per_node_solution):
+    built, sol = rabbit_per_node, rabbit_per_node_solution
     assert sol.success, sol.status
     rep = verify(built.system, built.problem, sol.x)
     assert rep.constraint_violation < 1e-6, rep.constraint_violation

@@ -448,13 +448,11 @@ def test_lateral_position_is_a_ground_symmetry_of_durus_only(durus, walker):
     ("alpha", lambda r: _slot(r, 4, "P", 3), {"parameter_ties", "dynamics.output_dynamics"}),
     ("T", lambda r: _slot(r, 7, "P", 0), {"parameter_ties", "collocation"}),
 ])
-def test_per_node_copies_of_the_parameters_are_reported_by_their_ties(rabbit_per_node, what, index, expected):
+def test_per_node_copies_of_the_parameters_are_reported_by_their_ties(rabbit_per_node, rabbit_per_node_solution,
+                                                                      what, index, expected):
     """With `domain_parameters: per_node`, one node's copy of α or T breaks its ties (eqs. 44-45) and that node's
     own rows only."""
-    from hybridc.solve.ipopt import solve
-
-    built = rabbit_per_node
-    sol = solve(built.problem, built.library, built.system.spec.solver, built.x0)
+    built, sol = rabbit_per_node, rabbit_per_node_solution
     assert sol.success and "parameter_ties" in verify(built.system, built.problem, sol.x).families
     rep = _perturbed(built, sol, index(built), 1e-2)
     moved = {fam for fam, v in rep.families.items() if v > 1e-6}

@@ -79,6 +79,16 @@ def runner_library(build_dir: str) -> str:
     return lib
 
 
+# IPOPT's log line (file_print_level 7 or more) for each numerical factorisation of the KKT matrix by MUMPS
+FACTORISATION = "Calling MUMPS-2 for numerical factorization"
+
+
+def factorisations(log: str) -> int:
+    """The MUMPS factorisations in an IPOPT output file written at file_print_level 7 or more."""
+    with open(log, errors="replace") as fh:
+        return sum(1 for line in fh if line.startswith(FACTORISATION))
+
+
 def _option(value):
     """(kind, string, number) of an option's value for the runner: 0 a string, 1 an integer, 2 a number."""
     if isinstance(value, bool):
@@ -160,7 +170,7 @@ class Runner:
                 return 1
 
         pb.report = _REPORT(callback)
-        x = np.ascontiguousarray(np.clip(x0, lbx, ubx), dtype=float).copy()
+        x = np.clip(np.asarray(x0, dtype=float), lbx, ubx)  # a new array, which IPOPT overwrites
         g = np.zeros(max(n_g, 1))
         obj = ctypes.c_double(np.nan)
         if duals is not None:
